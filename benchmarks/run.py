@@ -1,0 +1,68 @@
+"""Run every benchmark module (``bench_*.py``) and write ``benchmarks/results.md``.
+
+Each module has ``run() -> list[dict]``: rows with ``benchmark``, ``metric``, ``value``,
+``unit`` and ``data`` (what it ran on). Figures are measured on this machine at run time.
+
+    python benchmarks/run.py [--only NAME]
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import importlib.util
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--only", help="run only bench_<NAME>.py")
+    args = parser.parse_args()
+    rows: list[dict[str, object]] = []
+    for path in sorted(HERE.glob("bench_*.py")):
+        if args.only and path.stem != f"bench_{args.only}":
+            continue
+        spec = importlib.util.spec_from_file_location(path.stem, path)
+        assert spec and spec.loader
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        t0 = time.perf_counter()
+        print(f"running {path.name} ...", flush=True)
+        got = module.run()
+        print(f"  {len(got)} rows in {time.perf_counter() - t0:.1f} s", flush=True)
+        rows.extend(got)
+    lines = [
+        "# Benchmark results",
+        "",
+        f"Written by `make bench` on {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC; "
+        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}. "
+        "Every figure below was produced by that run; nothing is copied in by hand.",
+        "",
+        "| benchmark | metric | value | unit | data |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rows:
+        v = r["value"]
+        value = f"{v:.4g}" if isinstance(v, float) else str(v)
+        cells = [
+            str(c).replace("|", "\\|") for c in (r["benchmark"], r["metric"], value, r["unit"], r["data"])
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    target = HERE / "results.md"
+    if args.only and target.exists():
+        print("(--only: results.md left unchanged)")
+        print("\n".join(lines))
+        return 0
+    target.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    print(f"wrote {target}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

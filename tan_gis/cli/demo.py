@@ -1,0 +1,47 @@
+"""``tan demo``: run the main job on the embedded default world."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from tan_gis.cli._progress import progress_renderer
+from tan_gis.demo import run_demo
+
+
+@click.command()
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=Path("tan_demo_output"),
+    show_default=True,
+    help="Output folder.",
+)
+@click.option("--quick", is_flag=True, help="Coarser, faster run of the same stages (used by the tests).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of every random generator.")
+@click.pass_context
+def demo(ctx: click.Context, out_dir: Path, quick: bool, seed: int) -> None:
+    """Run every stage on the embedded default world and write the outputs."""
+    with progress_renderer(ctx.obj["progress"]) as progress:
+        result = run_demo(out_dir, quick=quick, seed=seed, progress=progress)
+    s = result.summary
+    rig = s["wami_rig"]
+    click.echo(
+        f"terrain      {s['terrain']['cells'][1]}×{s['terrain']['cells'][0]} cells of {s['terrain']['cell_m']:.0f} m, "
+        f"{s['terrain']['height_range_m'][0]:.0f}–{s['terrain']['height_range_m'][1]:.0f} m"
+    )
+    cam = s["uav_camera"]
+    click.echo(
+        f"uav camera   DJI FC350 at 120 m AGL: footprint {cam['footprint_area_m2']:.0f} m²; "
+        f"pinhole→CAHVOR residual {cam['pinhole_to_cahvor_max_px']:.1e} px, back {cam['cahvor_to_pinhole_max_px']:.1e} px"
+    )
+    click.echo(
+        f"wami rig     {rig['cameras']} cameras at 5 km AGL: union {rig['union_area_km2']:.2f} km², "
+        f"extent {rig['union_extent_m'][0]:.0f} × {rig['union_extent_m'][1]:.0f} m, overlap {100 * rig['overlap_fraction']:.1f} %, "
+        f"GSD {min(rig['gsd_centre_m']):.2f}–{max(rig['gsd_centre_m']):.2f} m"
+    )
+    click.echo(f"outputs      {result.out_dir.resolve()}  ({s['seconds']:.1f} s)")
+    for name, path in result.outputs.items():
+        click.echo(f"  {name:<11} {path}")

@@ -1,0 +1,159 @@
+"""``tan demo``: every capability that exists, run on an embedded default world.
+
+Stages so far (each later issue adds its own):
+
+1. ``terrain`` — a seeded fractal DEM around the default origin (no download);
+2. ``camera`` — the DJI Phantom 3 camera of the Toledo survey, converted pinhole → CAHVOR →
+   pinhole (residual reported), its footprint from 120 m above the terrain;
+3. ``rig`` — the 6-camera WAMI rig at 5 km above the terrain, footprints on the DEM and their
+   union;
+4. ``write`` — ``footprints.gpkg`` (layer ``footprints``), ``terrain.tif``, the camera, rig and
+   pose JSON files, and ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import geopandas as gpd
+import pandas as pd
+
+from tan_gis import __version__
+from tan_gis._atomic import atomic_write_text
+from tan_gis.camera import (
+    PinholeCamera,
+    cahvor_to_pinhole,
+    footprint_layer,
+    pinhole_to_cahvor,
+    tiled_rig,
+    union_summary,
+    write_camera,
+    write_pose,
+    write_rig,
+)
+from tan_gis.frames import Pose
+from tan_gis.imagery import write_dem
+from tan_gis.progress import ProgressCallback, report
+from tan_gis.sim import fractal_terrain
+from tan_gis.vector_io import write_layers
+
+__all__ = ["DEFAULT_ORIGIN", "DemoResult", "run_demo"]
+
+#: Centre of the embedded default world (WGS84 lat, lon): the Adelaide plains, UTM 54S.
+DEFAULT_ORIGIN: tuple[float, float] = (-34.90, 138.60)
+
+
+@dataclass(frozen=True)
+class DemoResult:
+    """What ``tan demo`` produced: output paths and headline numbers."""
+
+    out_dir: Path
+    outputs: dict[str, Path]
+    summary: dict[str, Any] = field(default_factory=dict)
+
+
+def run_demo(
+    out_dir: str | Path = "tan_demo_output",
+    *,
+    quick: bool = False,
+    seed: int = 0,
+    progress: ProgressCallback | None = None,
+) -> DemoResult:
+    """Run every stage of the demo and write its outputs to ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : path
+        Output folder, created if needed; existing outputs are replaced atomically.
+    quick : bool
+        Coarser terrain (for tests): the same stages, faster.
+    seed : int
+        Seed of every random generator of the demo.
+    progress : callable, optional
+        Receives :class:`~tan_gis.progress.ProgressEvent` per stage.
+    """
+    t0 = time.perf_counter()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    lat0, lon0 = DEFAULT_ORIGIN
+
+    report(progress, "terrain", 0.0, "generating fractal terrain")
+    dem = fractal_terrain(
+        lat0,
+        lon0,
+        size_m=14_000.0,
+        cell_m=60.0 if quick else 20.0,
+        base_height_m=40.0,
+        relief_m=180.0,
+        seed=seed,
+    )
+    ground_h = float(dem.sample_geodetic(lat0, lon0))
+    report(progress, "terrain", 1.0, f"{dem.shape[1]}×{dem.shape[0]} cells of {dem.cell_size_m:.0f} m")
+
+    report(progress, "camera", 0.0, "DJI FC350 camera, 120 m above ground")
+    dji = PinholeCamera.from_sensor(3.61, 6.17, 2400, 1800, name="dji_fc350")
+    to_cahvor = pinhole_to_cahvor(dji)
+    back = cahvor_to_pinhole(to_cahvor.camera)  # type: ignore[arg-type]
+    uav_pose = Pose(lat0, lon0, ground_h + 120.0, 0.0, 0.0, 30.0)
+    uav = footprint_layer([dji], uav_pose, dem=dem)
+    uav["platform"] = "uav"
+    report(progress, "camera", 1.0, f"footprint {uav.area_m2.iloc[0]:.0f} m²")
+
+    report(progress, "rig", 0.0, "6-camera WAMI rig, 5 km above ground")
+    rig = tiled_rig()
+    aircraft = Pose(lat0, lon0, ground_h + 5000.0, 0.0, 0.0, 0.0)
+    wami = footprint_layer(rig, aircraft, dem=dem, crs=uav.crs)
+    wami["platform"] = "wami"
+    tiling = union_summary(wami)
+    report(progress, "rig", 1.0, f"union {tiling['union_area_m2'] / 1e6:.2f} km²")
+
+    report(progress, "write", 0.0, "writing outputs")
+    layer = gpd.GeoDataFrame(pd.concat([uav, wami], ignore_index=True), geometry="geometry", crs=uav.crs)
+    outputs = {
+        "footprints": write_layers(out / "footprints.gpkg", {"footprints": layer}),
+        "terrain": write_dem(dem, out / "terrain.tif"),
+    }
+    write_camera(dji, out / "camera_dji_fc350.json")
+    write_camera(to_cahvor.camera, out / "camera_dji_fc350.cahvor")
+    write_rig(rig, out / "rig_wami.json")
+    write_pose(aircraft, out / "pose_wami.json")
+    outputs.update(
+        camera=out / "camera_dji_fc350.json",
+        cahvor=out / "camera_dji_fc350.cahvor",
+        rig=out / "rig_wami.json",
+        pose=out / "pose_wami.json",
+    )
+    summary = {
+        "version": __version__,
+        "seed": seed,
+        "quick": quick,
+        "origin_lat_lon_deg": [lat0, lon0],
+        "ground_height_m": ground_h,
+        "terrain": {
+            "cells": list(dem.shape),
+            "cell_m": dem.cell_size_m,
+            "height_range_m": list(dem.height_range_m),
+        },
+        "uav_camera": {
+            "footprint_area_m2": float(uav.area_m2.iloc[0]),
+            "gsd_centre_m": float(uav.gsd_centre_m.iloc[0]),
+            "pinhole_to_cahvor_max_px": to_cahvor.max_px,
+            "cahvor_to_pinhole_max_px": back.max_px,
+        },
+        "wami_rig": {
+            "cameras": len(rig),
+            "union_area_km2": tiling["union_area_m2"] / 1e6,
+            "union_extent_m": [tiling["extent_x_m"], tiling["extent_y_m"]],
+            "overlap_fraction": tiling["overlap_fraction"],
+            "gsd_centre_m": [float(g) for g in wami.gsd_centre_m],
+        },
+        "seconds": time.perf_counter() - t0,
+    }
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    outputs["summary"] = out / "summary.json"
+    report(progress, "write", 1.0, f"outputs in {out}")
+    return DemoResult(out, outputs, summary)

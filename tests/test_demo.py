@@ -1,0 +1,76 @@
+"""The demo is the main job: any failure of it is a test failure."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from pathlib import Path
+
+import geopandas as gpd
+import pytest
+from click.testing import CliRunner
+
+from tan_gis.camera import read_camera, read_pose, read_rig
+from tan_gis.cli.main import cli
+from tan_gis.imagery import read_dem
+
+
+@pytest.fixture(scope="module")
+def demo_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("demo")
+    result = CliRunner().invoke(cli, ["--progress", "json", "demo", "--quick", "--out", str(out)], obj={})
+    assert result.exit_code == 0, result.output + result.stderr
+    stages = {json.loads(line)["stage"] for line in result.stderr.splitlines() if line.startswith("{")}
+    assert {"terrain", "camera", "rig", "write"} <= stages
+    assert "outputs" in result.stdout
+    return out
+
+
+def test_outputs_exist_and_open(demo_dir: Path) -> None:
+    for name in (
+        "footprints.gpkg",
+        "terrain.tif",
+        "camera_dji_fc350.json",
+        "camera_dji_fc350.cahvor",
+        "rig_wami.json",
+        "pose_wami.json",
+        "summary.json",
+    ):
+        assert (demo_dir / name).stat().st_size > 0, name
+    assert len(read_rig(demo_dir / "rig_wami.json")) == 6
+    assert read_camera(demo_dir / "camera_dji_fc350.cahvor").width == 2400
+    assert read_pose(demo_dir / "pose_wami.json").alt_m > 5000
+    assert read_dem(demo_dir / "terrain.tif").shape[0] > 100
+    assert not list(demo_dir.glob(".*tmp*")), "no temporary files left behind"
+
+
+def test_footprints_layer(demo_dir: Path) -> None:
+    layer = gpd.read_file(demo_dir / "footprints.gpkg", layer="footprints")
+    assert len(layer) == 7
+    assert set(layer.platform) == {"uav", "wami"}
+    assert layer.crs.to_epsg() == 32754
+    assert {"camera_id", "model", "area_m2", "gsd_centre_m", "alt_agl_m"} <= set(layer.columns)
+    with sqlite3.connect(demo_dir / "footprints.gpkg") as db:
+        tables = {r[0] for r in db.execute("select name from sqlite_master where type='table'")}
+    assert "rtree_footprints_geom" in tables, "GeoPackage layers carry the R-tree spatial index"
+
+
+def test_headline_numbers(demo_dir: Path) -> None:
+    s = json.loads((demo_dir / "summary.json").read_text())
+    uav, rig = s["uav_camera"], s["wami_rig"]
+    assert uav["pinhole_to_cahvor_max_px"] < 1e-6 and uav["cahvor_to_pinhole_max_px"] < 1e-6
+    assert 25_000 < uav["footprint_area_m2"] < 40_000  # ~205 × 154 m, on hilly terrain
+    assert 0.07 < uav["gsd_centre_m"] < 0.1
+    assert rig["cameras"] == 6
+    assert 13 < rig["union_area_km2"] < 17
+    assert 0.0 < rig["overlap_fraction"] < 0.1
+    assert all(0.45 < g < 0.6 for g in rig["gsd_centre_m"])
+
+
+def test_deterministic(demo_dir: Path, tmp_path: Path) -> None:
+    again = CliRunner().invoke(cli, ["--progress", "none", "demo", "--quick", "--out", str(tmp_path)], obj={})
+    assert again.exit_code == 0
+    a = json.loads((demo_dir / "summary.json").read_text())
+    b = json.loads((tmp_path / "summary.json").read_text())
+    a.pop("seconds"), b.pop("seconds")
+    assert a == b
