@@ -42,6 +42,8 @@ def demo(ctx: click.Context, out_dir: Path, quick: bool, seed: int) -> None:
         f"extent {rig['union_extent_m'][0]:.0f} × {rig['union_extent_m'][1]:.0f} m, overlap {100 * rig['overlap_fraction']:.1f} %, "
         f"GSD {min(rig['gsd_centre_m']):.2f}–{max(rig['gsd_centre_m']):.2f} m"
     )
+    for fp in s["footprints"]:
+        click.echo(f"  {fp['platform']:<5} {fp['camera_id']:<10} footprint {fp['area_m2'] / 1e6:7.4f} km²  GSD {fp['gsd_centre_m']:.3f} m/px")
     click.echo(f"outputs      {result.out_dir.resolve()}  ({s['seconds']:.1f} s)")
     for name, path in result.outputs.items():
         click.echo(f"  {name:<11} {path}")

@@ -151,6 +151,10 @@ def run_demo(
             "overlap_fraction": tiling["overlap_fraction"],
             "gsd_centre_m": [float(g) for g in wami.gsd_centre_m],
         },
+        "footprints": [
+            {"camera_id": r.camera_id, "platform": r.platform, "area_m2": float(r.area_m2), "gsd_centre_m": float(r.gsd_centre_m)}
+            for r in layer.itertuples()
+        ],
         "seconds": time.perf_counter() - t0,
     }
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
