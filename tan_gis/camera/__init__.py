@@ -31,9 +31,11 @@ from tan_gis.camera.io import (
     pose_from_dict,
     read_camera,
     read_pose,
+    read_poses_csv,
     read_rig,
     write_camera,
     write_pose,
+    write_poses_csv,
     write_rig,
 )
 from tan_gis.camera.mount import NADIR, Mount
@@ -67,11 +69,13 @@ __all__ = [
     "pose_from_dict",
     "read_camera",
     "read_pose",
+    "read_poses_csv",
     "read_rig",
     "tiled_rig",
     "union_summary",
     "world_to_pixel",
     "write_camera",
     "write_pose",
+    "write_poses_csv",
     "write_rig",
 ]

@@ -19,6 +19,9 @@ def finite_number(model: str, name: str, value: object) -> float:
     return f
 
 
+MAX_IMAGE_SIDE_PX = 1_000_000
+
+
 def image_size(model: str, width: object, height: object) -> tuple[int, int]:
     out = []
     for name, value in (("width", width), ("height", height)):
@@ -26,8 +29,21 @@ def image_size(model: str, width: object, height: object) -> tuple[int, int]:
             raise CameraModelError(
                 f"{model} camera: {name} must be a positive whole number of pixels, got {value!r}"
             )
+        if int(value) > MAX_IMAGE_SIDE_PX:
+            raise CameraModelError(f"{model} camera: {name} = {value} px is not a plausible image size (max {MAX_IMAGE_SIDE_PX})")
         out.append(int(value))
     return out[0], out[1]
+
+
+def focal_length(model: str, name: str, value: float, size: int) -> None:
+    """Refuse focal lengths that are non-positive or implausibly small for the image size."""
+    if value <= 0:
+        raise CameraModelError(f"{model} camera: focal length {name} must be > 0 pixels, got {value:g}")
+    if value < 1e-3 * size:
+        raise CameraModelError(
+            f"{model} camera: focal length {name} = {value:g} px is implausibly small for a {size} px image "
+            "(field of view ~180°); expected at least 0.001 × the image size"
+        )
 
 
 def vector3(model: str, name: str, value: Sequence[float]) -> tuple[float, float, float]:
@@ -48,6 +64,21 @@ def principal_point(model: str, name: str, value: float, size: int, limit: float
             f"{model} camera: principal point {name} = {value:g} px is far off the image "
             f"(size {size} px, centre {centre:g}); expected within {limit:g} image sizes of the centre"
         )
+
+
+def first_fold_r2(coeffs_in_s: Sequence[float]) -> float:
+    """Smallest positive s = r² where a derivative polynomial in s (lowest order first) vanishes.
+
+    ``coeffs_in_s`` are the coefficients of d(r_d)/dr as a polynomial in s = r²; the radial
+    distortion is monotonic for r² below the returned value (inf when it never folds).
+    """
+    c = np.trim_zeros(np.asarray(coeffs_in_s, dtype=float), "b")
+    if c.size <= 1:
+        return math.inf
+    roots = np.roots(c[::-1])
+    real = roots[np.abs(roots.imag) < 1e-12].real
+    pos = real[real > 0]
+    return float(pos.min()) if pos.size else math.inf
 
 
 def radial_invertible(model: str, f: Callable[[np.ndarray], np.ndarray], rd_max: float) -> None:

@@ -89,10 +89,10 @@ class CAHVORCamera:
             object.__setattr__(self, key, tuple(float(x) for x in vec / n))
         a, hh, vv = np.array(self.A), np.array(self.H), np.array(self.V)
         hs, vs = float(np.linalg.norm(np.cross(a, hh))), float(np.linalg.norm(np.cross(a, vv)))
-        if hs < 1e-6 or vs < 1e-6:
+        if hs < 1e-3 * w or vs < 1e-3 * h:
             raise CameraModelError(
-                f"CAHVOR camera: zero focal length (hs = {hs:g}, vs = {vs:g} px): H and V must not be "
-                "parallel to A"
+                f"CAHVOR camera: zero or implausibly small focal length (hs = {hs:g}, vs = {vs:g} px for a "
+                f"{w} × {h} image): H and V must not be (nearly) parallel to A"
             )
         hp = (hh - float(a @ hh) * a) / hs
         vp = (vv - float(a @ vv) * a) / vs
@@ -115,10 +115,43 @@ class CAHVORCamera:
         r0, r1, r2 = self.R
         if 1.0 + r0 <= 0:
             raise CameraModelError(f"CAHVOR camera: r0 = {r0:g} makes 1 + r0 ≤ 0 (image inverted)")
-        corners = np.array([[-0.5, -0.5], [w - 0.5, -0.5], [-0.5, h - 0.5], [w - 0.5, h - 0.5]])
-        hc, vc = float(a @ hh), float(a @ vv)
-        rd_max = float(np.max(np.hypot((corners[:, 0] - hc) / hs, (corners[:, 1] - vc) / vs)))
-        v.radial_invertible("CAHVOR", lambda r: r * (1 + r0 + r1 * r**2 + r2 * r**4), rd_max * 1.05)
+        # The image must lie inside the monotonic range of the distortion about O: take the
+        # distorted tangent (from O) of a dense ring of border pixels and compare with the fold.
+        border = np.concatenate(
+            [
+                np.column_stack([np.linspace(-0.5, w - 0.5, 33), np.full(33, -0.5)]),
+                np.column_stack([np.linspace(-0.5, w - 0.5, 33), np.full(33, h - 0.5)]),
+                np.column_stack([np.full(33, -0.5), np.linspace(-0.5, h - 0.5, 33)]),
+                np.column_stack([np.full(33, w - 0.5), np.linspace(-0.5, h - 0.5, 33)]),
+            ]
+        )
+        rd_max = float(np.max(self._distorted_tangent(border)))
+        r_fold = math.sqrt(self.max_radius2)
+        if math.isfinite(r_fold) and r_fold * (1 + r0 + r1 * r_fold**2 + r2 * r_fold**4) <= rd_max:
+            raise CameraModelError(
+                "CAHVOR camera: the radial distortion folds back (is not monotonic) inside the image, so some "
+                "pixels would have two viewing rays; check R"
+            )
+
+    def _distorted_tangent(self, pixels: Array) -> Array:
+        """tan of the angle from O of the CAHV (distorted) ray of each pixel."""
+        d = self._cahv_rays(pixels)
+        o = np.array(self.O)
+        zeta = d @ o
+        return np.linalg.norm(d - zeta[..., None] * o, axis=-1) / zeta
+
+    def _cahv_rays(self, uv: Array) -> Array:
+        a, hh, vv = (np.array(x) for x in (self.A, self.H, self.V))
+        d = np.cross(vv - uv[..., 1:2] * a, hh - uv[..., 0:1] * a)
+        d *= np.sign(d @ a)[..., None]
+        out: Array = d / np.linalg.norm(d, axis=-1, keepdims=True)
+        return out
+
+    @property
+    def max_radius2(self) -> float:
+        """Largest τ = tan² (angle from O) before the radial distortion folds back (inf if never)."""
+        r0, r1, r2 = self.R
+        return v.first_fold_r2([1.0 + r0, 3.0 * r1, 5.0 * r2])
 
     # ------------------------------------------------------------------ derived quantities
     @property
@@ -179,7 +212,7 @@ class CAHVORCamera:
             pd = p + mu[..., None] * lam
             alpha = pd @ a
             uv = np.stack([pd @ np.array(self.H) / alpha, pd @ np.array(self.V) / alpha], axis=-1)
-        uv[(p @ a <= 0) | (zeta <= 0)] = np.nan
+        uv[(p @ a <= 0) | (zeta <= 0) | (tau >= self.max_radius2)] = np.nan
         return uv
 
     def unproject(self, pixels: ArrayLike) -> Array:
@@ -190,10 +223,8 @@ class CAHVORCamera:
         ``r_d = r (1 + r0 + r1 r² + r2 r⁴)`` (r, r_d: tangents of the angle from O).
         """
         uv = _pixels2(pixels)
-        a, hh, vv, o = (np.array(x) for x in (self.A, self.H, self.V, self.O))
-        d = np.cross(vv - uv[..., 1:2] * a, hh - uv[..., 0:1] * a)
-        d *= np.sign(d @ a)[..., None]
-        d /= np.linalg.norm(d, axis=-1, keepdims=True)
+        o = np.array(self.O)
+        d = self._cahv_rays(uv)
         if not self.has_distortion:
             return d
         zeta = d @ o
@@ -201,12 +232,17 @@ class CAHVORCamera:
         lam_n = np.linalg.norm(lam, axis=-1)
         rd = lam_n / zeta
         r0, r1, r2 = self.R
-        r = rd / (1.0 + r0)
+        # Newton on the unfolded branch only: r is kept in [0, r_fold).
+        r_fold = math.sqrt(self.max_radius2)
+        r = np.minimum(rd / (1.0 + r0), 0.999 * r_fold)
         for _ in range(settings.undistort_max_iterations):
             f = r * (1.0 + r0 + r * r * (r1 + r * r * r2)) - rd
             if np.nanmax(np.abs(f), initial=0.0) < settings.undistort_tolerance:
                 break
-            r = r - f / (1.0 + r0 + r * r * (3.0 * r1 + 5.0 * r2 * r * r))
+            step = f / (1.0 + r0 + r * r * (3.0 * r1 + 5.0 * r2 * r * r))
+            r = np.clip(r - step, 0.0, 0.999999 * r_fold if math.isfinite(r_fold) else np.inf)
+        f = r * (1.0 + r0 + r * r * (r1 + r * r * r2)) - rd
+        r = np.where(np.abs(f) < 1e3 * settings.undistort_tolerance * np.maximum(1.0, rd), r, np.nan)
         with np.errstate(invalid="ignore", divide="ignore"):
             unit_lam = np.where(lam_n[..., None] > 0, lam / lam_n[..., None], 0.0)
         rays = o + r[..., None] * unit_lam

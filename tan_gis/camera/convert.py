@@ -1,9 +1,11 @@
 """Conversions between CAHVOR and pinhole models, with the residual of each conversion.
 
-A conversion keeps the projection centre and returns the rotation ``R_ref_cam`` from the new
-pinhole camera frame to the CAHVOR reference frame (or the reverse). Its residual is measured by
-sending a grid of pixels through the source model's rays into the target model: RMS and max
-pixel distance (0 for an exact conversion).
+A conversion keeps the camera where it is on the body: the rotation between the CAHVOR
+reference frame and the pinhole camera frame (``R_ref_cam``) and the CAHVOR centre C are folded
+into the new model's :class:`~tan_gis.camera.Mount`, so both models see the same rays in the
+body frame. The residual is measured exactly that way: a grid of pixels goes through the source
+model's rays, in body coordinates, into the target model; RMS and max pixel distance (0 for an
+exact conversion).
 """
 
 from __future__ import annotations
@@ -15,10 +17,11 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
 from tan_gis.camera.cahvor import CAHVORCamera
+from tan_gis.camera.mount import Mount
 from tan_gis.camera.pinhole import PinholeCamera
-from tan_gis.frames.rotations import nearest_rotation
+from tan_gis.frames.rotations import R_BODY_CAM_NADIR, dcm_to_euler_321, nearest_rotation
 
-__all__ = ["Conversion", "cahvor_to_pinhole", "pinhole_to_cahv", "pinhole_to_cahvor", "pixel_grid"]
+__all__ = ["Conversion", "body_residual", "cahvor_to_pinhole", "mount_from_rotation", "pinhole_to_cahv", "pinhole_to_cahvor", "pixel_grid"]
 
 Array = NDArray[np.float64]
 
@@ -53,8 +56,27 @@ def pixel_grid(width: int, height: int, n: int = 25) -> Array:
     return np.column_stack([cc.ravel(), rr.ravel()])
 
 
-def _residual(src_rays_ref: Array, pixels: Array, project_ref: object) -> tuple[float, float]:
-    uv = project_ref(src_rays_ref)  # type: ignore[operator]
+def mount_from_rotation(R_body_ref: Array, lever_arm_m: Array) -> Mount:
+    """The :class:`Mount` (angles on the nadir base) whose ``R_body_ref`` is the given rotation."""
+    yaw, pitch, roll = dcm_to_euler_321(np.asarray(R_body_ref) @ R_BODY_CAM_NADIR.T)
+    arm = np.asarray(lever_arm_m, dtype=float) + 0.0  # +0.0 turns -0.0 into 0.0
+    return Mount(
+        roll_deg=float(np.degrees(roll)), pitch_deg=float(np.degrees(pitch)), yaw_deg=float(np.degrees(yaw)),
+        lever_arm_m=(float(arm[0]), float(arm[1]), float(arm[2])),
+    )
+
+
+def body_residual(src: PinholeCamera | CAHVORCamera, dst: PinholeCamera | CAHVORCamera, grid: int = 25) -> tuple[float, float]:
+    """RMS and max pixel distance between two mounted models over a pixel grid of ``src``.
+
+    Rays of ``src`` are taken to the body frame through its mount, placed 1 km out, and
+    projected through ``dst`` and its mount.
+    """
+    pixels = pixel_grid(src.width, src.height, grid)
+    R_s, R_d = src.mount.R_body_ref, dst.mount.R_body_ref
+    origin = np.asarray(src.mount.lever_arm_m) + R_s @ src.center
+    pts_body = origin + 1000.0 * (src.unproject(pixels) @ R_s.T)
+    uv = dst.project((pts_body - np.asarray(dst.mount.lever_arm_m)) @ R_d)
     err = np.linalg.norm(uv - pixels, axis=-1)
     return float(np.sqrt(np.mean(err**2))), float(np.max(err))
 
@@ -86,22 +108,14 @@ def cahvor_to_pinhole(cam: CAHVORCamera, *, grid: int = 25, distortion: bool = T
     pixels = pixel_grid(cam.width, cam.height, grid)
     rays_cam = cam.unproject(pixels) @ R_ref_cam  # rays in the pinhole frame (R^T d)
 
+    mount = mount_from_rotation(
+        cam.mount.R_body_ref @ R_ref_cam, np.asarray(cam.mount.lever_arm_m) + cam.mount.R_body_ref @ cam.center
+    )
+
     def make(x: Array) -> PinholeCamera:
         fx, fy, cx, cy, k1, k2, p1, p2, k3 = (float(value) for value in x)
         return PinholeCamera(
-            cam.width,
-            cam.height,
-            fx,
-            fy,
-            cx,
-            cy,
-            k1=k1,
-            k2=k2,
-            p1=p1,
-            p2=p2,
-            k3=k3,
-            mount=cam.mount,
-            name=cam.name,
+            cam.width, cam.height, fx, fy, cx, cy, k1=k1, k2=k2, p1=p1, p2=p2, k3=k3, mount=mount, name=cam.name
         )
 
     def resid(x: Array) -> Array:
@@ -118,7 +132,7 @@ def cahvor_to_pinhole(cam: CAHVORCamera, *, grid: int = 25, distortion: bool = T
         x = x0.copy()
         x[:n_free] = fit.x
     pin = make(x)
-    rms, mx = _residual(rays_cam, pixels, pin.project)
+    rms, mx = body_residual(cam, pin, grid)
     return Conversion(pin, R_ref_cam, rms, mx)
 
 
@@ -143,21 +157,17 @@ def pinhole_to_cahvor(
     H = cam.fx * R[:, 0] + cam.cx * a
     V = cam.fy * R[:, 1] + cam.cy * a
     Rv = (0.0, cam.k1, cam.k2) if distortion else (0.0, 0.0, 0.0)
+    # The CAHVOR reference frame on the body: v_body = R_body_cam R_ref_cam^T v_ref, its origin
+    # placed so that the projection centre C stays where the pinhole's centre was.
+    if R_ref_cam is None and tuple(center) == (0.0, 0.0, 0.0):
+        mount = cam.mount
+    else:
+        R_body_ref = cam.mount.R_body_ref @ R.T
+        mount = mount_from_rotation(R_body_ref, np.asarray(cam.mount.lever_arm_m) - R_body_ref @ np.asarray(center, dtype=float))
     out = CAHVORCamera(
-        cam.width,
-        cam.height,
-        C=center,
-        A=tuple(a),
-        H=tuple(H),
-        V=tuple(V),
-        O=tuple(a),
-        R=Rv,
-        mount=cam.mount,
-        name=cam.name,
+        cam.width, cam.height, C=center, A=tuple(a), H=tuple(H), V=tuple(V), O=tuple(a), R=Rv, mount=mount, name=cam.name
     )
-    pixels = pixel_grid(cam.width, cam.height, grid)
-    rays_ref = cam.unproject(pixels) @ R.T + np.asarray(center)
-    rms, mx = _residual(rays_ref, pixels, out.project)
+    rms, mx = body_residual(cam, out, grid)
     return Conversion(out, R, rms, mx)
 
 

@@ -86,12 +86,37 @@ def pixel_rays_ecef(camera: CameraModel, pose: Pose, pixels: ArrayLike) -> tuple
     return o, d
 
 
-def intersect_height(origins: ArrayLike, dirs: ArrayLike, height_m: ArrayLike) -> Array:
-    """Ray parameter t (metres along unit ``dirs``) where rays reach an ellipsoidal height.
+def _height_roots(o: Array, d: Array, h: Array) -> tuple[Array, Array]:
+    """Both ray parameters t1 ≤ t2 where rays meet ellipsoidal height h (NaN where they miss).
 
-    The surface of constant height h is not an ellipsoid, so the hit on the ellipsoid of
-    semi-axes (a + h, b + h) is refined by Newton steps on ``height(o + t d) − h`` until it is
-    exact to ~1e-9 m. Rays that miss, or would have to go backwards, give NaN.
+    Start from the hits on the ellipsoid of semi-axes (a + h, b + h) and refine each by Newton
+    steps on ``height(o + t d) − h`` (the constant-height surface is not exactly an ellipsoid).
+    t1 is where the ray enters (descends through) the surface, t2 where it leaves (climbs).
+    """
+    scale = np.stack([WGS84_A + h, WGS84_A + h, WGS84_B + h], axis=-1)
+    os_, ds = o / scale, d / scale
+    qa = np.einsum("...i,...i", ds, ds)
+    qb = 2 * np.einsum("...i,...i", os_, ds)
+    qc = np.einsum("...i,...i", os_, os_) - 1.0
+    with np.errstate(invalid="ignore"):
+        root = np.sqrt(qb * qb - 4 * qa * qc)
+    out = []
+    for t in ((-qb - root) / (2 * qa), (-qb + root) / (2 * qa)):
+        for _ in range(4):
+            lat, lon, hp = ecef_to_geodetic(o + t[..., None] * d)
+            rate = np.einsum("...i,...i", d, up_normal_ecef(lat, lon))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = t - (hp - h) / rate
+        out.append(np.where(np.isfinite(t), t, np.nan))
+    return out[0], out[1]
+
+
+def intersect_height(origins: ArrayLike, dirs: ArrayLike, height_m: ArrayLike) -> Array:
+    """Ray parameter t (metres along unit ``dirs``) where rays come down to an ellipsoidal height.
+
+    Exact to ~1e-9 m on the curved Earth. Only a descending crossing ahead of the origin counts:
+    a ray from below the surface (a camera under the "ground"), a ray that misses, or one that
+    would have to go backwards gives NaN.
 
     Parameters
     ----------
@@ -103,24 +128,8 @@ def intersect_height(origins: ArrayLike, dirs: ArrayLike, height_m: ArrayLike) -
     o = np.asarray(origins, dtype=float)
     d = np.asarray(dirs, dtype=float)
     h = np.broadcast_to(np.asarray(height_m, dtype=float), o.shape[:-1])
-    scale = np.stack([WGS84_A + h, WGS84_A + h, WGS84_B + h], axis=-1)
-    os_, ds = o / scale, d / scale
-    qa = np.einsum("...i,...i", ds, ds)
-    qb = 2 * np.einsum("...i,...i", os_, ds)
-    qc = np.einsum("...i,...i", os_, os_) - 1.0
-    disc = qb * qb - 4 * qa * qc
-    with np.errstate(invalid="ignore"):
-        root = np.sqrt(disc)
-        # Outside the surface take the near root, inside the far one.
-        t = np.where(qc > 0, (-qb - root) / (2 * qa), (-qb + root) / (2 * qa))
-    for _ in range(4):
-        p = o + t[..., None] * d
-        lat, lon, hp = ecef_to_geodetic(p)
-        rate = np.einsum("...i,...i", d, up_normal_ecef(lat, lon))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = t - (hp - h) / rate
-    t = np.where(np.isfinite(t) & (t >= 0), t, np.nan)
-    return np.asarray(t, dtype=float)
+    t1, _ = _height_roots(o, d, h)
+    return np.where(t1 >= 0, t1, np.nan)
 
 
 def _height_above_dem(points: Array, dem: DEM) -> Array:
@@ -139,15 +148,16 @@ def intersect_dem(
 ) -> Array:
     """Ray parameter t (metres) of the first crossing of each ray with a DEM surface.
 
-    The rays are clipped to the slab between the DEM's lowest and highest heights, marched in
-    steps whose horizontal length is ``step_fraction`` of the DEM cell, and the first step that
-    ends below the terrain is refined by bisection until the point is within ``tolerance_m`` of
-    the bilinear DEM surface, vertically.
+    Each ray is clipped to the slab between the DEM's lowest and highest heights (or, for a
+    ray that never comes down to the lowest, to where it climbs out of the slab or passes the
+    DEM's far corner), marched in steps whose horizontal length is ``step_fraction`` of the DEM
+    cell, and the first step from above the terrain to below it is refined by bisection.
 
-    Error bound: the returned point lies on the ray and within ``tolerance_m`` (vertical) of the
-    bilinearly interpolated DEM. A ridge thinner than one marching step (by default half a cell)
-    that the ray grazes can be passed through unseen. Rays that leave the DEM or meet nodata
-    before a crossing give NaN.
+    Error bound: a returned point lies on the ray and within ``tolerance_m`` (vertically) of
+    the bilinearly interpolated DEM; this is checked for every hit, and a ray whose refined
+    point fails the check gives NaN. A ridge thinner than one marching step (by default half a
+    cell) that the ray grazes can be passed through unseen. Rays that leave the DEM, or meet
+    nodata, before a crossing give NaN, as do rays from a camera below the terrain.
     """
     step_fraction = settings.dem_ray_step_fraction if step_fraction is None else step_fraction
     tolerance_m = settings.dem_ray_tolerance_m if tolerance_m is None else tolerance_m
@@ -155,40 +165,55 @@ def intersect_dem(
     d = np.asarray(dirs, dtype=float).reshape(-1, 3)
     out = np.full(o.shape[0], np.nan)
     hmin, hmax = dem.height_range_m
-    _, _, h0 = ecef_to_geodetic(o)
-    t_top = np.where(h0 <= hmax + 1.0, 0.0, intersect_height(o, d, hmax + 1.0))
-    t_bot = intersect_height(o, d, hmin - 1.0)
-    lat0, lon0, _ = ecef_to_geodetic(o)
+    lat0, lon0, h0 = ecef_to_geodetic(o)
+    top_in, top_out = _height_roots(o, d, np.full(o.shape[0], hmax + 1.0))
+    bot_in, _ = _height_roots(o, d, np.full(o.shape[0], hmin - 1.0))
+    above = h0 > hmax + 1.0
+    t_top = np.where(above, top_in, 0.0)
+    # How far the DEM can be: the largest distance from the origin to a DEM corner.
+    w, s_, e, n = dem.bounds_geographic()
+    corners = geodetic_to_ecef(np.array([s_, s_, n, n]), np.array([w, e, w, e]), np.full(4, 0.5 * (hmin + hmax)))
+    reach = np.max(np.linalg.norm(o[:, None, :] - corners[None, :, :], axis=-1), axis=1) + 2.0 * dem.cell_size_m
+    t_end = np.where(bot_in >= 0, bot_in, np.where(top_out >= t_top, top_out, np.inf))
+    t_end = np.fmin(t_end, reach + (hmax - hmin) + 10.0)
     up = up_normal_ecef(lat0, lon0)
     horizontal = np.sqrt(np.clip(1.0 - np.einsum("ij,ij->i", d, up) ** 2, 0.0, 1.0))
     step = step_fraction * dem.cell_size_m / np.maximum(horizontal, 1e-6)
-    ok = np.isfinite(t_top) & np.isfinite(t_bot) & (t_bot > t_top)
+    ok = np.isfinite(t_top) & np.isfinite(t_end) & (t_end > t_top)
     idx = np.nonzero(ok)[0]
-    n_steps = np.ceil((t_bot[idx] - t_top[idx]) / step[idx]).astype(int).clip(1, 200_000)
+    n_steps = np.ceil((t_end[idx] - t_top[idx]) / step[idx]).astype(int).clip(1, 200_000)
     for start in range(0, idx.size, chunk):
         sel = idx[start : start + chunk]
         k = int(n_steps[start : start + chunk].max())
-        dt = (t_bot[sel] - t_top[sel]) / k
+        dt = (t_end[sel] - t_top[sel]) / k
         ts = t_top[sel, None] + dt[:, None] * np.arange(k + 1)[None, :]
         pts = o[sel, None, :] + ts[..., None] * d[sel, None, :]
         f = _height_above_dem(pts.reshape(-1, 3), dem).reshape(ts.shape)
-        below = f <= 0  # NaN (off the DEM or nodata) compares False: never a crossing
-        has = below.any(axis=1)
-        first = np.argmax(below, axis=1)
-        rows = np.nonzero(has & (first > 0))[0]
-        # A crossing at sample 0 means the camera is already below the terrain: no valid hit.
-        lo = ts[rows, first[rows] - 1]
-        hi = ts[rows, first[rows]]
+        # A crossing: a finite sample above the terrain followed by a finite one at or below it.
+        # (NaN — off the DEM or nodata — is neither, so re-entering the DEM below its surface
+        # after a stretch of nodata is not taken for a crossing.)
+        crossing = (f[:, :-1] > 0) & (f[:, 1:] <= 0)
+        has = crossing.any(axis=1)
+        rows = np.nonzero(has)[0]
+        first = np.argmax(crossing[rows], axis=1)
+        # A camera below the terrain: the first finite sample is already below it.
+        first_finite = np.argmax(np.isfinite(f[rows]), axis=1)
+        below_start = f[rows, first_finite] <= 0
+        rows, first = rows[~below_start], first[~below_start]
+        lo = ts[rows, first]
+        hi = ts[rows, first + 1]
         oo, dd = o[sel[rows]], d[sel[rows]]
-        for _ in range(60):
+        for _ in range(80):
             mid = 0.5 * (lo + hi)
             fm = _height_above_dem(oo + mid[:, None] * dd, dem)
-            above = ~(fm <= 0)
-            lo = np.where(above, mid, lo)
-            hi = np.where(above, hi, mid)
-            if np.all(np.abs(fm[np.isfinite(fm)]) < tolerance_m) and np.all(np.isfinite(fm)):
+            down = fm <= 0
+            lo = np.where(down, lo, mid)
+            hi = np.where(down, mid, hi)
+            if np.all(hi - lo < 1e-6):
                 break
-        out[sel[rows]] = hi
+        t = 0.5 * (lo + hi)
+        good = np.abs(_height_above_dem(oo + t[:, None] * dd, dem)) <= tolerance_m
+        out[sel[rows[good]]] = t[good]
     return out
 
 

@@ -27,9 +27,11 @@ __all__ = [
     "camera_to_dict",
     "read_camera",
     "read_pose",
+    "read_poses_csv",
     "read_rig",
     "write_camera",
     "write_pose",
+    "write_poses_csv",
     "write_rig",
 ]
 
@@ -358,3 +360,76 @@ def read_pose(path: str | Path) -> Pose:
 def write_pose(pose: Pose, path: str | Path) -> None:
     """Write a pose JSON."""
     atomic_write_text(path, json.dumps({k: getattr(pose, k) for k in _POSE_KEYS}, indent=2) + "\n")
+
+
+POSES_CSV_COLUMNS = ("time_s", *_POSE_KEYS)
+
+
+def read_poses_csv(path: str | Path) -> tuple[list[float], list[Pose]]:
+    """Read a poses CSV: header ``time_s,lat_deg,lon_deg,alt_m,roll_deg,pitch_deg,yaw_deg``.
+
+    Extra columns are ignored. Every bad line is reported (line number, column, value) in one
+    :class:`FileFormatError` rather than stopping at the first.
+
+    Returns
+    -------
+    times_s, poses : list of float, list of Pose
+    """
+    import csv
+
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise FileFormatError(f"poses file {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise FileFormatError(f"poses file {path} cannot be read: {e}") from e
+    rows = list(csv.reader(text.splitlines()))
+    if not rows:
+        raise FileFormatError(f"poses file {path} is empty; expected a header {','.join(POSES_CSV_COLUMNS)}")
+    header = [h.strip() for h in rows[0]]
+    missing = [c for c in POSES_CSV_COLUMNS if c not in header]
+    if missing:
+        raise FileFormatError(f"poses file {path}: column(s) {missing} missing from the header {header}")
+    idx = {c: header.index(c) for c in POSES_CSV_COLUMNS}
+    times: list[float] = []
+    poses: list[Pose] = []
+    problems: list[str] = []
+    for lineno, row in enumerate(rows[1:], 2):
+        if not row or all(not c.strip() for c in row):
+            continue
+        if len(row) < len(header):
+            problems.append(f"line {lineno}: {len(row)} fields, expected {len(header)}")
+            continue
+        values: dict[str, float] = {}
+        for c, i in idx.items():
+            try:
+                values[c] = float(row[i])
+            except ValueError:
+                problems.append(f"line {lineno}: {c} = {row[i]!r} is not a number")
+                break
+            if not math.isfinite(values[c]):
+                problems.append(f"line {lineno}: {c} = {row[i]!r} is not finite")
+                break
+        else:
+            try:
+                poses.append(Pose(**{k: values[k] for k in _POSE_KEYS}))
+                times.append(values["time_s"])
+            except ValidationError as e:
+                problems.append(f"line {lineno}: {e}")
+    if problems:
+        shown = "; ".join(problems[:10]) + (f"; and {len(problems) - 10} more" if len(problems) > 10 else "")
+        raise FileFormatError(f"poses file {path}: {len(problems)} bad line(s): {shown}")
+    if not poses:
+        raise FileFormatError(f"poses file {path} has a header but no poses")
+    return times, poses
+
+
+def write_poses_csv(path: str | Path, times_s: list[float], poses: list[Pose], *, files: list[str] | None = None) -> None:
+    """Write poses as CSV (``file`` first when given, then :data:`POSES_CSV_COLUMNS`)."""
+    cols = (["file"] if files is not None else []) + list(POSES_CSV_COLUMNS)
+    lines = [",".join(cols)]
+    for k, (t, p) in enumerate(zip(times_s, poses, strict=True)):
+        vals = [f"{t:.6f}", f"{p.lat_deg:.10f}", f"{p.lon_deg:.10f}", f"{p.alt_m:.4f}", f"{p.roll_deg:.6f}", f"{p.pitch_deg:.6f}", f"{p.yaw_deg:.6f}"]
+        lines.append(",".join(([files[k]] if files is not None else []) + vals))
+    atomic_write_text(path, "\n".join(lines) + "\n")

@@ -87,11 +87,8 @@ class PinholeCamera:
         object.__setattr__(self, "height", h)
         for key in ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"):
             object.__setattr__(self, key, v.finite_number("pinhole", key, getattr(self, key)))
-        for key in ("fx", "fy"):
-            if getattr(self, key) <= 0:
-                raise CameraModelError(
-                    f"pinhole camera: focal length {key} must be > 0 pixels, got {getattr(self, key):g}"
-                )
+        v.focal_length("pinhole", "fx", self.fx, w)
+        v.focal_length("pinhole", "fy", self.fy, h)
         limit = settings.max_principal_point_offset
         v.principal_point("pinhole", "cx", self.cx, w, limit)
         v.principal_point("pinhole", "cy", self.cy, h, limit)
@@ -103,23 +100,14 @@ class PinholeCamera:
         )
         k1, k2, k3 = self.k1, self.k2, self.k3
         v.radial_invertible("pinhole", lambda r: r * (1 + k1 * r**2 + k2 * r**4 + k3 * r**6), rd_max)
-        if self.has_distortion:  # with tangential terms too: every border pixel must have a ray
-            border = np.array(
-                [
-                    [-0.5, -0.5],
-                    [w - 0.5, -0.5],
-                    [-0.5, h - 0.5],
-                    [w - 0.5, h - 0.5],
-                    [(w - 1) / 2, -0.5],
-                    [(w - 1) / 2, h - 0.5],
-                    [-0.5, (h - 1) / 2],
-                    [w - 0.5, (h - 1) / 2],
-                ]
-            )
-            xd = np.column_stack([(border[:, 0] - self.cx) / self.fx, (border[:, 1] - self.cy) / self.fy])
+        if self.has_distortion:
+            # With tangential terms the map is 2-D: every pixel of a dense grid over the image
+            # must have a viewing ray on the unfolded sheet of the distortion (see undistort).
+            grid = np.stack(np.meshgrid(np.linspace(-0.5, w - 0.5, 33), np.linspace(-0.5, h - 0.5, 33)), -1).reshape(-1, 2)
+            xd = np.column_stack([(grid[:, 0] - self.cx) / self.fx, (grid[:, 1] - self.cy) / self.fy])
             lost = ~np.isfinite(self.undistort(xd)[:, 0])
             if lost.any():
-                u, r = border[np.argmax(lost)]
+                u, r = grid[np.argmax(lost)]
                 raise CameraModelError(
                     f"pinhole camera: the distortion folds back inside the image: pixel ({u:g}, {r:g}) "
                     "has no viewing ray; check the distortion coefficients"
@@ -166,6 +154,14 @@ class PinholeCamera:
     @property
     def has_distortion(self) -> bool:
         return bool(np.any(self.dist_coeffs != 0))
+
+    @property
+    def max_radius2(self) -> float:
+        """Largest r² = (x/z)² + (y/z)² before the radial distortion folds back (inf if never).
+
+        Points beyond it are outside the lens's valid field: :meth:`project` gives NaN there.
+        """
+        return v.first_fold_r2([1.0, 3.0 * self.k1, 5.0 * self.k2, 7.0 * self.k3])
 
     @property
     def center(self) -> Array:
@@ -237,6 +233,11 @@ class PinholeCamera:
                 scale = np.where(worse, scale / 2, scale)
             x, residual = trial, trial_res
         bad = np.any(np.abs(self.distort(x) - xd) > 1e3 * settings.undistort_tolerance, axis=-1)
+        # A solution on a folded sheet of the distortion (Jacobian determinant ≤ 0, or beyond
+        # the radial fold) is not the ray the lens saw: refuse it too.
+        J = self.distortion_jacobian(x)
+        bad |= (J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]) <= 0
+        bad |= np.einsum("...i,...i", x, x) >= self.max_radius2
         x[bad] = np.nan
         return x
 
@@ -251,6 +252,7 @@ class PinholeCamera:
         with np.errstate(divide="ignore", invalid="ignore"):
             xy = p[..., :2] / z[..., None]
         xy[z <= 0] = np.nan
+        xy[np.einsum("...i,...i", xy, xy) >= self.max_radius2] = np.nan
         d = self.distort(xy)
         return np.stack([self.fx * d[..., 0] + self.cx, self.fy * d[..., 1] + self.cy], axis=-1)
 

@@ -110,16 +110,45 @@ def test_pinhole_round_trips_through_cahvor() -> None:
     ("override", "match"),
     [
         ({"V": (60.0, 800.0, 383.5)}, "not orthogonal"),
-        ({"H": (0.0, 0.0, 511.5)}, "zero focal length"),
+        ({"H": (0.0, 0.0, 511.5)}, "zero or implausibly small focal length"),
+        ({"H": (1e-5, 0.0, 511.5)}, "implausibly small focal length"),
         ({"H": (800.0, 0.0, 5000.0)}, "principal point hc"),
         ({"A": (0.0, 0.0, 2.0)}, "A must be a unit vector"),
         ({"H": (-800.0, 0.0, 511.5)}, "mirrored"),
         ({"C": (0.0, float("nan"), 0.0)}, r"C\[1\] must be finite"),
         ({"R": (0.0, -3.0, 0.0)}, "folds back"),
         ({"O": (0.0, 1.0, 0.0)}, "O is more than 45"),
+        ({"O": tilted(20.0), "R": (0.0, -0.15, 0.0)}, "folds back"),  # folds about a tilted O
     ],
 )
 def test_impossible_cahvor_refused(override: dict[str, tuple[float, float, float]], match: str) -> None:
     params = {**BASE, "O": (0.0, 0.0, 1.0), "R": (0.0, 0.0, 0.0), **override}
     with pytest.raises(CameraModelError, match=match):
         CAHVORCamera(1024, 768, **params)  # type: ignore[arg-type]
+
+
+def test_cahvor_points_beyond_the_fold_are_not_projected() -> None:
+    cam = CAHVORCamera(1024, 768, **BASE, O=(0, 0, 1), R=(0, -0.1, 0))  # folds at tan = 1.83
+    uv = cam.project([[3.0, 0.0, 1.0], [0.5, 0.0, 1.0]])
+    assert np.isnan(uv[0]).all() and np.isfinite(uv[1]).all()
+
+
+def test_conversion_keeps_the_camera_on_the_body(rng: np.random.Generator) -> None:
+    from tan_gis.camera import Mount, pixel_to_ground
+    from tan_gis.frames import Pose
+
+    # A CAHVOR model whose axis is tilted 30° and whose centre is off the reference origin:
+    # the converted pinhole must see the same ground, so orientation and centre go into its mount.
+    R = euler_321_to_dcm(0.2, np.radians(30.0), -0.1)
+    x, y, z = R[:, 0], R[:, 1], R[:, 2]
+    cam = CAHVORCamera(1024, 768, C=(0.5, -0.3, 0.2), A=tuple(z), H=tuple(800 * x + 511.5 * z), V=tuple(800 * y + 383.5 * z),
+                       O=tuple(z), R=(0.0, -0.05, 0.0), mount=Mount(roll_deg=3.0, lever_arm_m=(1.0, 0.0, 0.5)))
+    conv = cahvor_to_pinhole(cam)
+    assert conv.max_px < 1e-9
+    pose = Pose(45.0, 7.0, 1500.0, 1.0, 2.0, 40.0)
+    px = rng.uniform([0, 0], [1023, 767], (50, 2))
+    truth = pixel_to_ground(cam, pose, px, height_m=0.0)
+    np.testing.assert_allclose(pixel_to_ground(conv.camera, pose, px, height_m=0.0)[:, :2], truth[:, :2], atol=1e-11)  # ~1 µm
+    back = pinhole_to_cahvor(conv.camera, R_ref_cam=conv.R_ref_cam, center=cam.C)  # type: ignore[arg-type]
+    assert back.max_px < 1e-9
+    np.testing.assert_allclose(pixel_to_ground(back.camera, pose, px, height_m=0.0)[:, :2], truth[:, :2], atol=1e-11)

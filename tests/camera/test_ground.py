@@ -184,3 +184,47 @@ def test_cahvor_ground_projection_matches_pinhole(rng: np.random.Generator) -> N
     a = pixel_to_ground(cahv, TOLEDO, px, height_m=190.0)
     b = pixel_to_ground(DJI, TOLEDO, px, height_m=190.0)
     np.testing.assert_allclose(a, b, atol=1e-9)
+
+
+def test_camera_below_the_ground_plane_has_no_hit() -> None:
+    pose = Pose(41.65, -83.53, 100.0)
+    g = pixel_to_ground(DJI, pose, [[1199.5, 899.5]], height_m=200.0)
+    assert np.isnan(g).all()  # not the far side of the Earth
+    with pytest.raises(ValidationError, match="do not reach the ground"):
+        footprint(DJI, pose, height_m=200.0)
+
+
+@pytest.mark.realdata
+def test_oblique_rays_over_real_dem_never_hit_below_the_surface(rng: np.random.Generator) -> None:
+    # 60° oblique view from outside the DEM: rays cross nodata (off the grid) before entering it,
+    # often already below the terrain's level. Every reported hit must still be on the surface.
+    dem = read_dem(shared_file("dem/co_elevation_roi.tif"))
+    w, s, e, n = dem.bounds_geographic()
+    lat, lon = (s + n) / 2, (w + e) / 2
+    hmin, hmax = dem.height_range_m
+    alt = hmax + 2500.0
+    back = (alt - (hmin + hmax) / 2) * np.tan(np.radians(60.0))
+    pose = Pose(lat - back / 111_000, lon, alt)
+    cam = PinholeCamera(200, 150, 150.0, 150.0, 99.5, 74.5, mount=Mount(pitch_deg=60.0))
+    px = np.column_stack([rng.uniform(-0.5, 199.5, 1500), rng.uniform(-0.5, 149.5, 1500)])
+    g = pixel_to_ground(cam, pose, px, dem=dem)
+    hit = np.isfinite(g[:, 0])
+    assert hit.sum() > 300
+    np.testing.assert_allclose(g[hit, 2], dem.sample_geodetic(g[hit, 0], g[hit, 1]), atol=1e-3)
+
+
+@pytest.mark.realdata
+def test_rays_climbing_into_terrain_hit_it() -> None:
+    # A camera 5 m above a mountainside looking just above the horizon: the rays rise and never
+    # come down to the DEM's lowest height, yet they meet the slope in front.
+    dem = read_dem(shared_file("dem/co_elevation_roi.tif"))
+    w, s, e, n = dem.bounds_geographic()
+    lat, lon = (s + n) / 2, (w + e) / 2
+    pose = Pose(lat, lon, float(dem.sample_geodetic(lat, lon)) + 5.0, yaw_deg=270.0)
+    cam = PinholeCamera(9, 9, 10.0, 10.0, 4.0, 4.0, mount=Mount(pitch_deg=92.0))  # 2° above horizontal
+    o, d = pixel_rays_ecef(cam, pose, [[4.0, 4.0]])
+    t = intersect_dem(o, d, dem)
+    assert np.isfinite(t[0])
+    ts = np.linspace(0.0, t[0], 2000)[1:-1]
+    la, lo, h = ecef_to_geodetic(o[0] + ts[:, None] * d[0])
+    assert np.all(h >= dem.sample_geodetic(la, lo) - 1e-3)  # the first crossing, not a later one

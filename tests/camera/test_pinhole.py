@@ -93,6 +93,12 @@ def test_dji_from_sensor() -> None:
         ({"height": 10.5}, "height must be a positive whole number"),
         ({"k1": -2.0}, "folds back"),
         ({"k1": "0.1"}, "k1 must be a number"),
+        (  # tangential terms fold part of the interior (Jacobian determinant ≤ 0 there)
+            {"width": 2400, "height": 1800, "fx": 1000.0, "fy": 1000.0, "cx": 1199.5, "cy": 899.5, "k1": -0.05, "p1": 0.02, "p2": 0.02},
+            "folds back",
+        ),
+        ({"fx": 1e-300}, "implausibly small"),
+        ({"width": 10**30}, "not a plausible image size"),
     ],
 )
 def test_impossible_cameras_refused(kwargs: dict[str, object], match: str) -> None:
@@ -114,3 +120,12 @@ def test_shape_errors() -> None:
         STRONG.project([[1.0, 2.0]])
     with pytest.raises(CameraModelError, match=r"\(N, 2\)"):
         STRONG.unproject([[1.0, 2.0, 3.0]])
+
+
+def test_points_beyond_the_lens_fold_are_not_projected() -> None:
+    cam = PinholeCamera(2400, 1800, 1000.0, 1000.0, 1199.5, 899.5, k1=-0.05)
+    # r_d = r (1 - 0.05 r²) peaks at r = 2.58 (69°): a point at 76° off axis is outside the lens's
+    # field, even though the polynomial would put it inside the image.
+    uv = cam.project([[4.0, 0.0, 1.0], [1.2, 0.0, 1.0]])
+    assert np.isnan(uv[0]).all() and np.isfinite(uv[1]).all()
+    np.testing.assert_allclose(cam.project(cam.unproject(uv[1:])), uv[1:], atol=1e-9)
