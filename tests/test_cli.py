@@ -115,3 +115,27 @@ def test_usage_errors(tmp_path: Path) -> None:
         str(tmp_path / "o.gpkg"),
     )
     assert code == 2 and "exactly one" in err
+
+
+def test_file_system_errors_are_one_line(tmp_path: Path) -> None:
+    code, _, err = run("demo", "--quick", "--out", "/proc/no/such/place")
+    assert code == 1 and err.startswith("tan: error:") and err.strip().count("\n") == 0
+
+
+def test_usage_error_is_one_line() -> None:
+    code, _, err = run("camera", "info")
+    assert code == 2 and err.strip().count("\n") == 0 and "--help" in err
+
+
+def test_json_mode_reports_only_json(tmp_path: Path) -> None:
+    code, _, err = run("--progress", "json", "camera", "info", str(tmp_path / "missing.json"))
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "error" in json.loads(lines[0])
+
+
+def test_footprint_near_the_pole_uses_ups(tmp_path: Path) -> None:
+    write_camera(PinholeCamera(100, 100, 80.0, 80.0, 49.5, 49.5), tmp_path / "c.json")
+    write_pose(Pose(86.0, 20.0, 1000.0), tmp_path / "p.json")
+    code, _, err = run("camera", "footprint", str(tmp_path / "c.json"), "--pose", str(tmp_path / "p.json"), "--ground-alt-m", "0", "-o", str(tmp_path / "fp.gpkg"))
+    assert code == 0, err
+    assert gpd.read_file(tmp_path / "fp.gpkg").crs.to_epsg() == 32661

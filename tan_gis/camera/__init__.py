@@ -27,6 +27,7 @@ from tan_gis.camera.ground import (
 )
 from tan_gis.camera.io import (
     camera_from_dict,
+    camera_from_exif,
     camera_to_dict,
     pose_from_dict,
     read_camera,
@@ -53,6 +54,7 @@ __all__ = [
     "border_pixels",
     "cahvor_to_pinhole",
     "camera_from_dict",
+    "camera_from_exif",
     "camera_pose_ecef",
     "camera_to_dict",
     "footprint",

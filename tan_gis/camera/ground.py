@@ -18,7 +18,7 @@ from shapely.geometry import Polygon
 from tan_gis import settings
 from tan_gis._errors import ValidationError
 from tan_gis.camera.mount import Mount
-from tan_gis.frames.crs import to_projected, utm_crs_for
+from tan_gis.frames.crs import metric_crs_for, to_projected
 from tan_gis.frames.geodetic import (
     WGS84_A,
     WGS84_B,
@@ -301,7 +301,7 @@ def footprint(
     crs: CRS | None = None,
     per_edge: int | None = None,
 ) -> Polygon:
-    """Ground footprint of the image border as a polygon in ``crs`` (default: UTM of the pose).
+    """Ground footprint of the image border as a polygon in ``crs`` (default: UTM of the pose, UPS near the poles).
 
     Raises
     ------
@@ -318,7 +318,7 @@ def footprint(
             f"camera {camera.name or camera.model_name!r}: {missing} of {len(px)} border rays do not "
             "reach the ground (horizon in view, or off the DEM); the footprint is unbounded"
         )
-    crs = utm_crs_for(pose.lat_deg, pose.lon_deg) if crs is None else crs
+    crs = metric_crs_for(pose.lat_deg, pose.lon_deg) if crs is None else crs
     x, y = to_projected(g[:, 0], g[:, 1], crs)
     return Polygon(np.column_stack([x, y]))
 

@@ -23,7 +23,9 @@ from tan_gis.camera.rig import CameraRig
 from tan_gis.frames.pose import Pose
 
 __all__ = [
+    "SENSOR_WIDTH_MM",
     "camera_from_dict",
+    "camera_from_exif",
     "camera_to_dict",
     "read_camera",
     "read_pose",
@@ -36,6 +38,12 @@ __all__ = [
 ]
 
 _DISTORTION_KEYS = ("k1", "k2", "p1", "p2", "k3")
+_COMMON_KEYS = {"model", "width", "height", "mount", "name"}
+_CAMERA_KEYS = {
+    "pinhole": _COMMON_KEYS | {"fx", "fy", "cx", "cy", "distortion"},
+    "cahvor": _COMMON_KEYS | {"C", "A", "H", "V", "O", "R"},
+    "cahv": _COMMON_KEYS | {"C", "A", "H", "V"},
+}
 
 
 def _load_json(path: Path, what: str) -> Any:
@@ -43,10 +51,16 @@ def _load_json(path: Path, what: str) -> Any:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise FileFormatError(f"{what} file {path} does not exist") from None
+    except IsADirectoryError:
+        raise FileFormatError(f"{what} file {path} is a directory, not a file") from None
     except (OSError, UnicodeDecodeError) as e:
         raise FileFormatError(f"{what} file {path} cannot be read: {e}") from e
+    if not text.strip():
+        raise FileFormatError(f"{what} file {path} is empty; expected a JSON object")
     try:
         return json.loads(text)
+    except RecursionError:
+        raise FileFormatError(f"{what} file {path} is nested too deeply to be a {what} file") from None
     except json.JSONDecodeError as e:
         raise FileFormatError(
             f"{what} file {path} is not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}"
@@ -61,9 +75,13 @@ def _number(d: Mapping[str, Any], key: str, src: str, default: float | None = No
     value = d[key]
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise FileFormatError(f"{src}: {key!r} must be a number, got {value!r}")
-    if not math.isfinite(value):
+    try:
+        f = float(value)
+    except OverflowError:
+        raise FileFormatError(f"{src}: {key!r} = {str(value)[:20]}… is too large to be a number of this kind") from None
+    if not math.isfinite(f):
         raise FileFormatError(f"{src}: {key!r} must be finite, got {value!r}")
-    return float(value)
+    return f
 
 
 def _integer(d: Mapping[str, Any], key: str, src: str) -> int:
@@ -87,9 +105,15 @@ def _vector(
         raise FileFormatError(f"{src}: {key!r} must be a list of 3 numbers, got {value!r}")
     out = []
     for i, x in enumerate(value):
-        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
+        if isinstance(x, bool) or not isinstance(x, int | float):
             raise FileFormatError(f"{src}: {key}[{i}] must be a finite number, got {x!r}")
-        out.append(float(x))
+        try:
+            fx = float(x)
+        except OverflowError:
+            fx = math.inf
+        if not math.isfinite(fx):
+            raise FileFormatError(f"{src}: {key}[{i}] must be a finite number, got {str(x)[:20]}")
+        out.append(fx)
     return out[0], out[1], out[2]
 
 
@@ -138,6 +162,11 @@ def camera_from_dict(d: Any, *, source: str = "camera") -> PinholeCamera | CAHVO
     name = d.get("name", "")
     if not isinstance(name, str):
         raise FileFormatError(f"{source}: 'name' must be a string, got {name!r}")
+    allowed = _CAMERA_KEYS.get(str(model))
+    if allowed is not None:
+        unknown = set(d) - allowed
+        if unknown:
+            raise FileFormatError(f"{source}: unknown key(s) {sorted(unknown)} for a {model} camera; expected any of {sorted(allowed)}")
     mount = _mount_from(d.get("mount"), source)
     try:
         if model == "pinhole":
@@ -236,6 +265,8 @@ def _read_cahvor_text(path: Path) -> CAHVORCamera:
         if key.lower() == "model":
             model_line = value
             continue
+        if key in ("E", "L", "P") or key.startswith("E"):
+            raise FileFormatError(f"CAHVOR file {path}, line {lineno}: a {key} vector means a CAHVORE/fisheye model, which is not supported")
         if key in ("C", "A", "H", "V", "O", "R", "Dimensions"):
             try:
                 fields[key] = [float(x) for x in value.split()]
@@ -254,7 +285,7 @@ def _read_cahvor_text(path: Path) -> CAHVORCamera:
         if key in fields and len(fields[key]) != 3:
             raise FileFormatError(f"CAHVOR file {path}: {key} must have 3 numbers, got {len(fields[key])}")
     dims = fields.get("Dimensions")
-    if dims is None or len(dims) != 2 or min(dims) <= 0 or any(d != int(d) for d in dims):
+    if dims is None or len(dims) != 2 or not all(math.isfinite(d) and d > 0 and d == int(d) for d in dims):
         raise FileFormatError(
             f"CAHVOR file {path}: 'Dimensions = width height' is missing or invalid ({dims})"
         )
@@ -295,6 +326,10 @@ def write_camera(cam: CameraModel, path: str | Path) -> None:
     if path.suffix.lower() in (".cahvor", ".cahv"):
         if not isinstance(cam, CAHVORCamera):
             raise ValidationError(f"{path}: only CAHVOR models can be written as .cahvor; convert first")
+        if cam.mount != NADIR:
+            raise ValidationError(
+                f"{path}: the .cahvor format has no place for the camera mount {_mount_to(cam.mount)!r}; write JSON instead"
+            )
         lines = [
             "# written by tan_gis",
             "Model = CAHVOR = perspective, distortion",
@@ -433,3 +468,50 @@ def write_poses_csv(path: str | Path, times_s: list[float], poses: list[Pose], *
         vals = [f"{t:.6f}", f"{p.lat_deg:.10f}", f"{p.lon_deg:.10f}", f"{p.alt_m:.4f}", f"{p.roll_deg:.6f}", f"{p.pitch_deg:.6f}", f"{p.yaw_deg:.6f}"]
         lines.append(",".join(([files[k]] if files is not None else []) + vals))
     atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+#: Sensor widths (mm) of camera models whose EXIF does not say it, by EXIF ``Model``.
+SENSOR_WIDTH_MM: dict[str, float] = {
+    "FC350": 6.17,  # DJI Phantom 3 Advanced/Professional, 1/2.3" CMOS
+    "FC330": 6.17,  # DJI Phantom 4
+    "FC6310": 13.2,  # DJI Phantom 4 Pro, 1"
+    "FC220": 6.17,  # DJI Mavic Pro
+}
+
+
+def camera_from_exif(path: str | Path, *, sensor_width_mm: float | None = None) -> PinholeCamera:
+    """A distortion-free pinhole camera from a photo's EXIF focal length and image size.
+
+    The sensor width comes from ``sensor_width_mm``, else from :data:`SENSOR_WIDTH_MM` by the
+    EXIF model, else from the 35 mm-equivalent focal length (36 mm × f / f35, less exact).
+    Pixels are square; the principal point is the image centre. The camera is named after the
+    EXIF model.
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    path = Path(path)
+    try:
+        with Image.open(path) as im:
+            width, height = im.size
+            exif = im.getexif()
+    except FileNotFoundError:
+        raise FileFormatError(f"image {path} does not exist") from None
+    except (UnidentifiedImageError, OSError) as e:
+        raise FileFormatError(f"image {path} cannot be read as an image: {e}") from e
+    sub = exif.get_ifd(0x8769)  # the Exif sub-IFD holds FocalLength
+    model = str(exif.get(0x0110, "")).strip().strip("\x00")
+    focal = sub.get(0x920A)
+    if focal is None or float(focal) <= 0:
+        raise FileFormatError(f"image {path}: no EXIF FocalLength; give the camera as a JSON file instead")
+    focal_mm = float(focal)
+    if sensor_width_mm is None:
+        sensor_width_mm = SENSOR_WIDTH_MM.get(model)
+    if sensor_width_mm is None:
+        f35 = sub.get(0xA405)
+        if not f35:
+            raise FileFormatError(
+                f"image {path}: camera model {model!r} has no known sensor width and no 35 mm-equivalent focal length; "
+                "pass sensor_width_mm"
+            )
+        sensor_width_mm = 36.0 * focal_mm / float(f35)
+    return PinholeCamera.from_sensor(focal_mm, sensor_width_mm, width, height, name=model or path.stem)

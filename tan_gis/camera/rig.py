@@ -17,7 +17,7 @@ from tan_gis._errors import ValidationError
 from tan_gis.camera.ground import CameraModel, footprint, gsd_at_pixel, in_image, world_to_pixel
 from tan_gis.camera.mount import Mount
 from tan_gis.camera.pinhole import PinholeCamera
-from tan_gis.frames.crs import utm_crs_for
+from tan_gis.frames.crs import metric_crs_for
 from tan_gis.frames.pose import Pose
 from tan_gis.imagery.dem import DEM
 
@@ -141,7 +141,7 @@ def footprint_layer(
     ground under the body), ``area_m2``, ``gsd_centre_m`` (m/px at the image centre).
     """
     cams = cameras.cameras if isinstance(cameras, CameraRig) else tuple(cameras)
-    crs = utm_crs_for(pose.lat_deg, pose.lon_deg) if crs is None else crs
+    crs = metric_crs_for(pose.lat_deg, pose.lon_deg) if crs is None else crs
     ground = height_m if dem is None else float(dem.sample_geodetic(pose.lat_deg, pose.lon_deg))
     rows = []
     for i, cam in enumerate(cams):

@@ -13,18 +13,56 @@ from tan_gis._errors import TanGisError
 from tan_gis.cli._progress import MODES
 
 
-class _TanGroup(click.Group):
-    """Turns library errors into one clear line on stderr and a non-zero exit."""
+def _one_line(message: str, json_mode: bool) -> None:
+    """Report an error as one line: JSON on stderr for tools, plain text for people."""
+    message = " ".join(str(message).split())
+    if json_mode:
+        sys.stderr.write(json.dumps({"error": message}) + "\n")
+    else:
+        click.echo(f"tan: error: {message}", err=True)
 
-    def invoke(self, ctx: click.Context) -> Any:
+
+def _os_message(e: OSError) -> str:
+    if e.filename:
+        return f"{e.strerror or e}: {e.filename}"
+    return str(e)
+
+
+class _TanGroup(click.Group):
+    """The ``tan`` group: every failure ends as one clear line on stderr and a non-zero exit.
+
+    Library errors (:class:`TanGisError`) and file-system errors exit 1, usage errors 2,
+    Ctrl-C 130; nothing ends in a traceback.
+    """
+
+    def main(self, args: Any = None, prog_name: str | None = None, complete_var: str | None = None,
+             standalone_mode: bool = True, **extra: Any) -> Any:
+        argv = list(sys.argv[1:] if args is None else args)
+        json_mode = any(a == "--progress=json" for a in argv) or any(
+            a == "--progress" and b == "json" for a, b in zip(argv, argv[1:], strict=False)
+        )
         try:
-            return super().invoke(ctx)
+            rv = super().main(argv, prog_name or "tan", complete_var, standalone_mode=False, **extra)
+            code = rv if isinstance(rv, int) else 0
+        except click.UsageError as e:
+            where = e.ctx.command_path if e.ctx else "tan"
+            _one_line(f"{e.format_message()} (see '{where} --help')", json_mode)
+            code = 2
+        except click.ClickException as e:
+            _one_line(e.format_message(), json_mode)
+            code = e.exit_code
+        except click.Abort:
+            _one_line("interrupted", json_mode)
+            code = 130
         except TanGisError as e:
-            mode = (ctx.obj or {}).get("progress", "bar")
-            if mode == "json":
-                sys.stderr.write(json.dumps({"error": str(e)}) + "\n")
-            click.echo(f"tan: error: {e}", err=True)
-            ctx.exit(1)
+            _one_line(str(e), json_mode)
+            code = 1
+        except OSError as e:
+            _one_line(_os_message(e), json_mode)
+            code = 1
+        if standalone_mode:
+            sys.exit(code)
+        return code
 
 
 @click.group(cls=_TanGroup, context_settings={"help_option_names": ["-h", "--help"]})

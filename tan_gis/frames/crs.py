@@ -20,6 +20,7 @@ __all__ = [
     "WGS84_GEOGRAPHIC",
     "as_crs",
     "from_projected",
+    "metric_crs_for",
     "to_projected",
     "transformer",
     "utm_crs_for",
@@ -100,6 +101,23 @@ def utm_crs_for(lat_deg: float, lon_deg: float) -> CRS:
     """
     zone = utm_zone(lat_deg, lon_deg)
     return CRS.from_epsg((32600 if lat_deg >= 0 else 32700) + zone)
+
+
+def metric_crs_for(lat_deg: float, lon_deg: float) -> CRS:
+    """A metric projected CRS for a point: its UTM zone, or UPS beyond 84° N / 80° S.
+
+    Examples
+    --------
+    >>> metric_crs_for(-34.9, 138.6).to_epsg(), metric_crs_for(88.0, 10.0).to_epsg()
+    (32754, 32661)
+    """
+    if not (np.isfinite(lat_deg) and np.isfinite(lon_deg)) or abs(lat_deg) > 90:
+        raise ValidationError(f"latitude must be within [-90, 90] degrees, got {lat_deg}")
+    if lat_deg > 84.0:
+        return CRS.from_epsg(32661)  # WGS 84 / UPS North (N,E)
+    if lat_deg < -80.0:
+        return CRS.from_epsg(32761)  # WGS 84 / UPS South (N,E)
+    return utm_crs_for(lat_deg, lon_deg)
 
 
 def utm_crs_for_bounds(west: float, south: float, east: float, north: float) -> CRS:

@@ -228,3 +228,20 @@ def test_rays_climbing_into_terrain_hit_it() -> None:
     ts = np.linspace(0.0, t[0], 2000)[1:-1]
     la, lo, h = ecef_to_geodetic(o[0] + ts[:, None] * d[0])
     assert np.all(h >= dem.sample_geodetic(la, lo) - 1e-3)  # the first crossing, not a later one
+
+
+@pytest.mark.realdata
+def test_toledo_dji_frame_footprint_from_exif() -> None:
+    import pandas as pd
+
+    from tan_gis.camera import camera_from_exif
+
+    image = shared_file("drone_toledo/DJI_0061.JPG")
+    cam = camera_from_exif(image)
+    assert (cam.width, cam.height, cam.name) == (2400, 1800, "FC350")
+    meta = pd.read_csv(image.parent / "frames_metadata.csv").set_index("file").loc["DJI_0061.JPG"]
+    # GPS altitude is above take-off; the ground there is flat, so it is the height above ground.
+    pose = Pose(meta.lat, meta.lon, 190.0 + 120.0)
+    c = corners_ned(cam, pose, 190.0)
+    assert np.linalg.norm(c[1] - c[0]) == pytest.approx(205.1, rel=2e-3)
+    assert np.linalg.norm(c[3] - c[0]) == pytest.approx(153.8, rel=2e-3)

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tan_gis._errors import CameraModelError, FileFormatError
+from tan_gis._errors import CameraModelError, FileFormatError, ValidationError
 from tan_gis.camera import (
     CAHVORCamera,
     Mount,
@@ -75,11 +75,15 @@ def test_json_round_trips(tmp_path: Path) -> None:
 
 
 def test_cahvor_text_round_trip(tmp_path: Path) -> None:
-    write_camera(CAHVOR, tmp_path / "cam.cahvor")
+    nadir = CAHVORCamera(**{**CAHVOR.__dict__, "mount": Mount()})
+    write_camera(nadir, tmp_path / "cam.cahvor")
     back = read_camera(tmp_path / "cam.cahvor")
     assert isinstance(back, CAHVORCamera)
     for k in "CAHVOR":
         np.testing.assert_allclose(getattr(back, k), getattr(CAHVOR, k), atol=1e-12)
+    with pytest.raises(ValidationError, match="no place for the camera mount"):
+        write_camera(CAHVOR, tmp_path / "mounted.cahvor")  # the text format would lose the mount
+    assert not (tmp_path / "mounted.cahvor").exists()
 
 
 def test_reads_jpl_layout(tmp_path: Path) -> None:
@@ -159,6 +163,11 @@ def test_minimal_pinhole_json_defaults(tmp_path: Path) -> None:
             "'C' must be a list of 3",
         ),
         ("[1, 2, 3]", FileFormatError, "must be a JSON object"),
+        ("", FileFormatError, "is empty"),
+        ("[" * 100_000, FileFormatError, "nested too deeply"),
+        ('{"model": "pinhole", "width": 640, "height": 480, "fx": 1' + "0" * 400 + ', "fy": 500, "cx": 320, "cy": 240}', FileFormatError, "too large"),
+        ('{"model": "pinhole", "width": 640, "height": 480, "fx": 500, "fy": 500, "cx": 320, "cy": 240, "distorsion": {"k1": -0.2}}', FileFormatError, "unknown key.*distorsion"),
+        ('{"model": "cahvor", "width": 64, "height": 48, "C": [0, 0, 1e999], "A": [0, 0, 1], "H": [50, 0, 32], "V": [0, 50, 24]}', FileFormatError, r"C\[2\] must be a finite number"),
     ],
 )
 def test_bad_camera_files(tmp_path: Path, content: str, error: type[Exception], match: str) -> None:
@@ -177,6 +186,8 @@ def test_bad_camera_files(tmp_path: Path, content: str, error: type[Exception], 
         ("C = 0 0 0\nA = 0 0 1\nH = 5 0 4.5\nV = 0 5 4.5\n", "Dimensions"),
         ("Model = CAHVORE3,1 = general\nDimensions = 10 10\n", "CAHVORE"),
         ("Dimensions = 10 10\nthis line is junk\n", "expected 'Key = values'"),
+        ("Dimensions = inf 1024\nC = 0 0 0\nA = 0 0 1\nH = 5 0 4.5\nV = 0 5 4.5\n", "Dimensions"),
+        ("Dimensions = 10 10\nC = 0 0 0\nA = 0 0 1\nH = 5 0 4.5\nV = 0 5 4.5\nE = 0 0 0\n", "CAHVORE"),
     ],
 )
 def test_bad_cahvor_text(tmp_path: Path, text: str, match: str) -> None:
@@ -189,6 +200,8 @@ def test_bad_cahvor_text(tmp_path: Path, text: str, match: str) -> None:
 def test_missing_files_and_bad_poses(tmp_path: Path) -> None:
     with pytest.raises(FileFormatError, match="does not exist"):
         read_camera(tmp_path / "nope.json")
+    with pytest.raises(FileFormatError, match="is a directory"):
+        read_camera(tmp_path)
     (tmp_path / "pose.json").write_text(
         '{"lat_deg": 95, "lon_deg": 0, "alt_m": 0, "roll_deg": 0, "pitch_deg": 0, "yaw_deg": 0}'
     )

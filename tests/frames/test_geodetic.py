@@ -122,3 +122,31 @@ def test_local_round_trips(a: float, b: float, c: float) -> None:
         ecef_to_ned(ned_to_ecef(p, 12.0, -70.0, 30.0), 12.0, -70.0, 30.0), p, atol=1e-8
     )
     np.testing.assert_allclose(ecef_to_enu(enu_to_ecef(p, -60.0, 5.0, 0.0), -60.0, 5.0, 0.0), p, atol=1e-8)
+
+
+EXTENDED = np.finfo(np.longdouble).nmant > np.finfo(np.float64).nmant
+
+
+@pytest.mark.skipif(not EXTENDED, reason="np.longdouble is plain double on this platform")
+@given(lat_st, lon_st, h_st)
+def test_precise_round_trip_within_1e9_m(lat: float, lon: float, h: float) -> None:
+    la, lo, hh = ecef_to_geodetic(geodetic_to_ecef(lat, lon, h, precise=True), precise=True)
+    assert abs(hh - h) <= 1e-9
+    assert abs(np.radians(la - lat)) * WGS84_A <= 1e-9
+    if abs(lat) < 89.999:
+        dlon = ((lo - lon + 180) % 360) - 180
+        assert abs(np.radians(dlon)) * np.cos(np.radians(lat)) * WGS84_A <= 1e-9
+
+
+@pytest.mark.skipif(not EXTENDED, reason="np.longdouble is plain double on this platform")
+@given(st.floats(-7e6, 7e6), st.floats(-7e6, 7e6), st.floats(-7e6, 7e6))
+def test_precise_ecef_round_trip_within_1e9_m(x: float, y: float, z: float) -> None:
+    xyz = np.array([x, y, z])
+    if np.linalg.norm(xyz) < 6.0e6:
+        return
+    la, lo, hh = ecef_to_geodetic(xyz, precise=True)
+    back = geodetic_to_ecef(la, lo, hh, precise=True)
+    # Latitude and longitude come back as float64 *degrees*, whose own spacing near 180° is
+    # 2.8e-14° = 3.2e-9 m on the ground: that representation limit is added to the 1e-9 m.
+    degree_ulp_m = (np.spacing(abs(la)) + np.spacing(abs(lo))) * np.pi / 180 * WGS84_A
+    assert np.linalg.norm(back - xyz) <= 1e-9 + degree_ulp_m
