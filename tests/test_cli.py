@@ -136,6 +136,16 @@ def test_json_mode_reports_only_json(tmp_path: Path) -> None:
 def test_footprint_near_the_pole_uses_ups(tmp_path: Path) -> None:
     write_camera(PinholeCamera(100, 100, 80.0, 80.0, 49.5, 49.5), tmp_path / "c.json")
     write_pose(Pose(86.0, 20.0, 1000.0), tmp_path / "p.json")
-    code, _, err = run("camera", "footprint", str(tmp_path / "c.json"), "--pose", str(tmp_path / "p.json"), "--ground-alt-m", "0", "-o", str(tmp_path / "fp.gpkg"))
+    code, _, err = run(
+        "camera",
+        "footprint",
+        str(tmp_path / "c.json"),
+        "--pose",
+        str(tmp_path / "p.json"),
+        "--ground-alt-m",
+        "0",
+        "-o",
+        str(tmp_path / "fp.gpkg"),
+    )
     assert code == 0, err
     assert gpd.read_file(tmp_path / "fp.gpkg").crs.to_epsg() == 32661

@@ -7,6 +7,7 @@ import sqlite3
 from pathlib import Path
 
 import geopandas as gpd
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -21,7 +22,17 @@ def demo_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     result = CliRunner().invoke(cli, ["--progress", "json", "demo", "--quick", "--out", str(out)], obj={})
     assert result.exit_code == 0, result.output + result.stderr
     stages = {json.loads(line)["stage"] for line in result.stderr.splitlines() if line.startswith("{")}
-    assert {"terrain", "camera", "rig", "write"} <= stages
+    assert {
+        "layout",
+        "ortho_epoch1",
+        "ortho_epoch2",
+        "movers",
+        "frames",
+        "terrain",
+        "camera",
+        "rig",
+        "write",
+    } <= stages
     assert "outputs" in result.stdout
     return out
 
@@ -42,6 +53,31 @@ def test_outputs_exist_and_open(demo_dir: Path) -> None:
     assert read_pose(demo_dir / "pose_wami.json").alt_m > 5000
     assert read_dem(demo_dir / "terrain.tif").shape[0] > 100
     assert not list(demo_dir.glob(".*tmp*")), "no temporary files left behind"
+
+
+def test_world_and_flight(demo_dir: Path) -> None:
+    import cv2
+    import pandas as pd
+
+    world = demo_dir / "world"
+    for name in (
+        "vectors.gpkg",
+        "vectors_epoch2.gpkg",
+        "ortho_epoch1.tif",
+        "ortho_epoch2.tif",
+        "movers.gpkg",
+        "movers_truth.csv",
+    ):
+        assert (world / name).stat().st_size > 0, name
+    for e in (1, 2):
+        png = cv2.imread(str(demo_dir / f"world_epoch{e}.png"))
+        assert png is not None and png.shape[0] >= 500 and png.std() > 10
+    truth = pd.read_csv(demo_dir / "flight" / "truth.csv")
+    assert len(truth) == 4
+    frames = [cv2.imread(str(demo_dir / "flight" / f)) for f in truth.file]
+    assert all(f is not None and f.shape == (768, 1024, 3) and f.std() > 10 for f in frames)
+    # Consecutive frames overlap: the flight is a sequence, not random shots.
+    assert truth.lon_deg.is_monotonic_increasing and np.ptp(truth.lat_deg) < 1e-3  # west to east
 
 
 def test_footprints_layer(demo_dir: Path) -> None:
@@ -72,5 +108,8 @@ def test_deterministic(demo_dir: Path, tmp_path: Path) -> None:
     assert again.exit_code == 0
     a = json.loads((demo_dir / "summary.json").read_text())
     b = json.loads((tmp_path / "summary.json").read_text())
-    a.pop("seconds"), b.pop("seconds")
+    for s in (a, b):  # timings are the only thing allowed to differ
+        s.pop("seconds"), s["world"].pop("seconds"), s["flight"].pop("ms_per_frame")
     assert a == b
+    for name in ("world/ortho_epoch2.tif", "world/movers_truth.csv", "flight/truth.csv"):
+        assert (demo_dir / name).read_bytes() == (tmp_path / name).read_bytes(), name

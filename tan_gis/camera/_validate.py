@@ -30,7 +30,9 @@ def image_size(model: str, width: object, height: object) -> tuple[int, int]:
                 f"{model} camera: {name} must be a positive whole number of pixels, got {value!r}"
             )
         if int(value) > MAX_IMAGE_SIDE_PX:
-            raise CameraModelError(f"{model} camera: {name} = {value} px is not a plausible image size (max {MAX_IMAGE_SIDE_PX})")
+            raise CameraModelError(
+                f"{model} camera: {name} = {value} px is not a plausible image size (max {MAX_IMAGE_SIDE_PX})"
+            )
         out.append(int(value))
     return out[0], out[1]
 

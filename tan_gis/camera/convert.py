@@ -21,7 +21,15 @@ from tan_gis.camera.mount import Mount
 from tan_gis.camera.pinhole import PinholeCamera
 from tan_gis.frames.rotations import R_BODY_CAM_NADIR, dcm_to_euler_321, nearest_rotation
 
-__all__ = ["Conversion", "body_residual", "cahvor_to_pinhole", "mount_from_rotation", "pinhole_to_cahv", "pinhole_to_cahvor", "pixel_grid"]
+__all__ = [
+    "Conversion",
+    "body_residual",
+    "cahvor_to_pinhole",
+    "mount_from_rotation",
+    "pinhole_to_cahv",
+    "pinhole_to_cahvor",
+    "pixel_grid",
+]
 
 Array = NDArray[np.float64]
 
@@ -61,12 +69,16 @@ def mount_from_rotation(R_body_ref: Array, lever_arm_m: Array) -> Mount:
     yaw, pitch, roll = dcm_to_euler_321(np.asarray(R_body_ref) @ R_BODY_CAM_NADIR.T)
     arm = np.asarray(lever_arm_m, dtype=float) + 0.0  # +0.0 turns -0.0 into 0.0
     return Mount(
-        roll_deg=float(np.degrees(roll)), pitch_deg=float(np.degrees(pitch)), yaw_deg=float(np.degrees(yaw)),
+        roll_deg=float(np.degrees(roll)),
+        pitch_deg=float(np.degrees(pitch)),
+        yaw_deg=float(np.degrees(yaw)),
         lever_arm_m=(float(arm[0]), float(arm[1]), float(arm[2])),
     )
 
 
-def body_residual(src: PinholeCamera | CAHVORCamera, dst: PinholeCamera | CAHVORCamera, grid: int = 25) -> tuple[float, float]:
+def body_residual(
+    src: PinholeCamera | CAHVORCamera, dst: PinholeCamera | CAHVORCamera, grid: int = 25
+) -> tuple[float, float]:
     """RMS and max pixel distance between two mounted models over a pixel grid of ``src``.
 
     Rays of ``src`` are taken to the body frame through its mount, placed 1 km out, and
@@ -109,13 +121,26 @@ def cahvor_to_pinhole(cam: CAHVORCamera, *, grid: int = 25, distortion: bool = T
     rays_cam = cam.unproject(pixels) @ R_ref_cam  # rays in the pinhole frame (R^T d)
 
     mount = mount_from_rotation(
-        cam.mount.R_body_ref @ R_ref_cam, np.asarray(cam.mount.lever_arm_m) + cam.mount.R_body_ref @ cam.center
+        cam.mount.R_body_ref @ R_ref_cam,
+        np.asarray(cam.mount.lever_arm_m) + cam.mount.R_body_ref @ cam.center,
     )
 
     def make(x: Array) -> PinholeCamera:
         fx, fy, cx, cy, k1, k2, p1, p2, k3 = (float(value) for value in x)
         return PinholeCamera(
-            cam.width, cam.height, fx, fy, cx, cy, k1=k1, k2=k2, p1=p1, p2=p2, k3=k3, mount=mount, name=cam.name
+            cam.width,
+            cam.height,
+            fx,
+            fy,
+            cx,
+            cy,
+            k1=k1,
+            k2=k2,
+            p1=p1,
+            p2=p2,
+            k3=k3,
+            mount=mount,
+            name=cam.name,
         )
 
     def resid(x: Array) -> Array:
@@ -163,9 +188,20 @@ def pinhole_to_cahvor(
         mount = cam.mount
     else:
         R_body_ref = cam.mount.R_body_ref @ R.T
-        mount = mount_from_rotation(R_body_ref, np.asarray(cam.mount.lever_arm_m) - R_body_ref @ np.asarray(center, dtype=float))
+        mount = mount_from_rotation(
+            R_body_ref, np.asarray(cam.mount.lever_arm_m) - R_body_ref @ np.asarray(center, dtype=float)
+        )
     out = CAHVORCamera(
-        cam.width, cam.height, C=center, A=tuple(a), H=tuple(H), V=tuple(V), O=tuple(a), R=Rv, mount=mount, name=cam.name
+        cam.width,
+        cam.height,
+        C=center,
+        A=tuple(a),
+        H=tuple(H),
+        V=tuple(V),
+        O=tuple(a),
+        R=Rv,
+        mount=mount,
+        name=cam.name,
     )
     rms, mx = body_residual(cam, out, grid)
     return Conversion(out, R, rms, mx)

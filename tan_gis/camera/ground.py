@@ -172,8 +172,12 @@ def intersect_dem(
     t_top = np.where(above, top_in, 0.0)
     # How far the DEM can be: the largest distance from the origin to a DEM corner.
     w, s_, e, n = dem.bounds_geographic()
-    corners = geodetic_to_ecef(np.array([s_, s_, n, n]), np.array([w, e, w, e]), np.full(4, 0.5 * (hmin + hmax)))
-    reach = np.max(np.linalg.norm(o[:, None, :] - corners[None, :, :], axis=-1), axis=1) + 2.0 * dem.cell_size_m
+    corners = geodetic_to_ecef(
+        np.array([s_, s_, n, n]), np.array([w, e, w, e]), np.full(4, 0.5 * (hmin + hmax))
+    )
+    reach = (
+        np.max(np.linalg.norm(o[:, None, :] - corners[None, :, :], axis=-1), axis=1) + 2.0 * dem.cell_size_m
+    )
     t_end = np.where(bot_in >= 0, bot_in, np.where(top_out >= t_top, top_out, np.inf))
     t_end = np.fmin(t_end, reach + (hmax - hmin) + 10.0)
     up = up_normal_ecef(lat0, lon0)

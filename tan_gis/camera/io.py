@@ -78,7 +78,9 @@ def _number(d: Mapping[str, Any], key: str, src: str, default: float | None = No
     try:
         f = float(value)
     except OverflowError:
-        raise FileFormatError(f"{src}: {key!r} = {str(value)[:20]}… is too large to be a number of this kind") from None
+        raise FileFormatError(
+            f"{src}: {key!r} = {str(value)[:20]}… is too large to be a number of this kind"
+        ) from None
     if not math.isfinite(f):
         raise FileFormatError(f"{src}: {key!r} must be finite, got {value!r}")
     return f
@@ -166,7 +168,9 @@ def camera_from_dict(d: Any, *, source: str = "camera") -> PinholeCamera | CAHVO
     if allowed is not None:
         unknown = set(d) - allowed
         if unknown:
-            raise FileFormatError(f"{source}: unknown key(s) {sorted(unknown)} for a {model} camera; expected any of {sorted(allowed)}")
+            raise FileFormatError(
+                f"{source}: unknown key(s) {sorted(unknown)} for a {model} camera; expected any of {sorted(allowed)}"
+            )
     mount = _mount_from(d.get("mount"), source)
     try:
         if model == "pinhole":
@@ -266,7 +270,9 @@ def _read_cahvor_text(path: Path) -> CAHVORCamera:
             model_line = value
             continue
         if key in ("E", "L", "P") or key.startswith("E"):
-            raise FileFormatError(f"CAHVOR file {path}, line {lineno}: a {key} vector means a CAHVORE/fisheye model, which is not supported")
+            raise FileFormatError(
+                f"CAHVOR file {path}, line {lineno}: a {key} vector means a CAHVORE/fisheye model, which is not supported"
+            )
         if key in ("C", "A", "H", "V", "O", "R", "Dimensions"):
             try:
                 fields[key] = [float(x) for x in value.split()]
@@ -460,12 +466,22 @@ def read_poses_csv(path: str | Path) -> tuple[list[float], list[Pose]]:
     return times, poses
 
 
-def write_poses_csv(path: str | Path, times_s: list[float], poses: list[Pose], *, files: list[str] | None = None) -> None:
+def write_poses_csv(
+    path: str | Path, times_s: list[float], poses: list[Pose], *, files: list[str] | None = None
+) -> None:
     """Write poses as CSV (``file`` first when given, then :data:`POSES_CSV_COLUMNS`)."""
     cols = (["file"] if files is not None else []) + list(POSES_CSV_COLUMNS)
     lines = [",".join(cols)]
     for k, (t, p) in enumerate(zip(times_s, poses, strict=True)):
-        vals = [f"{t:.6f}", f"{p.lat_deg:.10f}", f"{p.lon_deg:.10f}", f"{p.alt_m:.4f}", f"{p.roll_deg:.6f}", f"{p.pitch_deg:.6f}", f"{p.yaw_deg:.6f}"]
+        vals = [
+            f"{t:.6f}",
+            f"{p.lat_deg:.10f}",
+            f"{p.lon_deg:.10f}",
+            f"{p.alt_m:.4f}",
+            f"{p.roll_deg:.6f}",
+            f"{p.pitch_deg:.6f}",
+            f"{p.yaw_deg:.6f}",
+        ]
         lines.append(",".join(([files[k]] if files is not None else []) + vals))
     atomic_write_text(path, "\n".join(lines) + "\n")
 

@@ -103,7 +103,9 @@ class PinholeCamera:
         if self.has_distortion:
             # With tangential terms the map is 2-D: every pixel of a dense grid over the image
             # must have a viewing ray on the unfolded sheet of the distortion (see undistort).
-            grid = np.stack(np.meshgrid(np.linspace(-0.5, w - 0.5, 33), np.linspace(-0.5, h - 0.5, 33)), -1).reshape(-1, 2)
+            grid = np.stack(
+                np.meshgrid(np.linspace(-0.5, w - 0.5, 33), np.linspace(-0.5, h - 0.5, 33)), -1
+            ).reshape(-1, 2)
             xd = np.column_stack([(grid[:, 0] - self.cx) / self.fx, (grid[:, 1] - self.cy) / self.fy])
             lost = ~np.isfinite(self.undistort(xd)[:, 0])
             if lost.any():

@@ -28,6 +28,14 @@ def demo(ctx: click.Context, out_dir: Path, quick: bool, seed: int) -> None:
         result = run_demo(out_dir, quick=quick, seed=seed, progress=progress)
     s = result.summary
     rig = s["wami_rig"]
+    w, fl = s["world"], s["flight"]
+    click.echo(
+        f"world        {w['size_m'] / 1000:.1f} × {w['size_m'] / 1000:.1f} km at {w['gsd_m']} m/px ({w['crs']}), two epochs, "
+        f"{w['notes']['lakes']} lakes, a {w['notes']['star_branches']}-branch junction; built in {w['seconds']:.1f} s"
+    )
+    click.echo(
+        f"flight       {fl['frames']} frames over epoch 2 at {fl['alt_agl_m']:.0f} m AGL, {fl['ms_per_frame']:.0f} ms per frame"
+    )
     click.echo(
         f"terrain      {s['terrain']['cells'][1]}×{s['terrain']['cells'][0]} cells of {s['terrain']['cell_m']:.0f} m, "
         f"{s['terrain']['height_range_m'][0]:.0f}–{s['terrain']['height_range_m'][1]:.0f} m"
@@ -43,7 +51,9 @@ def demo(ctx: click.Context, out_dir: Path, quick: bool, seed: int) -> None:
         f"GSD {min(rig['gsd_centre_m']):.2f}–{max(rig['gsd_centre_m']):.2f} m"
     )
     for fp in s["footprints"]:
-        click.echo(f"  {fp['platform']:<5} {fp['camera_id']:<10} footprint {fp['area_m2'] / 1e6:7.4f} km²  GSD {fp['gsd_centre_m']:.3f} m/px")
+        click.echo(
+            f"  {fp['platform']:<5} {fp['camera_id']:<10} footprint {fp['area_m2'] / 1e6:7.4f} km²  GSD {fp['gsd_centre_m']:.3f} m/px"
+        )
     click.echo(f"outputs      {result.out_dir.resolve()}  ({s['seconds']:.1f} s)")
     for name, path in result.outputs.items():
         click.echo(f"  {name:<11} {path}")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import sys
 from typing import Any
@@ -35,11 +36,17 @@ class _TanGroup(click.Group):
     Ctrl-C 130; nothing ends in a traceback.
     """
 
-    def main(self, args: Any = None, prog_name: str | None = None, complete_var: str | None = None,
-             standalone_mode: bool = True, **extra: Any) -> Any:
+    def main(
+        self,
+        args: Any = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        **extra: Any,
+    ) -> Any:
         argv = list(sys.argv[1:] if args is None else args)
         json_mode = any(a == "--progress=json" for a in argv) or any(
-            a == "--progress" and b == "json" for a, b in zip(argv, argv[1:], strict=False)
+            a == "--progress" and b == "json" for a, b in itertools.pairwise(argv)
         )
         try:
             rv = super().main(argv, prog_name or "tan", complete_var, standalone_mode=False, **extra)
@@ -82,10 +89,11 @@ def cli(ctx: click.Context, progress: str) -> None:
 
 
 def _register() -> None:
-    from tan_gis.cli import camera, demo
+    from tan_gis.cli import camera, demo, simulate
 
     cli.add_command(demo.demo)
     cli.add_command(camera.camera)
+    cli.add_command(simulate.simulate)
 
 
 _register()

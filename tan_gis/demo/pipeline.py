@@ -2,6 +2,9 @@
 
 Stages so far (each later issue adds its own):
 
+0. ``world`` — the procedural world (vectors, orthophotos of two epochs, movers) in ``world/``,
+   with PNG previews; ``frames`` — a short UAV flight line rendered over the epoch-2 ortho
+   (autumn, low sun) with the movers drawn, in ``flight/`` with ``truth.csv``;
 1. ``terrain`` — a seeded fractal DEM around the default origin (no download);
 2. ``camera`` — the DJI Phantom 3 camera of the Toledo survey, converted pinhole → CAHVOR →
    pinhole (residual reported), its footprint from 120 m above the terrain;
@@ -36,15 +39,18 @@ from tan_gis.camera import (
     write_rig,
 )
 from tan_gis.frames import Pose
-from tan_gis.imagery import write_dem
+from tan_gis.imagery import open_raster, write_dem
 from tan_gis.progress import ProgressCallback, report
 from tan_gis.sim import fractal_terrain
+from tan_gis.sim.io import read_movers, write_frames, write_preview, write_world
+from tan_gis.sim.world import DEFAULT_ORIGIN as WORLD_ORIGIN
+from tan_gis.sim.world import WorldSpec, flight_line
 from tan_gis.vector_io import write_layers
 
 __all__ = ["DEFAULT_ORIGIN", "DemoResult", "run_demo"]
 
 #: Centre of the embedded default world (WGS84 lat, lon): the Adelaide plains, UTM 54S.
-DEFAULT_ORIGIN: tuple[float, float] = (-34.90, 138.60)
+DEFAULT_ORIGIN: tuple[float, float] = WORLD_ORIGIN
 
 
 @dataclass(frozen=True)
@@ -81,6 +87,35 @@ def run_demo(
     out.mkdir(parents=True, exist_ok=True)
     lat0, lon0 = DEFAULT_ORIGIN
 
+    # --- the procedural world and a short flight over its second epoch
+    spec = WorldSpec(size_m=1000.0 if quick else 3000.0, gsd_m=1.0 if quick else 0.5, seed=seed)
+    t_world = time.perf_counter()
+    world_files = write_world(spec, out / "world", n_movers=10 if quick else 40, progress=progress)
+    t_world = time.perf_counter() - t_world
+    previews = {
+        f"preview_epoch{e}": write_preview(world_files[f"ortho_epoch{e}"], out / f"world_epoch{e}.png")
+        for e in (1, 2)
+    }
+    meta = json.loads(world_files["world"].read_text())
+    flight_cam = PinholeCamera(1024, 768, 1000.0, 1000.0, 511.5, 383.5, name="uav_1024")
+    times, poses = flight_line(spec, n_frames=4 if quick else 8, alt_agl_m=250.0 if quick else 300.0)
+    t_frames = time.perf_counter()
+    with open_raster(world_files["ortho_epoch2"]) as ortho:
+        flight = write_frames(
+            ortho,
+            flight_cam,
+            times,
+            poses,
+            out / "flight",
+            height_m=0.0,
+            effects="blur=0.6,noise=2,jpeg=90",
+            movers=read_movers(world_files["movers"]),
+            image_format="jpg",
+            seed=seed,
+            progress=progress,
+        )
+    t_frames = time.perf_counter() - t_frames
+
     report(progress, "terrain", 0.0, "generating fractal terrain")
     dem = fractal_terrain(
         lat0,
@@ -114,6 +149,9 @@ def run_demo(
     report(progress, "write", 0.0, "writing outputs")
     layer = gpd.GeoDataFrame(pd.concat([uav, wami], ignore_index=True), geometry="geometry", crs=uav.crs)
     outputs = {
+        "world": out / "world",
+        **previews,
+        "flight": flight["truth"],
         "footprints": write_layers(out / "footprints.gpkg", {"footprints": layer}),
         "terrain": write_dem(dem, out / "terrain.tif"),
     }
@@ -133,6 +171,18 @@ def run_demo(
         "quick": quick,
         "origin_lat_lon_deg": [lat0, lon0],
         "ground_height_m": ground_h,
+        "world": {
+            "size_m": spec.size_m,
+            "gsd_m": spec.gsd_m,
+            "crs": meta["crs"],
+            "seconds": t_world,
+            "notes": meta["notes"],
+        },
+        "flight": {
+            "frames": len(poses),
+            "ms_per_frame": 1000.0 * t_frames / len(poses),
+            "alt_agl_m": poses[0].alt_m,
+        },
         "terrain": {
             "cells": list(dem.shape),
             "cell_m": dem.cell_size_m,
@@ -152,7 +202,12 @@ def run_demo(
             "gsd_centre_m": [float(g) for g in wami.gsd_centre_m],
         },
         "footprints": [
-            {"camera_id": r.camera_id, "platform": r.platform, "area_m2": float(r.area_m2), "gsd_centre_m": float(r.gsd_centre_m)}
+            {
+                "camera_id": r.camera_id,
+                "platform": r.platform,
+                "area_m2": float(r.area_m2),
+                "gsd_centre_m": float(r.gsd_centre_m),
+            }
             for r in layer.itertuples()
         ],
         "seconds": time.perf_counter() - t0,

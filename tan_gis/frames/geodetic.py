@@ -43,7 +43,9 @@ _E2_LD = _F_LD * (2 - _F_LD)
 Array = NDArray[np.float64]
 
 
-def geodetic_to_ecef(lat_deg: ArrayLike, lon_deg: ArrayLike, h_m: ArrayLike, *, precise: bool = False) -> Array:
+def geodetic_to_ecef(
+    lat_deg: ArrayLike, lon_deg: ArrayLike, h_m: ArrayLike, *, precise: bool = False
+) -> Array:
     """WGS84 geodetic (latitude, longitude, ellipsoidal height) to ECEF.
 
     Parameters

@@ -141,14 +141,27 @@ def test_conversion_keeps_the_camera_on_the_body(rng: np.random.Generator) -> No
     # the converted pinhole must see the same ground, so orientation and centre go into its mount.
     R = euler_321_to_dcm(0.2, np.radians(30.0), -0.1)
     x, y, z = R[:, 0], R[:, 1], R[:, 2]
-    cam = CAHVORCamera(1024, 768, C=(0.5, -0.3, 0.2), A=tuple(z), H=tuple(800 * x + 511.5 * z), V=tuple(800 * y + 383.5 * z),
-                       O=tuple(z), R=(0.0, -0.05, 0.0), mount=Mount(roll_deg=3.0, lever_arm_m=(1.0, 0.0, 0.5)))
+    cam = CAHVORCamera(
+        1024,
+        768,
+        C=(0.5, -0.3, 0.2),
+        A=tuple(z),
+        H=tuple(800 * x + 511.5 * z),
+        V=tuple(800 * y + 383.5 * z),
+        O=tuple(z),
+        R=(0.0, -0.05, 0.0),
+        mount=Mount(roll_deg=3.0, lever_arm_m=(1.0, 0.0, 0.5)),
+    )
     conv = cahvor_to_pinhole(cam)
     assert conv.max_px < 1e-9
     pose = Pose(45.0, 7.0, 1500.0, 1.0, 2.0, 40.0)
     px = rng.uniform([0, 0], [1023, 767], (50, 2))
     truth = pixel_to_ground(cam, pose, px, height_m=0.0)
-    np.testing.assert_allclose(pixel_to_ground(conv.camera, pose, px, height_m=0.0)[:, :2], truth[:, :2], atol=1e-11)  # ~1 µm
+    np.testing.assert_allclose(
+        pixel_to_ground(conv.camera, pose, px, height_m=0.0)[:, :2], truth[:, :2], atol=1e-11
+    )  # ~1 µm
     back = pinhole_to_cahvor(conv.camera, R_ref_cam=conv.R_ref_cam, center=cam.C)  # type: ignore[arg-type]
     assert back.max_px < 1e-9
-    np.testing.assert_allclose(pixel_to_ground(back.camera, pose, px, height_m=0.0)[:, :2], truth[:, :2], atol=1e-11)
+    np.testing.assert_allclose(
+        pixel_to_ground(back.camera, pose, px, height_m=0.0)[:, :2], truth[:, :2], atol=1e-11
+    )

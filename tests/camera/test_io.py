@@ -165,9 +165,23 @@ def test_minimal_pinhole_json_defaults(tmp_path: Path) -> None:
         ("[1, 2, 3]", FileFormatError, "must be a JSON object"),
         ("", FileFormatError, "is empty"),
         ("[" * 100_000, FileFormatError, "nested too deeply"),
-        ('{"model": "pinhole", "width": 640, "height": 480, "fx": 1' + "0" * 400 + ', "fy": 500, "cx": 320, "cy": 240}', FileFormatError, "too large"),
-        ('{"model": "pinhole", "width": 640, "height": 480, "fx": 500, "fy": 500, "cx": 320, "cy": 240, "distorsion": {"k1": -0.2}}', FileFormatError, "unknown key.*distorsion"),
-        ('{"model": "cahvor", "width": 64, "height": 48, "C": [0, 0, 1e999], "A": [0, 0, 1], "H": [50, 0, 32], "V": [0, 50, 24]}', FileFormatError, r"C\[2\] must be a finite number"),
+        (
+            '{"model": "pinhole", "width": 640, "height": 480, "fx": 1'
+            + "0" * 400
+            + ', "fy": 500, "cx": 320, "cy": 240}',
+            FileFormatError,
+            "too large",
+        ),
+        (
+            '{"model": "pinhole", "width": 640, "height": 480, "fx": 500, "fy": 500, "cx": 320, "cy": 240, "distorsion": {"k1": -0.2}}',
+            FileFormatError,
+            "unknown key.*distorsion",
+        ),
+        (
+            '{"model": "cahvor", "width": 64, "height": 48, "C": [0, 0, 1e999], "A": [0, 0, 1], "H": [50, 0, 32], "V": [0, 50, 24]}',
+            FileFormatError,
+            r"C\[2\] must be a finite number",
+        ),
     ],
 )
 def test_bad_camera_files(tmp_path: Path, content: str, error: type[Exception], match: str) -> None:

@@ -94,7 +94,17 @@ def test_dji_from_sensor() -> None:
         ({"k1": -2.0}, "folds back"),
         ({"k1": "0.1"}, "k1 must be a number"),
         (  # tangential terms fold part of the interior (Jacobian determinant ≤ 0 there)
-            {"width": 2400, "height": 1800, "fx": 1000.0, "fy": 1000.0, "cx": 1199.5, "cy": 899.5, "k1": -0.05, "p1": 0.02, "p2": 0.02},
+            {
+                "width": 2400,
+                "height": 1800,
+                "fx": 1000.0,
+                "fy": 1000.0,
+                "cx": 1199.5,
+                "cy": 899.5,
+                "k1": -0.05,
+                "p1": 0.02,
+                "p2": 0.02,
+            },
             "folds back",
         ),
         ({"fx": 1e-300}, "implausibly small"),
