@@ -83,7 +83,8 @@ def write_ortho(
     }
     workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
     stage = f"ortho_epoch{epoch}"
-    with atomic_path(path) as tmp:
+    # GDAL's block cache defaults to 5 % of RAM; a fixed 256 MB keeps the writer's memory bounded.
+    with atomic_path(path) as tmp, rasterio.Env(GDAL_CACHEMAX=256):
         with rasterio.open(tmp, "w", **profile) as dst:
             if workers == 1:
                 _init_worker(layout)

@@ -271,7 +271,9 @@ def render_ortho_tile(
         roof_idx[b.building_id.values + 1] = b.roof.values
         colour = ROOFS[roof_idx[bid[on_building]]]
         img[on_building] = colour * (0.92 + 0.12 * fine[on_building])[:, None]
-    # --- illumination, vignetting per 256 m acquisition block, sensor noise
+    # --- optics: a Gaussian point-spread function of 0.6 px (edges are soft in real imagery),
+    # illumination, vignetting per 256 m acquisition block, sensor noise
+    img = np.asarray(cv2.GaussianBlur(img, (0, 0), 0.6), dtype=np.float32)
     img *= season.brightness
     block_px = 256.0 / gsd
     cc = ((c0 + np.arange(W)) % block_px) / block_px - 0.5

@@ -521,8 +521,10 @@ def generate_layout(spec: WorldSpec) -> WorldLayout:
     # --- lakes: blobs away from roads, river and the district
     lakes: list[Polygon] = []
     avoid = unary_union([road_area.buffer(15.0), river.buffer(40.0), district.buffer(40.0), sea.buffer(60.0)])
-    for _ in range(60):
-        if len(lakes) >= (3 if S >= 1500 else 1):
+    area_factor = (S / 3000.0) ** 2  # feature counts grow with the area
+    n_lakes = 1 if S < 1500 else min(60, max(3, round(3 * area_factor)))
+    for _ in range(30 * n_lakes):
+        if len(lakes) >= n_lakes:
             break
         c = at(rng.uniform(0.08, 0.92), rng.uniform(0.2, 0.92))
         cand = _blob(rng, c[0], c[1], rng.uniform(0.025, 0.06) * S)
@@ -547,8 +549,9 @@ def generate_layout(spec: WorldSpec) -> WorldLayout:
     # --- forest: blobs off roads, water and built-up areas
     forests: list[Polygon] = []
     avoid_forest = unary_union([road_area, all_water.buffer(12.0), built.buffer(20.0)])
-    for _ in range(80):
-        if len(forests) >= (8 if S >= 1500 else 2):
+    n_forests = 2 if S < 1500 else min(150, max(8, round(8 * area_factor)))
+    for _ in range(12 * n_forests):
+        if len(forests) >= n_forests:
             break
         c = at(rng.uniform(0.03, 0.97), rng.uniform(0.15, 0.97))
         cand = (

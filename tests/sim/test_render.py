@@ -4,26 +4,16 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tan_gis.camera import Mount, PinholeCamera, tiled_rig, world_to_pixel
+from tan_gis.camera import Mount, PinholeCamera, tiled_rig
 from tan_gis.frames import Pose, from_projected
 from tan_gis.imagery import ArraySource, open_raster
 from tan_gis.sim.ortho import render_ortho_tile, world_transform
 from tan_gis.sim.render import frame_to_ortho_map, render_frame, render_rig
+from tan_gis.sim.validate import marker_reprojection_errors
 from tan_gis.sim.world import WorldLayout
 from tests.conftest import shared_file
 
 GROUND_H = 1600.0
-
-
-def _with_markers(data: np.ndarray, cols: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """Bright Gaussian dots (σ 1.5 px) on black disks (r 6 px) at pixel centres of the ortho."""
-    out = data.astype(float).copy()
-    rr, cc = np.mgrid[0 : data.shape[1], 0 : data.shape[2]]
-    for c, r in zip(cols, rows, strict=True):
-        d2 = (cc - c) ** 2 + (rr - r) ** 2
-        out[:, d2 <= 36] = 0.0
-        out += 255.0 * np.exp(-d2 / (2 * 1.5**2))[None]
-    return np.clip(out, 0, 255).astype(np.uint8)
 
 
 @pytest.mark.realdata
@@ -31,31 +21,20 @@ def test_known_ground_points_land_on_the_right_pixels() -> None:
     """Render over a real orthophoto; markers at known ground points must appear exactly where
     the camera model projects them (sub-pixel)."""
     with open_raster(shared_file("orthophotos/colorado_hro_0p15m.tif")) as real:
-        data, valid = real.read(0, 0, real.width, real.height, (real.height, real.width))
-        T, crs = real.transform, real.crs
-    cols = np.array([120, 160, 200, 240, 140, 180, 220, 260, 190])
-    rows = np.array([80, 80, 80, 80, 120, 120, 120, 120, 150])
-    source = ArraySource(_with_markers(data, cols, rows), T, crs, valid, name="colorado + markers")
-    x, y = T @ (cols + 0.5, rows + 0.5)
-    lat, lon = from_projected(x, y, crs)
-    cx, cy = T @ (190.5, 115.5)
-    clat, clon = from_projected(cx, cy, crs)
-    cam = PinholeCamera(240, 160, 250.0, 250.0, 119.5, 79.5, k1=-0.02)
-    pose = Pose(float(clat), float(clon), GROUND_H + 30.0, 2.0, -3.0, 25.0)
-    frame = render_frame(source, cam, pose, height_m=GROUND_H)
-    predicted = world_to_pixel(cam, pose, np.column_stack([lat, lon, np.full(lat.size, GROUND_H)]))
-    gray = frame.image.astype(float).mean(axis=2)
-    errors = []
-    for u, v in predicted:
-        if not (8 <= u < cam.width - 8 and 8 <= v < cam.height - 8):
-            continue
-        r0, c0 = int(round(v)), int(round(u))
-        win = gray[r0 - 5 : r0 + 6, c0 - 5 : c0 + 6]
-        vv, uu = np.mgrid[r0 - 5 : r0 + 6, c0 - 5 : c0 + 6]
-        w = np.clip(win - 20.0, 0, None)
-        errors.append(np.hypot((w * uu).sum() / w.sum() - u, (w * vv).sum() / w.sum() - v))
-    assert len(errors) >= 6
-    assert max(errors) < 0.25 and np.median(errors) < 0.1, errors
+        cx, cy = real.transform @ (190.5, 115.5)
+        clat, clon = from_projected(cx, cy, real.crs)
+        cam = PinholeCamera(240, 160, 250.0, 250.0, 119.5, 79.5, k1=-0.02)
+        pose = Pose(float(clat), float(clon), GROUND_H + 30.0, 2.0, -3.0, 25.0)
+        errors = marker_reprojection_errors(
+            real,
+            cam,
+            pose,
+            GROUND_H,
+            [120, 160, 200, 240, 140, 180, 220, 260, 190],
+            [80, 80, 80, 80, 120, 120, 120, 120, 150],
+        )
+    assert errors.size >= 6
+    assert errors.max() < 0.05 and np.median(errors) < 0.02, errors
 
 
 def test_mapping_grid_interpolation_is_exact_enough(small_layout: WorldLayout) -> None:
