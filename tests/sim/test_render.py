@@ -93,3 +93,26 @@ def test_rig_and_movers(small_layout: WorldLayout) -> None:
     assert diff.sum() > 50
     assert abs(rows.mean() - 99.5) < 3 and abs(cols.mean() - 99.5) < 3  # the car is under the camera
     assert np.ptp(rows) > np.ptp(cols)  # heading North: long along the image's rows
+
+
+def test_cahvor_camera_and_dem_render_like_pinhole_and_plane(small_layout: WorldLayout) -> None:
+    from affine import Affine
+
+    from tan_gis.camera import pinhole_to_cahvor
+    from tan_gis.imagery import DEM
+
+    n = round(small_layout.spec.size_m / small_layout.spec.gsd_m)
+    T = world_transform(small_layout)
+    img = np.moveaxis(render_ortho_tile(small_layout, 1, 0, 0, n, n), -1, 0)
+    source = ArraySource(img, T, small_layout.crs)
+    cx, cy = T @ (n / 2, n / 2)
+    lat, lon = from_projected(cx, cy, small_layout.crs)
+    pin = PinholeCamera(256, 192, 220.0, 220.0, 127.5, 95.5, k1=-0.05, mount=Mount(pitch_deg=8.0))
+    cahvor = pinhole_to_cahvor(pin).camera
+    pose = Pose(float(lat), float(lon), 200.0, 1.0, 1.0, 20.0)
+    a = render_frame(source, pin, pose, height_m=0.0).image.astype(int)
+    b = render_frame(source, cahvor, pose, height_m=0.0).image.astype(int)
+    assert np.abs(a - b).max() <= 1
+    flat = DEM(np.zeros((60, 60)), Affine(25.0, 0, T.c, 0, -25.0, T.f), small_layout.crs)
+    c = render_frame(source, pin, pose, dem=flat).image.astype(int)
+    assert np.abs(a - c).mean() < 0.5
