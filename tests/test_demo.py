@@ -28,6 +28,7 @@ def demo_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
         "ortho_epoch2",
         "movers",
         "frames",
+        "extract",
         "terrain",
         "camera",
         "rig",
@@ -80,6 +81,18 @@ def test_world_and_flight(demo_dir: Path) -> None:
     assert truth.lon_deg.is_monotonic_increasing and np.ptp(truth.lat_deg) < 1e-3  # west to east
 
 
+def test_features_stage(demo_dir: Path) -> None:
+    s = json.loads((demo_dir / "summary.json").read_text())["features"]
+    for name in ("intersections", "road_centrelines", "water_bodies", "shorelines", "vegetation_edges"):
+        layer = gpd.read_file(demo_dir / "features.gpkg", layer=name)
+        assert len(layer) == s["counts"][name]
+    assert s["counts"]["intersections"] >= 5 and s["counts"]["road_centrelines"] >= 10
+    # The chain finds the world's roads (quick world; benchmarks/results.md has the full figures).
+    assert (
+        s["roads_vs_world_vectors"]["completeness"] > 0.4 and s["roads_vs_world_vectors"]["correctness"] > 0.7
+    )
+
+
 def test_footprints_layer(demo_dir: Path) -> None:
     layer = gpd.read_file(demo_dir / "footprints.gpkg", layer="footprints")
     assert len(layer) == 7
@@ -109,7 +122,12 @@ def test_deterministic(demo_dir: Path, tmp_path: Path) -> None:
     a = json.loads((demo_dir / "summary.json").read_text())
     b = json.loads((tmp_path / "summary.json").read_text())
     for s in (a, b):  # timings are the only thing allowed to differ
-        s.pop("seconds"), s["world"].pop("seconds"), s["flight"].pop("ms_per_frame")
+        (
+            s.pop("seconds"),
+            s["world"].pop("seconds"),
+            s["flight"].pop("ms_per_frame"),
+            s["features"].pop("seconds"),
+        )
     assert a == b
     for name in ("world/ortho_epoch2.tif", "world/movers_truth.csv", "flight/truth.csv"):
         assert (demo_dir / name).read_bytes() == (tmp_path / name).read_bytes(), name

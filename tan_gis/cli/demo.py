@@ -33,6 +33,13 @@ def demo(ctx: click.Context, out_dir: Path, quick: bool, seed: int) -> None:
         f"world        {w['size_m'] / 1000:.1f} × {w['size_m'] / 1000:.1f} km at {w['gsd_m']} m/px ({w['crs']}), two epochs, "
         f"{w['notes']['lakes']} lakes, a {w['notes']['star_branches']}-branch junction; built in {w['seconds']:.1f} s"
     )
+    fe = s["features"]
+    rs = fe["roads_vs_world_vectors"]
+    click.echo(
+        f"features     {fe['counts']['intersections']} intersections, {fe['counts']['road_centrelines']} centrelines, "
+        f"{fe['counts']['water_bodies']} water bodies from the epoch-1 ortho in {fe['seconds']:.1f} s; roads vs the world's "
+        f"vectors: completeness {rs['completeness']:.2f}, correctness {rs['correctness']:.2f}, quality {rs['quality']:.2f}"
+    )
     click.echo(
         f"flight       {fl['frames']} frames over epoch 2 at {fl['alt_agl_m']:.0f} m AGL, {fl['ms_per_frame']:.0f} ms per frame"
     )

@@ -2,7 +2,9 @@
 
 Stages so far (each later issue adds its own):
 
-0. ``world`` — the procedural world (vectors, orthophotos of two epochs, movers) in ``world/``,
+0. ``features`` — the extraction chain on the epoch-1 orthophoto (a central 1 km window of the
+   full world), scored against the world's own road vectors, in ``features.gpkg``;
+   ``world`` — the procedural world (vectors, orthophotos of two epochs, movers) in ``world/``,
    with PNG previews; ``frames`` — a short UAV flight line rendered over the epoch-2 ortho
    (autumn, low sun) with the movers drawn, in ``flight/`` with ``truth.csv``;
 1. ``terrain`` — a seeded fractal DEM around the default origin (no download);
@@ -24,6 +26,7 @@ from typing import Any
 
 import geopandas as gpd
 import pandas as pd
+from affine import Affine
 
 from tan_gis import __version__
 from tan_gis._atomic import atomic_write_text
@@ -38,8 +41,10 @@ from tan_gis.camera import (
     write_pose,
     write_rig,
 )
+from tan_gis.features.extract import extract_features
 from tan_gis.frames import Pose
-from tan_gis.imagery import open_raster, write_dem
+from tan_gis.imagery import GeoImage, open_raster, read_image, write_dem
+from tan_gis.metrics import score_roads
 from tan_gis.progress import ProgressCallback, report
 from tan_gis.sim import fractal_terrain
 from tan_gis.sim.io import read_movers, write_frames, write_preview, write_world
@@ -116,6 +121,24 @@ def run_demo(
         )
     t_frames = time.perf_counter() - t_frames
 
+    # --- features of the epoch-1 orthophoto (the reference-DB side of the chain)
+    t_extract = time.perf_counter()
+    ortho_img = read_image(world_files["ortho_epoch1"])
+    if max(ortho_img.shape) > 2048:  # the full world: extract a central 1 km window only
+        r0, c0 = (ortho_img.shape[0] - 2000) // 2, (ortho_img.shape[1] - 2000) // 2
+        ortho_img = GeoImage(
+            ortho_img.data[r0 : r0 + 2000, c0 : c0 + 2000],
+            ortho_img.valid[r0 : r0 + 2000, c0 : c0 + 2000],
+            ortho_img.transform @ Affine.translation(c0, r0),
+            ortho_img.crs,
+            ortho_img.gsd_m,
+            ortho_img.name,
+        )
+    features = extract_features(ortho_img, source="demo world ortho", epoch="1", seed=seed, progress=progress)
+    t_extract = time.perf_counter() - t_extract
+    world_roads = gpd.read_file(world_files["vectors_epoch1"], layer="roads").clip(ortho_img.bounds_box())
+    road_scores = score_roads(features.layers["road_centrelines"], world_roads, buffer_m=2.0)
+
     report(progress, "terrain", 0.0, "generating fractal terrain")
     dem = fractal_terrain(
         lat0,
@@ -152,6 +175,7 @@ def run_demo(
         "world": out / "world",
         **previews,
         "flight": flight["truth"],
+        "features": write_layers(out / "features.gpkg", dict(features.layers)),
         "footprints": write_layers(out / "footprints.gpkg", {"footprints": layer}),
         "terrain": write_dem(dem, out / "terrain.tif"),
     }
@@ -182,6 +206,12 @@ def run_demo(
             "frames": len(poses),
             "ms_per_frame": 1000.0 * t_frames / len(poses),
             "alt_agl_m": poses[0].alt_m,
+        },
+        "features": {
+            "counts": {k: len(v) for k, v in features.layers.items()},
+            "context": features.context.kind,
+            "seconds": t_extract,
+            "roads_vs_world_vectors": {k: round(v, 4) for k, v in road_scores.as_dict().items()},
         },
         "terrain": {
             "cells": list(dem.shape),

@@ -14,7 +14,7 @@ import pyogrio
 
 from tan_gis._errors import FileFormatError
 
-__all__ = ["OSM_ROAD_CLASSES", "read_osm"]
+__all__ = ["OSM_ROAD_CLASSES", "read_lines", "read_osm"]
 
 #: OSM ``highway`` values kept as roads, and the class each maps to. Paths, footways, steps,
 #: cycleways, tracks, platforms and construction are left out: they are rarely visible from the
@@ -89,3 +89,28 @@ def read_osm(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
         "forest": forest[keep].reset_index(drop=True),
         "buildings": buildings[keep].reset_index(drop=True),
     }
+
+
+def read_lines(path: str | Path, *, layer: str | None = None) -> gpd.GeoDataFrame:
+    """Read a line layer (any OGR format). A GeoPackage defaults to ``road_centrelines``, or its
+    only layer; a file without a CRS is refused."""
+    path = Path(path)
+    if not path.exists():
+        raise FileFormatError(f"vector file {path} does not exist")
+    try:
+        names = [n for n, _ in pyogrio.list_layers(path)]
+    except pyogrio.errors.DataSourceError as e:
+        raise FileFormatError(f"vector file {path}: cannot be read ({e})") from e
+    if layer is None:
+        layer = "road_centrelines" if "road_centrelines" in names else names[0]
+    if layer not in names:
+        raise FileFormatError(f"vector file {path}: no layer {layer!r}; it has {names}")
+    gdf = pyogrio.read_dataframe(path, layer=layer)
+    if gdf.crs is None:
+        from tan_gis._errors import CRSError
+
+        raise CRSError(f"vector file {path}, layer {layer!r}: no CRS; set one (e.g. with ogr2ogr -a_srs)")
+    lines = gdf[gdf.geom_type.isin(["LineString", "MultiLineString"])]
+    if len(lines) == 0:
+        raise FileFormatError(f"vector file {path}, layer {layer!r}: no line geometries")
+    return lines.reset_index(drop=True)

@@ -12,8 +12,9 @@ from rasterio.errors import NotGeoreferencedWarning, RasterioIOError
 from tan_gis._atomic import atomic_path
 from tan_gis._errors import RasterError
 from tan_gis.imagery.dem import DEM
+from tan_gis.imagery.raster import GeoImage
 
-__all__ = ["FileRasterSource", "open_raster", "read_dem", "write_dem"]
+__all__ = ["FileRasterSource", "open_raster", "read_dem", "read_image", "write_dem", "write_mask"]
 
 
 def read_dem(path: str | Path, *, band: int = 1, geoid_offset_m: float = 0.0) -> DEM:
@@ -143,3 +144,118 @@ def open_raster(path: str | Path) -> FileRasterSource:
     if not path.exists():
         raise RasterError(f"raster {path} does not exist")
     return FileRasterSource(path)
+
+
+def read_image(path: str | Path, *, max_pixels: int = 64_000_000) -> GeoImage:
+    """Read a georeferenced raster for extraction: 1, 3 or 4 bands, any bit depth, any CRS.
+
+    - The alpha band, the nodata value and the dataset mask mark invalid pixels.
+    - Each band is stretched to [0, 1] by its 2nd–98th percentiles (11-bit imagery in uint16 and
+      8-bit imagery then look alike); 4-band RGBA keeps RGB, 2-band keeps the first.
+    - A geographic CRS (e.g. EPSG:4326) is reprojected to the UTM zone of the raster's centre at
+      the same ground resolution, so the working CRS is always metric.
+
+    Raises
+    ------
+    RasterError
+        Unreadable file, no CRS or geotransform (a plain photo: give its camera and pose
+        instead), no valid pixel, or more than ``max_pixels`` pixels (read a window).
+    """
+    from rasterio.enums import Resampling
+    from rasterio.warp import calculate_default_transform, reproject
+
+    from tan_gis.frames.crs import as_crs, utm_crs_for_bounds
+    from tan_gis.imagery.raster import GeoImage, percentile_stretch
+
+    path = Path(path)
+    if not path.exists():
+        raise RasterError(f"raster {path} does not exist")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NotGeoreferencedWarning)
+            src = rasterio.open(path)
+    except RasterioIOError as e:
+        raise RasterError(f"raster {path}: cannot be read ({e})") from e
+    with src:
+        if src.crs is None or src.transform.is_identity:
+            raise RasterError(
+                f"raster {path} has no CRS or geotransform: it is a plain image; georeference it, or pass its camera "
+                "model and pose (the onboard-frame case)"
+            )
+        if src.width * src.height > max_pixels:
+            raise RasterError(
+                f"raster {path}: {src.width} × {src.height} pixels is more than {max_pixels}; read it by windows"
+            )
+        colour = [i + 1 for i, c in enumerate(src.colorinterp) if c.name != "alpha"]
+        bands = colour[:3] if len(colour) >= 3 else colour[:1]
+        if not bands:
+            raise RasterError(f"raster {path}: no colour band (only alpha)")
+        try:
+            data = src.read(bands, masked=True)
+            mask = src.dataset_mask() > 0
+        except RasterioIOError as e:
+            raise RasterError(f"raster {path}: corrupt or truncated data ({e})") from e
+        valid = mask & ~np.ma.getmaskarray(data).any(axis=0)
+        arr = np.moveaxis(np.ma.filled(data.astype("float32"), 0.0), 0, -1)
+        finite = np.isfinite(arr).all(axis=2)
+        valid &= finite
+        arr[~finite] = 0.0
+        crs = as_crs(src.crs.to_wkt(), name=f"raster {path} CRS")
+        transform = src.transform
+        if crs.is_geographic:
+            west, south, east, north = src.bounds
+            dst_crs = utm_crs_for_bounds(west, south, east, north)
+            dst_t, dw, dh = calculate_default_transform(
+                src.crs, dst_crs.to_wkt(), src.width, src.height, *src.bounds
+            )
+            res = float(np.sqrt(abs(dst_t.a * dst_t.e)))
+            dst_t, dw, dh = calculate_default_transform(
+                src.crs, dst_crs.to_wkt(), src.width, src.height, *src.bounds, resolution=res
+            )
+            out = np.zeros((dh, dw, arr.shape[2]), dtype=np.float32)
+            for b in range(arr.shape[2]):
+                reproject(
+                    arr[..., b],
+                    out[..., b],
+                    src_transform=transform,
+                    src_crs=src.crs,
+                    dst_transform=dst_t,
+                    dst_crs=dst_crs.to_wkt(),
+                    resampling=Resampling.bilinear,
+                )
+            vout = np.zeros((dh, dw), dtype=np.uint8)
+            reproject(
+                valid.astype(np.uint8),
+                vout,
+                src_transform=transform,
+                src_crs=src.crs,
+                dst_transform=dst_t,
+                dst_crs=dst_crs.to_wkt(),
+                resampling=Resampling.nearest,
+                dst_nodata=0,
+            )
+            arr, valid, transform, crs = out, vout > 0, dst_t, dst_crs
+        if not valid.any():
+            raise RasterError(f"raster {path}: every pixel is nodata")
+        gsd = float(np.sqrt(abs(transform.a * transform.e - transform.b * transform.d)))
+        return GeoImage(percentile_stretch(arr, valid), valid, transform, crs, gsd, name=str(path))
+
+
+def write_mask(mask: np.ndarray, image: GeoImage, path: str | Path) -> Path:
+    """Write a boolean mask on an image's grid as a 0/255 uint8 GeoTIFF, atomically."""
+    path = Path(path)
+    rows, cols = mask.shape
+    profile = {
+        "driver": "GTiff",
+        "width": cols,
+        "height": rows,
+        "count": 1,
+        "dtype": "uint8",
+        "crs": image.crs.to_wkt(),
+        "transform": image.transform,
+        "compress": "deflate",
+        "nodata": None,
+    }
+    with atomic_path(path) as tmp, rasterio.open(tmp, "w", **profile) as dst:
+        dst.write((mask.astype(np.uint8) * 255)[None])
+    return path

@@ -1,4 +1,5 @@
-"""Road-extraction and localisation metrics (issue 4).
+"""Metrics: road extraction (completeness, correctness, quality, APLS-style); localisation errors follow."""
 
-Nothing is implemented here yet; the package exists so the layout is fixed from the start.
-"""
+from tan_gis.metrics.roads import RoadScores, apls_like, score_roads
+
+__all__ = ["RoadScores", "apls_like", "score_roads"]

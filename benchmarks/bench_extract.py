@@ -1,0 +1,101 @@
+"""Feature extraction: road metrics on real and simulated imagery vs an Otsu baseline; timing."""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import geopandas as gpd
+import numpy as np
+from shapely.geometry import LineString
+
+from tan_gis.features.extract import extract_features
+from tan_gis.features.roads import road_graph_from_mask
+from tan_gis.imagery import GeoImage, read_image
+from tan_gis.metrics import score_roads
+from tan_gis.sim.io import write_world
+from tan_gis.sim.world import WorldSpec
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+
+
+def row(bench: str, metric: str, value: float, unit: str, data: str) -> dict[str, object]:
+    return {"benchmark": bench, "metric": metric, "value": float(value), "unit": unit, "data": data}
+
+
+def otsu_baseline(img: GeoImage) -> gpd.GeoDataFrame:
+    """What a user would try first: Otsu threshold (dark side), skeleton, graph, spur pruning."""
+    grey = (img.grey * 255).astype(np.uint8)
+    t, _ = cv2.threshold(grey[img.valid].reshape(-1, 1), 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    sg = road_graph_from_mask((grey < t) & img.valid, img.gsd_m)
+    lines = [
+        LineString(np.column_stack(img.pixel_to_xy(d["path"][:, 0], d["path"][:, 1])))
+        for _, _, d in sg.graph.edges(data=True)
+        if len(d["path"]) > 1
+    ]
+    return gpd.GeoDataFrame(geometry=lines, crs=img.crs)
+
+
+def _scores(
+    rows: list[dict[str, object]], bench: str, img: GeoImage, truth: gpd.GeoDataFrame, label: str
+) -> None:
+    t = time.perf_counter()
+    fs = extract_features(img)
+    dt = time.perf_counter() - t
+    for name, pred in (
+        ("unsupervised chain", fs.layers["road_centrelines"]),
+        ("Otsu + skeleton baseline", otsu_baseline(img)),
+    ):
+        s = score_roads(pred, truth.to_crs(img.crs), buffer_m=2.0)
+        for metric in ("completeness", "correctness", "quality", "apls"):
+            rows.append(row(bench, f"{name}: {metric} @ 2 m", getattr(s, metric), "", label))
+    rows.append(
+        row(
+            bench, "unsupervised chain: time", dt, "s", f"{label}; {img.shape[1]} × {img.shape[0]} px, 1 core"
+        )
+    )
+
+
+def run() -> list[dict[str, object]]:
+    rows: list[dict[str, object]] = []
+    vegas = DATA / "spacenet_vegas_gray" / "road_mask_input.tif"
+    if vegas.exists():
+        img = read_image(vegas)
+        truth = gpd.read_file(DATA / "spacenet_vegas_gray" / "sample_roads_for_masking.geojson")
+        _scores(
+            rows, "roads, SpaceNet Vegas", img, truth, "real 11-bit grey tile, 0.3 m, 9 labelled centrelines"
+        )
+    with tempfile.TemporaryDirectory() as tmp:
+        files = write_world(WorldSpec(size_m=1200.0, gsd_m=1.0, seed=11), tmp, n_movers=0)
+        for epoch in (1, 2):
+            img = read_image(files[f"ortho_epoch{epoch}"])
+            truth = gpd.read_file(files[f"vectors_epoch{epoch}"], layer="roads")
+            _scores(
+                rows,
+                f"roads, world epoch {epoch}",
+                img,
+                truth,
+                f"procedural 1.2 km world, seed 11, 1 m, epoch {epoch}",
+            )
+        ortho = read_image(files["ortho_epoch1"])
+    crop = GeoImage(
+        ortho.data[:768, :1024], ortho.valid[:768, :1024], ortho.transform, ortho.crs, ortho.gsd_m, "crop"
+    )
+    extract_features(crop)
+    times = []
+    for _ in range(3):
+        t = time.perf_counter()
+        extract_features(crop)
+        times.append(time.perf_counter() - t)
+    rows.append(
+        row(
+            "extraction time",
+            "1024 × 768 image, whole chain",
+            1000 * min(times),
+            "ms",
+            "world ortho crop, 1 m, 1 core (target 150 ms)",
+        )
+    )
+    return rows

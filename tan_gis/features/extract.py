@@ -1,0 +1,240 @@
+"""The extraction chain: a georeferenced image → semantic features (pure, per image/tile).
+
+classification (memberships) → adaptive thresholds → morphology in metres → road-like
+components → skeleton graph → revised junctions → intersections and centreline splines; water
+bodies with their shorelines; vegetation edges. The same chain serves the reference DB (tiles of
+a mosaic) and onboard frames.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+
+import cv2
+import geopandas as gpd
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from rasterio.features import shapes
+from shapely.geometry import LineString, Point, shape
+
+from tan_gis.features.roads import centreline_spline, intersections_from_graph, road_graph_from_mask
+from tan_gis.imagery.classify import (
+    BARE,
+    CLASSES,
+    ROAD,
+    URBAN,
+    VEGETATION,
+    WATER,
+    Classification,
+    classify_unsupervised,
+)
+from tan_gis.imagery.morphology import (
+    Context,
+    RoadMaskParams,
+    adaptive_threshold,
+    content_context,
+    directional_opening,
+    disk,
+    filter_components,
+)
+from tan_gis.imagery.raster import GeoImage
+from tan_gis.progress import ProgressCallback, report
+
+__all__ = ["LAYERS", "FeatureSet", "extract_features", "road_mask"]
+
+#: Output layer names (the reference DB uses the same).
+LAYERS = ("intersections", "road_centrelines", "water_bodies", "shorelines", "vegetation_edges")
+
+
+@dataclass(frozen=True, eq=False)
+class FeatureSet:
+    """Features of one image, as GeoDataFrames in the image's metric CRS."""
+
+    layers: dict[str, gpd.GeoDataFrame]
+    road_mask: NDArray[np.bool_]
+    context: Context
+    classification: Classification
+    info: dict[str, object] = field(default_factory=dict)
+
+
+def road_mask(
+    image: GeoImage, cls: Classification, context: Context | None = None
+) -> tuple[NDArray[np.bool_], Context]:
+    """Binary road mask: adaptive threshold of the road membership, closing, directional
+    opening and component shape filtering, with parameters chosen by the scene context."""
+    fractions = {name: cls.fraction(k) for k, name in enumerate(CLASSES)}
+    ctx = context or content_context(fractions)
+    p = RoadMaskParams.for_context(ctx)
+    mu = np.asarray(
+        cv2.GaussianBlur(cls.memberships[..., ROAD], (0, 0), max(0.5 / image.gsd_m, 0.5)), dtype=np.float32
+    )
+    binary = (mu > adaptive_threshold(mu, image.valid)) & image.valid
+    binary = cv2.morphologyEx(binary.astype(np.uint8), cv2.MORPH_CLOSE, disk(p.close_m, image.gsd_m)).astype(
+        bool
+    )
+    binary = directional_opening(binary, p.line_m, image.gsd_m)
+    return filter_components(binary, image.gsd_m, p), ctx
+
+
+def _polygons(
+    mask: NDArray[np.bool_], image: GeoImage, min_area_m2: float, simplify_px: float = 1.0
+) -> list[shapely.Polygon]:
+    polys = []
+    for geom, val in shapes(mask.astype(np.uint8), mask=mask, transform=image.transform, connectivity=8):
+        if val != 1:
+            continue
+        g = shape(geom).simplify(simplify_px * image.gsd_m, preserve_topology=True)
+        if g.area >= min_area_m2:
+            polys.append(g)
+    return polys
+
+
+def _clean(mask: NDArray[np.bool_], gsd_m: float, radius_m: float) -> NDArray[np.bool_]:
+    k = disk(radius_m, gsd_m)
+    m = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, k)
+    return cv2.morphologyEx(m, cv2.MORPH_CLOSE, k).astype(bool)
+
+
+def _image_border(image: GeoImage) -> shapely.Geometry:
+    """The edge of the valid image area (boundaries along it are not real feature edges)."""
+    rows, cols = image.shape
+    x0, y0 = image.transform @ (0, 0)
+    x1, y1 = image.transform @ (cols, rows)
+    frame = shapely.box(min(x0, x1), min(y0, y1), max(x0, x1), max(y0, y1)).boundary
+    invalid = _polygons(~image.valid, image, 0.0) if not image.valid.all() else []
+    return shapely.union_all([frame, *[p.boundary for p in invalid]]).buffer(1.5 * image.gsd_m)
+
+
+def extract_features(
+    image: GeoImage,
+    *,
+    classification: Classification | None = None,
+    source: str = "imagery",
+    epoch: str = "",
+    seed: int = 0,
+    progress: ProgressCallback | None = None,
+) -> FeatureSet:
+    """Run the whole chain on one image.
+
+    Returns
+    -------
+    FeatureSet
+        Layers (all in ``image.crs``): ``intersections`` (Point: ``n_branches``,
+        ``branch_azimuths_deg`` and ``branch_angles_deg`` as JSON lists, ``sigma_m``),
+        ``road_centrelines`` (LineString: ``length_m``, ``curvature_mean``, ``curvature_max``,
+        ``spline_nodes`` JSON, ``start_node``, ``end_node``), ``water_bodies`` (Polygon:
+        ``area_m2``, ``perimeter_m``, ``compactness``), ``shorelines`` and
+        ``vegetation_edges`` (LineString). Every layer has ``class``, ``source``, ``epoch`` and
+        ``confidence``.
+    """
+    report(progress, "extract", 0.0, "classifying")
+    cls = classification or classify_unsupervised(image, seed=seed)
+    report(progress, "extract", 0.3, "road mask")
+    mask, ctx = road_mask(image, cls)
+    report(progress, "extract", 0.5, "road graph")
+    sg = road_graph_from_mask(mask, image.gsd_m)
+    common = {"source": source, "epoch": epoch}
+    inter = intersections_from_graph(sg, image.pixel_to_xy, image.gsd_m)
+    layers: dict[str, gpd.GeoDataFrame] = {}
+    layers["intersections"] = gpd.GeoDataFrame(
+        {
+            "node_id": [i.node for i in inter],
+            "n_branches": [i.n_branches for i in inter],
+            "branch_azimuths_deg": [json.dumps([round(a, 2) for a in i.branch_azimuths_deg]) for i in inter],
+            "branch_angles_deg": [json.dumps([round(a, 2) for a in i.branch_angles_deg]) for i in inter],
+            "sigma_m": [i.sigma_m for i in inter],
+            "class": "road",
+            **common,
+            "confidence": [float(np.clip(1.0 - i.sigma_m / 10.0, 0.05, 1.0)) for i in inter],
+        },
+        geometry=[Point(i.x, i.y) for i in inter],
+        crs=image.crs,
+    )
+    rows = []
+    for u, v, d in sg.graph.edges(data=True):
+        x, y = image.pixel_to_xy(d["path"][:, 0], d["path"][:, 1])
+        samples, nodes, curv = centreline_spline(np.column_stack([x, y]))
+        if len(samples) < 2:
+            continue
+        line = LineString(samples)
+        rows.append(
+            {
+                "start_node": int(u),
+                "end_node": int(v),
+                "length_m": line.length,
+                "curvature_mean": float(np.mean(np.abs(curv))),
+                "curvature_max": float(np.max(np.abs(curv))),
+                "spline_nodes": json.dumps(np.round(nodes, 3).tolist()),
+                "class": "road",
+                **common,
+                "confidence": 0.7,
+                "geometry": line,
+            }
+        )
+    layers["road_centrelines"] = gpd.GeoDataFrame(
+        rows,
+        geometry="geometry",
+        crs=image.crs,
+        columns=[
+            "start_node",
+            "end_node",
+            "length_m",
+            "curvature_mean",
+            "curvature_max",
+            "spline_nodes",
+            "class",
+            "source",
+            "epoch",
+            "confidence",
+            "geometry",
+        ],
+    )
+    report(progress, "extract", 0.75, "water and vegetation")
+    border = _image_border(image)
+    water = _polygons(_clean(cls.labels == WATER, image.gsd_m, 1.0), image, 100.0)
+    layers["water_bodies"] = gpd.GeoDataFrame(
+        {
+            "area_m2": [p.area for p in water],
+            "perimeter_m": [p.length for p in water],
+            "compactness": [4 * np.pi * p.area / max(p.length, 1e-9) ** 2 for p in water],
+            "class": "water",
+            **common,
+            "confidence": 0.6,
+        },
+        geometry=water,
+        crs=image.crs,
+    )
+    shore = [
+        g
+        for p in water
+        for g in shapely.get_parts(p.boundary.difference(border))
+        if g.length > 5 * image.gsd_m
+    ]
+    layers["shorelines"] = gpd.GeoDataFrame(
+        {"class": "water", **common, "confidence": 0.6, "length_m": [g.length for g in shore]},
+        geometry=shore,
+        crs=image.crs,
+    )
+    veg = _polygons(_clean(cls.labels == VEGETATION, image.gsd_m, 1.5), image, 500.0, simplify_px=1.5)
+    edges = [g for p in veg for g in shapely.get_parts(p.boundary.difference(border)) if g.length > 10.0]
+    layers["vegetation_edges"] = gpd.GeoDataFrame(
+        {"class": "vegetation", **common, "confidence": 0.5, "length_m": [g.length for g in edges]},
+        geometry=edges,
+        crs=image.crs,
+    )
+    report(
+        progress,
+        "extract",
+        1.0,
+        f"{len(inter)} intersections, {len(rows)} centrelines, {len(water)} water bodies",
+    )
+    info = {
+        "context": ctx.kind,
+        "fractions": {k: round(v, 4) for k, v in ctx.fractions.items()},
+        "gsd_m": image.gsd_m,
+        "urban_fraction": cls.fraction(URBAN),
+        "bare_fraction": cls.fraction(BARE),
+    }
+    return FeatureSet(layers, mask, ctx, cls, info)

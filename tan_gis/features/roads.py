@@ -1,0 +1,220 @@
+"""Road features from a road mask: graph, revised junctions, intersections, centreline splines."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import splev, splprep
+from skimage.morphology import skeletonize
+
+from tan_gis.features.skeleton import SkeletonGraph, prune_spurs, skeleton_graph
+
+__all__ = [
+    "Intersection",
+    "RoadCentreline",
+    "branch_directions",
+    "centreline_spline",
+    "intersections_from_graph",
+    "road_graph_from_mask",
+]
+
+
+def road_graph_from_mask(
+    mask: NDArray[np.bool_], gsd_m: float, *, spur_m: float = 12.0, merge_m: float = 14.0
+) -> SkeletonGraph:
+    """Skeletonise a road mask, build its graph, prune spurs shorter than ``spur_m`` metres and
+    merge junction pairs closer than ``merge_m`` (an X-junction split into two T's by the
+    skeleton), then re-place junctions at the least-squares intersection of their branch lines."""
+    sg = skeleton_graph(skeletonize(mask))
+    prune_spurs(sg, spur_m / gsd_m)
+    _merge_close_junctions(sg, merge_m / gsd_m)
+    _refine_junctions(sg, fit_px=12.0 / gsd_m)
+    return sg
+
+
+def _merge_close_junctions(sg: SkeletonGraph, max_px: float) -> None:
+    """Contract edges shorter than ``max_px`` between two junctions (one pass over the
+    candidates, each checked again when its turn comes, as earlier merges change the graph)."""
+    G = sg.graph
+    candidates = [
+        (u, v)
+        for u, v, d in G.edges(data=True)
+        if u != v
+        and G.degree(u) >= 3
+        and G.degree(v) >= 3
+        and float(np.sum(np.hypot(*np.diff(d["path"], axis=0).T))) <= max_px
+    ]
+    for u, v in candidates:
+        if u not in G or v not in G or not G.has_edge(u, v) or G.degree(u) < 3 or G.degree(v) < 3:
+            continue
+        k, d = next((k, d) for k, d in G.get_edge_data(u, v).items())
+        if float(np.sum(np.hypot(*np.diff(d["path"], axis=0).T))) > max_px:
+            continue
+        mid = 0.5 * (np.asarray(G.nodes[u]["xy"]) + np.asarray(G.nodes[v]["xy"]))
+        G.remove_edge(u, v, k)
+        for _, w, dd in list(G.edges(v, data=True)):
+            path = dd["path"] if np.allclose(dd["path"][0], G.nodes[v]["xy"]) else dd["path"][::-1]
+            G.add_edge(u, u if w == v else w, path=np.vstack([mid, path[1:]]))
+        G.remove_node(v)
+        G.nodes[u]["xy"] = (float(mid[0]), float(mid[1]))
+        for _, _, dd in G.edges(u, data=True):
+            p = dd["path"]
+            if np.hypot(*(p[0] - mid)) < np.hypot(*(p[-1] - mid)):
+                p[0] = mid
+            else:
+                p[-1] = mid
+
+
+def branch_directions(
+    sg: SkeletonGraph, n: int, fit_px: float
+) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """(point, unit direction away from the node) of a line fitted to the first ``fit_px``
+    pixels of each branch of node ``n`` (pixel coordinates)."""
+    G = sg.graph
+    xy = np.asarray(G.nodes[n]["xy"])
+    out = []
+    for _, _, d in G.edges(n, data=True):
+        p = d["path"]
+        if np.hypot(*(p[-1] - xy)) < np.hypot(*(p[0] - xy)):
+            p = p[::-1]
+        seg = np.hypot(*np.diff(p, axis=0).T)
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        # skip the first pixels (the skeleton bends into the junction), fit the next stretch
+        sel = p[(cum >= min(0.25 * fit_px, 0.5 * cum[-1])) & (cum <= fit_px)]
+        if len(sel) < 2:
+            sel = p[: max(2, len(p))]
+        c = sel.mean(axis=0)
+        _, _, vt = np.linalg.svd(sel - c)
+        direction = vt[0]
+        if np.dot(direction, sel[-1] - sel[0]) < 0:
+            direction = -direction
+        out.append((c, direction / np.linalg.norm(direction)))
+    return out
+
+
+def _refine_junctions(sg: SkeletonGraph, fit_px: float) -> None:
+    G = sg.graph
+    for n in list(G.nodes):
+        if G.degree(n) < 3:
+            continue
+        lines = branch_directions(sg, n, fit_px)
+        A = np.zeros((2, 2))
+        b = np.zeros(2)
+        for c, d in lines:
+            P = np.eye(2) - np.outer(d, d)  # distance to the line: P (x − c)
+            A += P
+            b += P @ c
+        if abs(np.linalg.det(A)) < 1e-6:
+            continue
+        new = np.linalg.solve(A, b)
+        old = np.asarray(G.nodes[n]["xy"])
+        if np.hypot(*(new - old)) > fit_px:  # parallel-ish branches: keep the skeleton's node
+            continue
+        G.nodes[n]["xy"] = (float(new[0]), float(new[1]))
+        for _, _, d in G.edges(n, data=True):
+            p = d["path"]
+            if np.hypot(*(p[0] - old)) <= np.hypot(*(p[-1] - old)):
+                p[0] = new
+            else:
+                p[-1] = new
+
+
+@dataclass(frozen=True)
+class Intersection:
+    """A road junction (map CRS metres; azimuths in degrees from North, clockwise)."""
+
+    node: int
+    x: float
+    y: float
+    n_branches: int
+    branch_azimuths_deg: tuple[float, ...]
+    branch_angles_deg: tuple[float, ...]
+    sigma_m: float
+
+
+def intersections_from_graph(
+    sg: SkeletonGraph, to_xy: object, gsd_m: float, *, fit_m: float = 12.0
+) -> list[Intersection]:
+    """Junctions of three or more branches, with branch azimuths and the angles between them.
+
+    ``to_xy(cols, rows) -> (x, y)`` maps pixels to map metres (x east, y north). The sigma is
+    the RMS distance of the branch lines from the junction point plus half a pixel, in metres.
+    """
+    out = []
+    for n in sg.graph.nodes:
+        if sg.graph.degree(n) < 3:
+            continue
+        xy = np.asarray(sg.graph.nodes[n]["xy"])
+        lines = branch_directions(sg, n, fit_m / gsd_m)
+        X, Y = to_xy(np.array([xy[0]]), np.array([xy[1]]))  # type: ignore[operator]
+        az = []
+        for _, d in lines:
+            ex, ey = to_xy(np.array([xy[0], xy[0] + d[0] * 10]), np.array([xy[1], xy[1] + d[1] * 10]))  # type: ignore[operator]
+            az.append(math.degrees(math.atan2(ex[1] - ex[0], ey[1] - ey[0])) % 360.0)
+        az_sorted = sorted(az)
+        angles = [((az_sorted[(i + 1) % len(az_sorted)] - a) % 360.0) for i, a in enumerate(az_sorted)]
+        resid = [np.linalg.norm((np.eye(2) - np.outer(d, d)) @ (xy - c)) for c, d in lines]
+        sigma = float(np.sqrt(np.mean(np.square(resid)))) * gsd_m + 0.5 * gsd_m
+        out.append(
+            Intersection(int(n), float(X[0]), float(Y[0]), len(lines), tuple(az_sorted), tuple(angles), sigma)
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class RoadCentreline:
+    """A road between two graph nodes, as a B-spline (map CRS metres)."""
+
+    start_node: int
+    end_node: int
+    xy: NDArray[np.float64]  # (K, 2) sampled spline, metres
+    nodes_xy: NDArray[np.float64]  # (M, 2) spline nodes placed by curvature
+    length_m: float
+    curvature_mean: float  # mean |curvature|, 1/m
+    curvature_max: float
+
+    def nodes_json(self) -> str:
+        return json.dumps(np.round(self.nodes_xy, 3).tolist())
+
+
+def centreline_spline(
+    path_xy: NDArray[np.float64], *, turn_deg: float = 8.0, max_gap_m: float = 50.0, smooth_m: float = 1.0
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Fit a smoothing cubic B-spline to a pixel-path centreline (metres) and place its nodes.
+
+    Nodes go where the cumulative turning angle along the spline passes another ``turn_deg``
+    (so curves get many nodes and straight roads few), with at most ``max_gap_m`` between
+    nodes, plus both ends.
+
+    Returns
+    -------
+    samples : (K, 2) the spline every ~1 m; nodes : (M, 2); curvature : (K,) signed, 1/m
+    """
+    p = np.asarray(path_xy, dtype=float)
+    keep = np.concatenate([[True], np.hypot(*np.diff(p, axis=0).T) > 1e-9])
+    p = p[keep]
+    length = float(np.sum(np.hypot(*np.diff(p, axis=0).T))) if len(p) > 1 else 0.0
+    if len(p) < 4 or length < 2.0:
+        return p, p[[0, -1]] if len(p) else p, np.zeros(len(p))
+    k = 3
+    tck, _ = splprep([p[:, 0], p[:, 1]], k=k, s=len(p) * smooth_m**2)
+    n = max(int(length), 8)
+    u = np.linspace(0, 1, n)
+    x, y = splev(u, tck)
+    dx, dy = splev(u, tck, der=1)
+    ddx, ddy = splev(u, tck, der=2)
+    curv = (dx * ddy - dy * ddx) / np.maximum((dx * dx + dy * dy) ** 1.5, 1e-12)
+    samples = np.column_stack([x, y])
+    step = np.hypot(*np.diff(samples, axis=0).T)
+    turn = np.concatenate([[0.0], np.cumsum(np.abs(curv[1:]) * step)])
+    dist = np.concatenate([[0.0], np.cumsum(step)])
+    idx = [0]
+    for i in range(1, n - 1):
+        if turn[i] - turn[idx[-1]] >= math.radians(turn_deg) or dist[i] - dist[idx[-1]] >= max_gap_m:
+            idx.append(i)
+    idx.append(n - 1)
+    return samples, samples[idx], curv

@@ -1,0 +1,147 @@
+"""Morphology with structuring elements sized in metres, and shape filters for road masks."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+from skimage.measure import label, regionprops_table
+from skimage.morphology import skeletonize
+
+from tan_gis._errors import ValidationError
+
+__all__ = [
+    "Context",
+    "RoadMaskParams",
+    "adaptive_threshold",
+    "content_context",
+    "directional_opening",
+    "disk",
+    "filter_components",
+    "line_kernel",
+]
+
+
+def disk(radius_m: float, gsd_m: float) -> NDArray[np.uint8]:
+    """Disk structuring element of ``radius_m`` metres at ``gsd_m`` metres per pixel."""
+    if radius_m < 0 or gsd_m <= 0:
+        raise ValidationError(f"disk needs radius_m ≥ 0 and gsd_m > 0, got {radius_m}, {gsd_m}")
+    r = max(int(round(radius_m / gsd_m)), 0)
+    return np.asarray(cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1)), dtype=np.uint8)
+
+
+def line_kernel(length_m: float, angle_deg: float, gsd_m: float) -> NDArray[np.uint8]:
+    """Line structuring element ``length_m`` long at ``angle_deg`` (from the image x axis)."""
+    n = max(int(round(length_m / gsd_m)), 3) | 1
+    k = np.zeros((n, n), np.uint8)
+    c = n // 2
+    a = math.radians(angle_deg)
+    dx, dy = math.cos(a) * c, math.sin(a) * c
+    cv2.line(k, (int(round(c - dx)), int(round(c - dy))), (int(round(c + dx)), int(round(c + dy))), 1, 1)
+    return k
+
+
+def directional_opening(
+    mask: NDArray[np.bool_], length_m: float, gsd_m: float, *, n_angles: int = 12
+) -> NDArray[np.bool_]:
+    """Union of openings by lines of ``length_m`` in ``n_angles`` directions.
+
+    Keeps the pixels that belong to a straight run of at least ``length_m`` of the mask in some
+    direction (roads), and drops compact blobs smaller than that in every direction (roofs,
+    shadows, lawns). Curved roads survive while their radius is well above ``length_m``.
+    """
+    m = mask.astype(np.uint8)
+    out = np.zeros_like(m)
+    for i in range(n_angles):
+        out |= np.asarray(
+            cv2.morphologyEx(m, cv2.MORPH_OPEN, line_kernel(length_m, 180.0 * i / n_angles, gsd_m)),
+            dtype=np.uint8,
+        )
+    return out.astype(bool)
+
+
+def adaptive_threshold(membership: NDArray[np.floating], valid: NDArray[np.bool_]) -> float:
+    """Otsu threshold of a membership map over the valid pixels (clamped to [0.3, 0.7])."""
+    vals = np.clip(membership[valid] * 255.0, 0, 255).astype(np.uint8)
+    if vals.size == 0:
+        return 0.5
+    t, _ = cv2.threshold(vals.reshape(-1, 1), 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    return float(np.clip(t / 255.0, 0.3, 0.7))
+
+
+@dataclass(frozen=True)
+class Context:
+    """What kind of scene an image (or tile) shows, from its class fractions."""
+
+    kind: str  # "urban", "rural", "water"
+    fractions: dict[str, float]
+
+
+def content_context(fractions: dict[str, float]) -> Context:
+    """Decide whether a scene is water-dominated, urban or rural.
+
+    - **water**: more than 40 % water;
+    - **urban**: more than 25 % urban (buildings) — roads are then wide and regular and false
+      positives (roofs, car parks, shadows) abound, so filtering is strict;
+    - **rural**: otherwise — roads are sparse and narrow, so filtering keeps more.
+    """
+    if fractions.get("water", 0.0) > 0.4:
+        return Context("water", fractions)
+    if fractions.get("urban", 0.0) > 0.25:
+        return Context("urban", fractions)
+    return Context("rural", fractions)
+
+
+@dataclass(frozen=True)
+class RoadMaskParams:
+    """Road-mask filtering parameters (metres), chosen per :class:`Context`."""
+
+    close_m: float = 1.5  # closing radius: bridges cars and lane markings
+    line_m: float = 22.0  # directional-opening length: the shortest straight road run kept
+    min_area_m2: float = 150.0  # smaller components are dropped
+    min_elongation: float = 3.0  # major/minor ellipse axis ratio of a road-like component
+    max_fill: float = 0.55  # component area / bounding-box area for non-elongated, large ones
+    max_width_m: float = 30.0  # a component wider than this everywhere is not a road
+
+    @staticmethod
+    def for_context(ctx: Context) -> RoadMaskParams:
+        if ctx.kind == "urban":
+            return RoadMaskParams(line_m=28.0, min_area_m2=250.0, min_elongation=3.5)
+        if ctx.kind == "water":
+            return RoadMaskParams(line_m=25.0, min_area_m2=200.0, min_elongation=4.0)
+        return RoadMaskParams(line_m=18.0, min_area_m2=100.0, min_elongation=2.5)
+
+
+def filter_components(mask: NDArray[np.bool_], gsd_m: float, params: RoadMaskParams) -> NDArray[np.bool_]:
+    """Keep road-like connected components (8-connectivity) by their bounding ellipse.
+
+    A component is kept when its area is at least ``min_area_m2`` and it is elongated (ellipse
+    axis ratio ≥ ``min_elongation``) or, for networks that branch (a grid, a junction), when
+    it fills little of its bounding box (``area / bbox ≤ max_fill``); a component whose mean
+    width (area / centreline length) exceeds ``max_width_m`` is dropped.
+    """
+    lab = label(mask, connectivity=2)
+    if lab.max() == 0:
+        return np.zeros_like(mask, dtype=bool)
+    props = regionprops_table(
+        lab, properties=("label", "area", "major_axis_length", "minor_axis_length", "bbox")
+    )
+    area_m2 = props["area"] * gsd_m**2
+    major = np.maximum(props["major_axis_length"], 1e-6)
+    minor = np.maximum(props["minor_axis_length"], 1e-6)
+    bbox_area = (props["bbox-2"] - props["bbox-0"]) * (props["bbox-3"] - props["bbox-1"])
+    fill = props["area"] / np.maximum(bbox_area, 1)
+    # Mean width = area / centreline length (skeleton pixels of the component): right for
+    # branching networks too, where the ellipse's major axis is far shorter than the roads.
+    skel_len = np.bincount(lab[skeletonize(mask)], minlength=lab.max() + 1)[props["label"]] * gsd_m
+    width_m = area_m2 / np.maximum(skel_len, gsd_m)
+    keep = (area_m2 >= params.min_area_m2) & (
+        (major / minor >= params.min_elongation) | (fill <= params.max_fill)
+    )
+    keep &= width_m <= params.max_width_m
+    lut = np.zeros(lab.max() + 1, dtype=bool)
+    lut[props["label"][keep]] = True
+    return lut[lab]

@@ -1,0 +1,111 @@
+"""An image with its georeference, in a metric working CRS (pure value object)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from affine import Affine
+from numpy.typing import NDArray
+from pyproj import CRS
+
+from tan_gis._errors import RasterError
+
+__all__ = ["GeoImage", "percentile_stretch"]
+
+
+def percentile_stretch(
+    data: NDArray[np.floating] | NDArray[np.integer],
+    valid: NDArray[np.bool_],
+    *,
+    low: float = 2.0,
+    high: float = 98.0,
+) -> NDArray[np.float32]:
+    """Scale ``(rows, cols, bands)`` to [0, 1] by the ``low``–``high`` percentiles of all bands
+    together over the valid pixels, so 8-bit, 11-bit-in-uint16 and float imagery look alike.
+
+    One stretch for all bands (not one per band) keeps grey surfaces grey: colour rules
+    downstream rely on the balance between bands.
+    """
+    vals = data[valid].astype(np.float32)
+    if vals.size == 0:
+        return np.zeros(data.shape, dtype=np.float32)
+    lo, hi = np.percentile(vals, [low, high])
+    return np.clip((data.astype(np.float32) - lo) / max(float(hi - lo), 1e-9), 0.0, 1.0)
+
+
+@dataclass(frozen=True, eq=False)
+class GeoImage:
+    """Pixels plus georeference, ready for extraction.
+
+    Attributes
+    ----------
+    data : (rows, cols, bands) ndarray of float32
+        Radiometry stretched to [0, 1] (1 band: grey; 3 bands: RGB).
+    valid : (rows, cols) ndarray of bool
+        False for nodata, alpha-transparent or outside-the-footprint pixels.
+    transform : affine.Affine
+        Pixel-corner geotransform into ``crs`` (metres).
+    crs : pyproj.CRS
+        A metric (projected) CRS.
+    gsd_m : float
+        Ground sample distance, metres per pixel.
+    name : str
+        Where it came from.
+    """
+
+    data: NDArray[np.float32]
+    valid: NDArray[np.bool_]
+    transform: Affine
+    crs: CRS
+    gsd_m: float
+    name: str = "<array>"
+
+    def __post_init__(self) -> None:
+        d = np.asarray(self.data)
+        if d.ndim == 2:
+            d = d[..., None]
+        if d.ndim != 3 or d.shape[0] < 8 or d.shape[1] < 8 or d.shape[2] not in (1, 3):
+            raise RasterError(
+                f"image {self.name}: expected (rows, cols, 1 or 3 bands) of at least 8 × 8 pixels, got {np.shape(self.data)}"
+            )
+        object.__setattr__(self, "data", d.astype(np.float32, copy=False))
+        if self.valid.shape != d.shape[:2]:
+            raise RasterError(
+                f"image {self.name}: valid mask {self.valid.shape} does not match the image {d.shape[:2]}"
+            )
+        if not self.valid.any():
+            raise RasterError(f"image {self.name}: every pixel is nodata")
+        if not (np.isfinite(self.gsd_m) and self.gsd_m > 0):
+            raise RasterError(f"image {self.name}: ground sample distance must be > 0 m, got {self.gsd_m}")
+        if self.crs is not None and self.crs.is_geographic:
+            raise RasterError(
+                f"image {self.name}: the working CRS must be metric, got geographic {self.crs.name}"
+            )
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return int(self.data.shape[0]), int(self.data.shape[1])
+
+    @property
+    def grey(self) -> NDArray[np.float32]:
+        """Luminance (rows, cols) in [0, 1]."""
+        if self.data.shape[2] == 1:
+            return self.data[..., 0]
+        r, g, b = self.data[..., 0], self.data[..., 1], self.data[..., 2]
+        return (0.299 * r + 0.587 * g + 0.114 * b).astype(np.float32)
+
+    def bounds_box(self) -> shapely.Polygon:
+        """The image's extent as a polygon in its CRS."""
+        rows, cols = self.shape
+        x0, y0 = self.transform @ (0, 0)
+        x1, y1 = self.transform @ (cols, rows)
+        return shapely.box(min(x0, x1), min(y0, y1), max(x0, x1), max(y0, y1))
+
+    def pixel_to_xy(
+        self, cols: NDArray[np.float64], rows: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Pixel (col, row) — (0, 0) the centre of the top-left pixel — to CRS metres."""
+        x, y = self.transform @ (np.asarray(cols, float) + 0.5, np.asarray(rows, float) + 0.5)  # type: ignore[operator]
+        return np.asarray(x), np.asarray(y)
