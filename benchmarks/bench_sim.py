@@ -24,7 +24,10 @@ from tan_gis.sim.world import WorldSpec
 t = time.perf_counter()
 write_world(WorldSpec(size_m={size}, gsd_m={gsd}), sys.argv[1])
 dt = time.perf_counter() - t
-print(json.dumps({{"seconds": dt, "parent_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+# VmHWM, not ru_maxrss: on Linux ru_maxrss survives exec, so it would include the size of the
+# benchmark process that started this one.
+hwm = [int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmHWM")][0] / 1024
+print(json.dumps({{"seconds": dt, "parent_mb": hwm,
                   "worker_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024}}))
 """
 

@@ -5,13 +5,13 @@ All lengths in metres; both line sets must share one metric CRS.
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import asdict, dataclass
 
 import geopandas as gpd
-import networkx as nx
 import numpy as np
 import shapely
+from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from tan_gis._errors import CRSError, ValidationError
 
@@ -60,58 +60,94 @@ def score_roads(
     lp, lt = P.length, T.length
     if lt == 0:
         raise ValidationError("the reference has no line length to score against")
-    corr = P.intersection(T.buffer(buffer_m)).length / lp if lp > 0 else 0.0
-    comp = T.intersection(P.buffer(buffer_m)).length / lt
+    corr = _within_fraction(P, T, buffer_m) if lp > 0 else 0.0
+    comp = _within_fraction(T, P, buffer_m) if lp > 0 else 0.0
     denom = comp + corr - comp * corr
     quality = comp * corr / denom if denom > 0 else 0.0
     apls = apls_like(P, T, snap_m=3 * buffer_m, spacing_m=apls_spacing_m) if lp > 0 else 0.0
     return RoadScores(float(comp), float(corr), float(quality), float(apls), buffer_m, float(lp), float(lt))
 
 
-def _graph(lines: shapely.Geometry) -> nx.Graph:
-    noded = shapely.node(lines) if not lines.is_empty else lines
-    G = nx.Graph()
-    for seg in shapely.get_parts(noded):
-        c = np.asarray(seg.coords)
-        for a, b in itertools.pairwise(c):
-            G.add_edge(tuple(np.round(a, 2)), tuple(np.round(b, 2)), length=float(np.hypot(*(b - a))))
-    return G
+def _within_fraction(A: shapely.Geometry, B: shapely.Geometry, dist_m: float, step_m: float = 0.25) -> float:
+    """Fraction of A's length within ``dist_m`` of B: A sampled every ``step_m`` (midpoints of
+    equal pieces, so each sample stands for the same length), tested with an STR-tree. Exact to
+    the sampling step, and unlike buffering B it stays fast on networks of thousands of lines."""
+    parts = [g for g in shapely.get_parts(A) if g.length > 0]
+    if not parts:
+        return 0.0
+    pts, weights = [], []
+    for g in parts:
+        n = max(int(np.ceil(g.length / step_m)), 1)
+        d = (np.arange(n) + 0.5) * (g.length / n)
+        pts.append(shapely.line_interpolate_point(g, d))
+        weights.append(np.full(n, g.length / n))
+    p = np.concatenate(pts)
+    w = np.concatenate(weights)
+    tree = shapely.STRtree(list(shapely.get_parts(B)))
+    hit = np.zeros(p.size, dtype=bool)
+    idx = tree.query(p, predicate="dwithin", distance=dist_m)
+    hit[np.unique(idx[0])] = True
+    return float(w[hit].sum() / w.sum())
+
+
+def _graph(lines: shapely.Geometry) -> tuple[np.ndarray, csr_matrix]:
+    """Nodes ``(N, 2)`` and a symmetric sparse length matrix of a noded line network."""
+    if lines.is_empty:
+        return np.empty((0, 2)), csr_matrix((0, 0))
+    segs = [np.asarray(g.coords) for g in shapely.get_parts(shapely.node(lines))]
+    a = np.vstack([c[:-1] for c in segs])
+    b = np.vstack([c[1:] for c in segs])
+    nodes, inv = np.unique(np.round(np.vstack([a, b]), 2), axis=0, return_inverse=True)
+    ia, ib = inv[: len(a)], inv[len(a) :]
+    length = np.hypot(*(b - a).T)
+    keep = ia != ib
+    m = coo_matrix((length[keep], (ia[keep], ib[keep])), shape=(len(nodes), len(nodes))).tocsr()
+    return nodes, m.maximum(m.T)
 
 
 def _path_score(
-    A: shapely.Geometry, B: shapely.Geometry, snap_m: float, spacing_m: float, max_pairs: int = 400
+    A: shapely.Geometry,
+    B: shapely.Geometry,
+    snap_m: float,
+    spacing_m: float,
+    n_sources: int = 20,
+    n_targets: int = 20,
 ) -> float:
-    """1 − mean min(1, |L_A − L_B| / L_A) over node pairs of A, snapped to B (missing path: 1)."""
-    dens_a = shapely.segmentize(A, spacing_m)
-    GA, GB = _graph(dens_a), _graph(shapely.segmentize(B, spacing_m))
-    if GA.number_of_nodes() < 2 or GB.number_of_nodes() < 2:
+    """1 − mean min(1, |L_A − L_B| / L_A) over sampled node pairs of A, snapped to B (missing: 1)."""
+    na, GA = _graph(shapely.segmentize(A, spacing_m))
+    nb, GB = _graph(shapely.segmentize(B, spacing_m))
+    if len(na) < 2 or len(nb) < 2:
         return 0.0
-    na = np.array(list(GA.nodes))
-    nb = np.array(list(GB.nodes))
-    tree = shapely.STRtree(shapely.points(nb))
     rng = np.random.default_rng(0)
-    pairs = rng.choice(len(na), size=(min(max_pairs, len(na) * (len(na) - 1) // 2), 2))
+    src = rng.choice(len(na), size=min(n_sources, len(na)), replace=False)
+    DA = dijkstra(GA, indices=src)
+    tree = shapely.STRtree(shapely.points(nb))
+
+    def snap(idx: np.ndarray) -> np.ndarray:
+        out = np.full(idx.size, -1)
+        for k, i in enumerate(idx):
+            hit = tree.query_nearest(shapely.Point(na[i]), max_distance=snap_m)
+            out[k] = hit[0] if len(hit) else -1
+        return out
+
+    src_b = snap(src)
+    ok_src = src_b >= 0
+    DB = dijkstra(GB, indices=src_b[ok_src]) if ok_src.any() else np.empty((0, len(nb)))
+    row_b = np.cumsum(ok_src) - 1
     costs = []
-    for i, j in pairs:
-        if i == j:
+    for r in range(src.size):
+        reach = np.nonzero(np.isfinite(DA[r]) & (DA[r] > 0))[0]
+        if reach.size == 0:
             continue
-        a, b = tuple(na[i]), tuple(na[j])
-        try:
-            la = nx.shortest_path_length(GA, a, b, weight="length")
-        except nx.NetworkXNoPath:
+        tgt = rng.choice(reach, size=min(n_targets, reach.size), replace=False)
+        if not ok_src[r]:
+            costs.extend([1.0] * tgt.size)
             continue
-        if la <= 0:
-            continue
-        ia = tree.query_nearest(shapely.Point(a), max_distance=snap_m)
-        ib = tree.query_nearest(shapely.Point(b), max_distance=snap_m)
-        if len(ia) == 0 or len(ib) == 0:
-            costs.append(1.0)
-            continue
-        try:
-            lb = nx.shortest_path_length(GB, tuple(nb[ia[0]]), tuple(nb[ib[0]]), weight="length")
-            costs.append(min(1.0, abs(la - lb) / la))
-        except nx.NetworkXNoPath:
-            costs.append(1.0)
+        tgt_b = snap(tgt)
+        for t, tb in zip(tgt, tgt_b, strict=True):
+            la = DA[r, t]
+            lb = DB[row_b[r], tb] if tb >= 0 else np.inf
+            costs.append(min(1.0, abs(la - lb) / la) if np.isfinite(lb) else 1.0)
     return 1.0 - float(np.mean(costs)) if costs else 0.0
 
 
@@ -126,6 +162,7 @@ def apls_like(
     otherwise ``min(1, |ΔL| / L)``. The score is 1 − mean cost, averaged over both directions
     (truth → prediction penalises gaps, prediction → truth penalises spurious roads). Unlike
     the SpaceNet implementation there is no node-insertion step at junction projections and
-    pairs are sampled (400 per direction, seeded), so values are comparable within this project.
+    pairs are sampled (20 sources × 20 targets per direction, seeded), so values are comparable
+    within this project.
     """
     return 0.5 * (_path_score(truth, pred, snap_m, spacing_m) + _path_score(pred, truth, snap_m, spacing_m))
