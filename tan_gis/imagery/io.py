@@ -17,6 +17,18 @@ from tan_gis.imagery.raster import GeoImage
 __all__ = ["FileRasterSource", "open_raster", "read_dem", "read_image", "write_dem", "write_mask"]
 
 
+def _open(path: Path, what: str) -> rasterio.io.DatasetReader:
+    """Open a raster; GDAL's own no-georeference warning is silenced (callers check it)."""
+    if not path.exists():
+        raise RasterError(f"{what} {path} does not exist")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NotGeoreferencedWarning)
+            return rasterio.open(path)
+    except RasterioIOError as e:
+        raise RasterError(f"{what} {path}: cannot be read as a raster ({e})") from e
+
+
 def read_dem(path: str | Path, *, band: int = 1, geoid_offset_m: float = 0.0) -> DEM:
     """Read a DEM raster (any GDAL format and CRS) into memory.
 
@@ -29,11 +41,8 @@ def read_dem(path: str | Path, *, band: int = 1, geoid_offset_m: float = 0.0) ->
         nodata; the message names the file.
     """
     path = Path(path)
+    src = _open(path, "DEM")
     try:
-        with warnings.catch_warnings():
-            # A missing geotransform is reported below as a clear error, not as GDAL's warning.
-            warnings.simplefilter("ignore", NotGeoreferencedWarning)
-            src = rasterio.open(path)
         with src:
             if src.crs is None:
                 raise RasterError(f"DEM {path}: the raster has no CRS; expected a georeferenced DEM")
@@ -45,30 +54,39 @@ def read_dem(path: str | Path, *, band: int = 1, geoid_offset_m: float = 0.0) ->
             heights = np.ma.filled(data, np.nan)
             return DEM(heights, src.transform, src.crs.to_wkt(), geoid_offset_m, name=str(path))
     except RasterioIOError as e:
-        raise RasterError(f"DEM {path}: cannot be read as a raster ({e})") from e
+        raise RasterError(f"DEM {path}: corrupt or truncated data ({e})") from e
 
 
-def write_dem(dem: DEM, path: str | Path) -> Path:
-    """Write a DEM as a tiled, compressed float32 GeoTIFF (NaN as nodata), atomically."""
+def _write_band(
+    array: np.ndarray, transform: object, crs_wkt: str, path: str | Path, *, nodata: float | None
+) -> Path:
+    """One band to a tiled, deflate-compressed GeoTIFF, atomically."""
     path = Path(path)
-    rows, cols = dem.shape
+    rows, cols = array.shape
     profile = {
         "driver": "GTiff",
         "width": cols,
         "height": rows,
         "count": 1,
-        "dtype": "float32",
-        "crs": dem.crs.to_wkt(),
-        "transform": dem.transform,
-        "nodata": float("nan"),
+        "dtype": str(array.dtype),
+        "crs": crs_wkt,
+        "transform": transform,
+        "nodata": nodata,
         "tiled": True,
         "blockxsize": 256,
         "blockysize": 256,
         "compress": "deflate",
     }
     with atomic_path(path) as tmp, rasterio.open(tmp, "w", **profile) as dst:
-        dst.write(dem.heights.astype("float32"), 1)
+        dst.write(array, 1)
     return path
+
+
+def write_dem(dem: DEM, path: str | Path) -> Path:
+    """Write a DEM as a tiled, compressed float32 GeoTIFF (NaN as nodata), atomically."""
+    return _write_band(
+        dem.heights.astype("float32"), dem.transform, dem.crs.to_wkt(), path, nodata=float("nan")
+    )
 
 
 class FileRasterSource:
@@ -81,12 +99,7 @@ class FileRasterSource:
 
     def __init__(self, path: str | Path) -> None:
         self.name = str(path)
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", NotGeoreferencedWarning)
-                self._ds = rasterio.open(path)
-        except RasterioIOError as e:
-            raise RasterError(f"raster {path}: cannot be read ({e})") from e
+        self._ds = _open(Path(path), "raster")
         ds = self._ds
         if ds.crs is None or ds.transform.is_identity:
             ds.close()
@@ -140,10 +153,7 @@ class FileRasterSource:
 
 def open_raster(path: str | Path) -> FileRasterSource:
     """Open a georeferenced raster for windowed reads (use as a context manager)."""
-    path = Path(path)
-    if not path.exists():
-        raise RasterError(f"raster {path} does not exist")
-    return FileRasterSource(path)
+    return FileRasterSource(Path(path))
 
 
 def read_image(path: str | Path, *, max_pixels: int = 64_000_000) -> GeoImage:
@@ -168,14 +178,7 @@ def read_image(path: str | Path, *, max_pixels: int = 64_000_000) -> GeoImage:
     from tan_gis.imagery.raster import GeoImage, percentile_stretch
 
     path = Path(path)
-    if not path.exists():
-        raise RasterError(f"raster {path} does not exist")
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", NotGeoreferencedWarning)
-            src = rasterio.open(path)
-    except RasterioIOError as e:
-        raise RasterError(f"raster {path}: cannot be read ({e})") from e
+    src = _open(path, "raster")
     with src:
         if src.crs is None or src.transform.is_identity:
             raise RasterError(
@@ -243,19 +246,4 @@ def read_image(path: str | Path, *, max_pixels: int = 64_000_000) -> GeoImage:
 
 def write_mask(mask: np.ndarray, image: GeoImage, path: str | Path) -> Path:
     """Write a boolean mask on an image's grid as a 0/255 uint8 GeoTIFF, atomically."""
-    path = Path(path)
-    rows, cols = mask.shape
-    profile = {
-        "driver": "GTiff",
-        "width": cols,
-        "height": rows,
-        "count": 1,
-        "dtype": "uint8",
-        "crs": image.crs.to_wkt(),
-        "transform": image.transform,
-        "compress": "deflate",
-        "nodata": None,
-    }
-    with atomic_path(path) as tmp, rasterio.open(tmp, "w", **profile) as dst:
-        dst.write((mask.astype(np.uint8) * 255)[None])
-    return path
+    return _write_band(mask.astype(np.uint8) * 255, image.transform, image.crs.to_wkt(), path, nodata=None)
