@@ -58,8 +58,63 @@ def _scores(
     )
 
 
+def _deepglobe(rows: list[dict[str, object]]) -> None:
+    """Leave-one-out on the three DeepGlobe pairs: supervised (trained on the other two) vs
+    unsupervised vs baseline, truth = the skeleton of the labelled mask (plain images, 0.5 m)."""
+    from pyproj import CRS
+
+    from tan_gis.features.extract import road_mask
+    from tan_gis.imagery.io import read_mask, read_plain_image
+    from tan_gis.imagery.supervised import SupervisedRoadClassifier
+
+    ids = (104, 113, 343)
+    if not all((DATA / "deepglobe_roads" / f"{k}_sat.jpg").exists() for k in ids):
+        return
+    local = CRS.from_epsg(32633)  # any metric CRS: the pairs are not georeferenced
+    imgs = [read_plain_image(DATA / "deepglobe_roads" / f"{k}_sat.jpg", gsd_m=0.5) for k in ids]
+    imgs = [GeoImage(i.data, i.valid, i.transform, local, i.gsd_m, i.name) for i in imgs]
+    masks = [
+        read_mask(DATA / "deepglobe_roads" / f"{k}_mask.png", i.shape) for k, i in zip(ids, imgs, strict=True)
+    ]
+
+    def lines(mask: np.ndarray, img: GeoImage) -> gpd.GeoDataFrame:
+        sg = road_graph_from_mask(mask, img.gsd_m)
+        geoms = [
+            LineString(np.column_stack(img.pixel_to_xy(d["path"][:, 0], d["path"][:, 1])))
+            for _, _, d in sg.graph.edges(data=True)
+            if len(d["path"]) > 1
+        ]
+        return gpd.GeoDataFrame(geometry=geoms, crs=local)
+
+    q: dict[str, list[float]] = {"supervised": [], "unsupervised": [], "Otsu baseline": []}
+    for t in range(3):
+        clf = SupervisedRoadClassifier().fit(
+            [imgs[i] for i in range(3) if i != t], [masks[i] for i in range(3) if i != t]
+        )
+        truth = lines(masks[t], imgs[t])
+        sup_mask, _ = road_mask(imgs[t], clf.classify(imgs[t]))
+        unsup = extract_features(imgs[t]).layers["road_centrelines"]
+        for name, pred in (
+            ("supervised", lines(sup_mask, imgs[t])),
+            ("unsupervised", unsup),
+            ("Otsu baseline", otsu_baseline(imgs[t])),
+        ):
+            q[name].append(score_roads(pred, truth).quality if len(pred) else 0.0)
+    for name, vals in q.items():
+        rows.append(
+            row(
+                "roads, DeepGlobe",
+                f"{name}: mean quality @ 2 m",
+                float(np.mean(vals)),
+                "",
+                "3 RGB pairs, 0.5 m, leave-one-out (supervised trained on the other two)",
+            )
+        )
+
+
 def run() -> list[dict[str, object]]:
     rows: list[dict[str, object]] = []
+    _deepglobe(rows)
     vegas = DATA / "spacenet_vegas_gray" / "road_mask_input.tif"
     if vegas.exists():
         img = read_image(vegas)

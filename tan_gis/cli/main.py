@@ -89,13 +89,14 @@ def cli(ctx: click.Context, progress: str) -> None:
 
 
 def _register() -> None:
-    from tan_gis.cli import camera, demo, extract, roads, simulate
+    from tan_gis.cli import camera, classify, demo, extract, roads, simulate
 
     cli.add_command(demo.demo)
     cli.add_command(camera.camera)
     cli.add_command(simulate.simulate)
     cli.add_command(extract.extract)
     cli.add_command(roads.roads)
+    cli.add_command(classify.classify)
 
 
 _register()

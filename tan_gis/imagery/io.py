@@ -14,7 +14,16 @@ from tan_gis._errors import RasterError
 from tan_gis.imagery.dem import DEM
 from tan_gis.imagery.raster import GeoImage
 
-__all__ = ["FileRasterSource", "open_raster", "read_dem", "read_image", "write_dem", "write_mask"]
+__all__ = [
+    "FileRasterSource",
+    "open_raster",
+    "read_dem",
+    "read_image",
+    "read_mask",
+    "read_plain_image",
+    "write_dem",
+    "write_mask",
+]
 
 
 def _open(path: Path, what: str) -> rasterio.io.DatasetReader:
@@ -246,4 +255,47 @@ def read_image(path: str | Path, *, max_pixels: int = 64_000_000) -> GeoImage:
 
 def write_mask(mask: np.ndarray, image: GeoImage, path: str | Path) -> Path:
     """Write a boolean mask on an image's grid as a 0/255 uint8 GeoTIFF, atomically."""
+    if image.crs is None:
+        raise RasterError(f"image {image.name} has no CRS: its mask cannot be written as a GeoTIFF")
     return _write_band(mask.astype(np.uint8) * 255, image.transform, image.crs.to_wkt(), path, nodata=None)
+
+
+def read_plain_image(path: str | Path, *, gsd_m: float) -> GeoImage:
+    """Read a plain (not georeferenced) JPEG/PNG as a :class:`GeoImage` without a CRS, at a
+    given ground sample distance — for training and scoring on image + mask pairs."""
+    import cv2
+    from affine import Affine
+
+    from tan_gis.imagery.raster import percentile_stretch
+
+    path = Path(path)
+    if not path.exists():
+        raise RasterError(f"image {path} does not exist")
+    data = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if data is None:
+        raise RasterError(f"image {path} cannot be read as an image")
+    if data.ndim == 3:
+        data = cv2.cvtColor(data[..., :3], cv2.COLOR_BGR2RGB)
+    else:
+        data = data[..., None]
+    valid = np.ones(data.shape[:2], dtype=bool)
+    stretched = percentile_stretch(np.asarray(data, dtype=np.float32), valid)
+    return GeoImage(stretched, valid, Affine(gsd_m, 0, 0, 0, -gsd_m, 0), None, gsd_m, name=str(path))
+
+
+def read_mask(path: str | Path, shape: tuple[int, int] | None = None) -> np.ndarray:
+    """Read a road mask (any raster or image; non-zero = road) as bool, checking its shape."""
+    import cv2
+
+    path = Path(path)
+    m = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    if m is None:
+        src = _open(path, "mask")
+        with src:
+            m = src.read(1)
+    mask = np.asarray(m) > 127 if np.asarray(m).max() > 1 else np.asarray(m) > 0
+    if shape is not None and mask.shape != tuple(shape):
+        raise RasterError(
+            f"mask {path} is {mask.shape[1]} × {mask.shape[0]} px, the image is {shape[1]} × {shape[0]}"
+        )
+    return mask

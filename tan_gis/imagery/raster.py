@@ -47,8 +47,9 @@ class GeoImage:
         False for nodata, alpha-transparent or outside-the-footprint pixels.
     transform : affine.Affine
         Pixel-corner geotransform into ``crs`` (metres).
-    crs : pyproj.CRS
-        A metric (projected) CRS.
+    crs : pyproj.CRS or None
+        A metric (projected) CRS; None for a plain image read with an assumed GSD (training and
+        scoring on image + mask pairs), whose features can then not be written to a GeoPackage.
     gsd_m : float
         Ground sample distance, metres per pixel.
     name : str
@@ -58,7 +59,7 @@ class GeoImage:
     data: NDArray[np.float32]
     valid: NDArray[np.bool_]
     transform: Affine
-    crs: CRS
+    crs: CRS | None
     gsd_m: float
     name: str = "<array>"
 
