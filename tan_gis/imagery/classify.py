@@ -241,14 +241,25 @@ class Classification:
         return float((self.labels[valid] == cls).mean()) if valid.any() else 0.0
 
 
-def classify_unsupervised(image: GeoImage, *, n_clusters: int = 8, seed: int = 0) -> Classification:
-    """Fuzzy C-Means on :func:`pixel_features`, clusters named by :func:`label_clusters`."""
+def classify_unsupervised(
+    image: GeoImage, *, n_clusters: int = 8, seed: int = 0, retries: int = 2
+) -> Classification:
+    """Fuzzy C-Means on :func:`pixel_features`, clusters named by :func:`label_clusters`.
+
+    Roads cover a few per cent of most scenes, so with few clusters asphalt can end up inside a
+    mixed cluster and no cluster is named road. Then the clustering is repeated with 1.5× and
+    2× as many clusters (``retries`` times at most) until one is.
+    """
     feats, names = pixel_features(image)
     rows, cols, F = feats.shape
     X = feats.reshape(-1, F)
     valid = image.valid.reshape(-1)
-    fcm = FuzzyCMeans(n_clusters=n_clusters, seed=seed).fit(X[valid])
-    classes = label_clusters(fcm.centres, names)
+    for attempt in range(retries + 1):
+        k = int(round(n_clusters * (1.0 + 0.5 * attempt)))
+        fcm = FuzzyCMeans(n_clusters=k, seed=seed).fit(X[valid])
+        classes = label_clusters(fcm.centres, names)
+        if ROAD in classes:
+            break
     U = fcm.memberships(X)  # (N, k)
     M = np.zeros((X.shape[0], len(CLASSES)), dtype=np.float32)
     for k, cls in enumerate(classes):
