@@ -151,3 +151,8 @@ def frames(
             progress=progress,
         )
     click.echo(f"wrote {len(pose_list)} pose(s) to {files['frames']} and {files['truth']}")
+    if files["poor_frames"]:
+        click.echo(
+            f"warning: {files['poor_frames']} frame(s) have less than half of their pixels on the ortho (truth.csv: valid_fraction)",
+            err=True,
+        )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
@@ -25,6 +26,8 @@ from tan_gis.sim.world import WorldLayout, WorldSpec, generate_layout
 from tan_gis.vector_io import write_layers
 
 __all__ = ["TILE_PX", "write_movers", "write_ortho", "write_world"]
+
+logger = logging.getLogger(__name__)
 
 TILE_PX = 1024
 
@@ -215,7 +218,9 @@ def write_frames(
 
     Writes ``out_dir/frames/frame_NNNNN[_CAM].png|jpg`` and ``out_dir/truth.csv`` (columns
     ``file,time_s,lat_deg,lon_deg,alt_m,roll_deg,pitch_deg,yaw_deg``, files relative to the CSV,
-    plus ``camera_id``). ``movers`` (x, y in ``movers.attrs["crs"]`` or the source CRS) are drawn
+    ``camera_id`` for a rig, and ``valid_fraction``: the share of the frame's pixels that saw the
+    ortho — a frame off the ortho or above the horizon is black and says so here). Pixels without
+    data stay 0 whatever the effects. ``movers`` (x, y in ``movers.attrs["crs"]`` or the source CRS) are drawn
     at each frame's time; ``effects`` (see :mod:`tan_gis.sim.effects`) are applied per frame with
     a per-frame seed.
     """
@@ -242,6 +247,7 @@ def write_frames(
             x, y = transformer(mcrs, source.crs).transform(movers.x.to_numpy(), movers.y.to_numpy())
             movers = movers.assign(x=x, y=y)
     files: list[str] = []
+    valid_fraction: list[float] = []
     rows_t: list[float] = []
     rows_p: list[Any] = []
     cam_ids: list[str] = []
@@ -255,6 +261,8 @@ def write_frames(
                 if effects
                 else frame.image
             )
+            img[~frame.valid] = 0  # effects must not paint over where there is no data
+            valid_fraction.append(float(frame.valid.mean()))
             suffix = f"_{cam.name}" if len(cams) > 1 else ""
             name = f"frames/frame_{k:05d}{suffix}.{image_format}"
             bgr = img[..., ::-1] if img.shape[2] == 3 else img
@@ -268,12 +276,20 @@ def write_frames(
             cam_ids.append(cam.name)
             report(progress, "frames", (k * len(cams) + j + 1) / total, name)
     write_poses_csv(out / "truth.csv", rows_t, rows_p, files=files)
+    truth = pd.read_csv(out / "truth.csv")
     if len(cams) > 1:
-        truth = pd.read_csv(out / "truth.csv")
         truth["camera_id"] = cam_ids
-        with atomic_path(out / "truth.csv") as tmp:
-            truth.to_csv(tmp, index=False)
-    return {"frames": out / "frames", "truth": out / "truth.csv"}
+    truth["valid_fraction"] = np.round(valid_fraction, 4)
+    with atomic_path(out / "truth.csv") as tmp:
+        truth.to_csv(tmp, index=False)
+    poor = int(np.sum(np.asarray(valid_fraction) < 0.5))
+    if poor:
+        logger.warning(
+            "%d of %d frames have less than half of their pixels on the ortho (truth.csv: valid_fraction)",
+            poor,
+            len(valid_fraction),
+        )
+    return {"frames": out / "frames", "truth": out / "truth.csv", "poor_frames": poor}  # type: ignore[dict-item]
 
 
 def write_preview(raster_path: str | Path, png_path: str | Path, *, max_px: int = 1000) -> Path:

@@ -157,6 +157,11 @@ def render_frame(
     decimation = 2 ** max(0, int(math.floor(math.log2(max(scale, 1.0)))))
     c_lo, c_hi = np.nanmin(map_c[finite]), np.nanmax(map_c[finite])
     r_lo, r_hi = np.nanmin(map_r[finite]), np.nanmax(map_r[finite])
+    if max(c_hi - c_lo, r_hi - r_lo) / decimation > max_window_px:
+        raise ValidationError(
+            f"the camera sees {c_hi - c_lo:.0f} × {r_hi - r_lo:.0f} px of {source.name}'s grid: far too much ground "
+            "(horizon in view?); tilt it down or raise max_window_px"
+        )
     col0 = max(int(math.floor(c_lo)) - 2, 0)
     row0 = max(int(math.floor(r_lo)) - 2, 0)
     col1 = min(int(math.ceil(c_hi)) + 3, source.width)

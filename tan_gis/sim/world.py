@@ -297,8 +297,9 @@ def _finish_fields(fields: gpd.GeoDataFrame, crs: CRS) -> gpd.GeoDataFrame:
 def layout_from_osm(path: str | Path, spec: WorldSpec) -> WorldLayout:
     """A world laid out from a real OSM extract: its roads, water, forest and buildings.
 
-    The world is centred on the extract (``spec``'s origin is replaced) and, when the extract
-    is smaller than ``spec.size_m``, shrunk to the extract's smaller side (whole 100 m). Road
+    The world is centred on the extract's data (the median road and building vertex; ``spec``'s
+    origin is replaced) and, when the data cover less than ``spec.size_m``, shrunk to the
+    smaller side of the box holding their central 90 % (whole 100 m). Road
     classes follow :data:`tan_gis.features.io.OSM_ROAD_CLASSES`; buildings get 6 m heights;
     fields under the rest are procedural, from ``spec.seed``. A single epoch of roads is used
     (OSM has no history here); the second epoch changes season and field covers only.
@@ -308,10 +309,17 @@ def layout_from_osm(path: str | Path, spec: WorldSpec) -> WorldLayout:
     layers = read_osm(path)
     if len(layers["roads"]) == 0:
         raise ValidationError(f"OSM file {path}: no roads of the classes {sorted(set(ROAD_CLASSES))} found")
-    w, s_, e, n = layers["roads"].total_bounds
-    lat, lon = (s_ + n) / 2.0, (w + e) / 2.0
+    # Ways that cross the extract's bounding box run far beyond it, so the roads' full extent
+    # is not where the data is: centre on the median vertex of roads and buildings, and size the
+    # world by the box holding the central 90 % of those vertices.
+    pts = shapely.get_coordinates(
+        np.concatenate([layers["roads"].geometry.values, layers["buildings"].geometry.values])
+    )
+    lon, lat = (float(v) for v in np.median(pts, axis=0))
     crs = utm_crs_for(lat, lon)
-    x0, y0, x1, y1 = layers["roads"].to_crs(crs).total_bounds
+    px, py = to_projected(pts[:, 1], pts[:, 0], crs)
+    x0, x1 = np.percentile(px, [5, 95])
+    y0, y1 = np.percentile(py, [5, 95])
     size = min(spec.size_m, math.floor(min(x1 - x0, y1 - y0) / 100.0) * 100.0)
     if size < 200.0:
         raise ValidationError(

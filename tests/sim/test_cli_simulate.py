@@ -171,3 +171,56 @@ def test_world_from_osm(tmp_path: Path) -> None:
     meta = json.loads((tmp_path / "world.json").read_text())
     assert meta["crs"] == "EPSG:32635" and meta["notes"]["source"] == "OSM Helsinki.osm.pbf"
     assert len(gpd.read_file(tmp_path / "vectors.gpkg", layer="roads")) > 20
+
+
+def test_frames_off_the_ortho_are_flagged_and_stay_black(world: Path, tmp_path: Path) -> None:
+    meta = json.loads((world / "world.json").read_text())
+    minx, miny, maxx, maxy = meta["bounds"]
+    from tan_gis.frames import from_projected
+
+    lat, lon = from_projected(
+        np.array([(minx + maxx) / 2, maxx + 5000.0]), np.array([(miny + maxy) / 2] * 2), meta["crs"]
+    )
+    pd.DataFrame(
+        {
+            "time_s": [0.0, 1.0],
+            "lat_deg": lat,
+            "lon_deg": lon,
+            "alt_m": 120.0,
+            "roll_deg": 0.0,
+            "pitch_deg": 0.0,
+            "yaw_deg": 0.0,
+        }
+    ).to_csv(tmp_path / "poses.csv", index=False)
+    write_camera(PinholeCamera(64, 48, 60.0, 60.0, 31.5, 23.5), tmp_path / "cam.json")
+    code, _, err = run(
+        "simulate",
+        "frames",
+        "--ortho",
+        str(world / "ortho_epoch1.tif"),
+        "--camera",
+        str(tmp_path / "cam.json"),
+        "--poses",
+        str(tmp_path / "poses.csv"),
+        "--ground-alt-m",
+        "0",
+        "--effects",
+        "brightness=20,noise=5",
+        "-o",
+        str(tmp_path / "o"),
+    )
+    assert code == 0 and "1 frame(s) have less than half" in err
+    truth = pd.read_csv(tmp_path / "o" / "truth.csv")
+    assert truth.valid_fraction.tolist() == [1.0, 0.0]
+    import cv2
+
+    assert cv2.imread(str(tmp_path / "o" / truth.file[1])).max() == 0  # no data stays black under effects
+
+
+@pytest.mark.realdata
+def test_osm_world_is_centred_on_the_data() -> None:
+    from tan_gis.sim.world import WorldSpec, layout_from_osm
+
+    # West Oakland: ways run far beyond the extract's box; the world must sit on the data.
+    L = layout_from_osm(shared_file("osm/West-Oakland.osm"), WorldSpec(size_m=600.0, gsd_m=1.0))
+    assert len(L.buildings) == 23 and len(L.roads) >= 20
