@@ -127,18 +127,34 @@ class FuzzyCMeans:
         return self
 
     def _memberships_z(self, Z: NDArray[np.float64], C: NDArray[np.float64]) -> NDArray[np.float64]:
-        d2 = ((Z[:, None, :] - C[None]) ** 2).sum(-1) + 1e-12
+        d2 = (
+            np.maximum((Z * Z).sum(axis=1)[:, None] + (C * C).sum(axis=1)[None, :] - 2.0 * (Z @ C.T), 0.0)
+            + 1e-12
+        )
         inv = d2 ** (-1.0 / (self.m - 1.0))
         return inv / inv.sum(axis=1, keepdims=True)
 
     def memberships(self, X: NDArray[np.floating]) -> NDArray[np.float32]:
-        """Membership of each sample in each cluster, ``(N, n_clusters)``, rows sum to 1."""
-        if self.centres_ is None:
+        """Membership of each sample in each cluster, ``(N, n_clusters)``, rows sum to 1.
+
+        Squared distances as ``|z|² + |c|² − 2 z·c`` with one float32 matrix product per chunk
+        (BLAS) rather than an ``(N, k, F)`` broadcast: several times faster on large images, and
+        well within float32 for standardised features.
+        """
+        if self.centres_ is None or self.scale_ is None:
             raise ValidationError("FCM is not fitted: call fit() first")
+        mu, sd = (v.astype(np.float32) for v in self.scale_)
+        C = self.centres_.astype(np.float32)
+        c2 = (C * C).sum(axis=1)
+        power = np.float32(-1.0 / (self.m - 1.0))
         out = np.empty((X.shape[0], self.n_clusters), dtype=np.float32)
         step = 262_144
         for i in range(0, X.shape[0], step):
-            out[i : i + step] = self._memberships_z(self._z(X[i : i + step]), self.centres_)
+            Z = (np.asarray(X[i : i + step], dtype=np.float32) - mu) / sd
+            d2 = (Z * Z).sum(axis=1)[:, None] + c2[None, :] - 2.0 * (Z @ C.T)
+            np.maximum(d2, 1e-12, out=d2)
+            inv = d2**power
+            out[i : i + step] = inv / inv.sum(axis=1, keepdims=True)
         return out
 
     @property
