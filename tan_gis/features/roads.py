@@ -6,6 +6,7 @@ import json
 import math
 from dataclasses import dataclass
 
+import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import splev, splprep
@@ -19,21 +20,78 @@ __all__ = [
     "branch_directions",
     "centreline_spline",
     "intersections_from_graph",
+    "join_gaps",
     "road_graph_from_mask",
 ]
 
 
 def road_graph_from_mask(
-    mask: NDArray[np.bool_], gsd_m: float, *, spur_m: float = 12.0, merge_m: float = 14.0
+    mask: NDArray[np.bool_],
+    gsd_m: float,
+    *,
+    spur_m: float = 12.0,
+    merge_m: float = 14.0,
+    gap_m: float = 30.0,
+    gap_cone_deg: float = 20.0,
 ) -> SkeletonGraph:
-    """Skeletonise a road mask, build its graph, prune spurs shorter than ``spur_m`` metres and
+    """Skeletonise a road mask, build its graph, prune spurs shorter than ``spur_m`` metres,
     merge junction pairs closer than ``merge_m`` (an X-junction split into two T's by the
-    skeleton), then re-place junctions at the least-squares intersection of their branch lines."""
+    skeleton), join gaps up to ``gap_m`` (see :func:`join_gaps`; 0 disables), then re-place
+    junctions at the least-squares intersection of their branch lines."""
     sg = skeleton_graph(skeletonize(mask))
     prune_spurs(sg, spur_m / gsd_m)
     _merge_close_junctions(sg, merge_m / gsd_m)
+    if gap_m > 0:
+        join_gaps(sg, gap_m / gsd_m, cone_deg=gap_cone_deg, fit_px=12.0 / gsd_m)
     _refine_junctions(sg, fit_px=12.0 / gsd_m)
     return sg
+
+
+def join_gaps(sg: SkeletonGraph, max_px: float, *, cone_deg: float = 20.0, fit_px: float = 24.0) -> int:
+    """Connect dangling road ends across gaps (a tree over the road, a car, a shadow).
+
+    Each end looks along its own direction — extrapolated from a line fitted to its last
+    ``fit_px`` pixels — within a cone of ``cone_deg`` and ``max_px`` pixels for another dangling
+    end that faces back (both see each other inside their cones, and their directions are within
+    45° of opposite). The nearest such pairs are joined first with a straight edge; each end is
+    joined at most once, and ends already connected through the network are left alone.
+    Returns the number of joins.
+    """
+    G = sg.graph
+    ends = [n for n in G.nodes if G.degree(n) == 1]
+    if len(ends) < 2:
+        return 0
+    pos = {n: np.asarray(G.nodes[n]["xy"], dtype=float) for n in ends}
+    out = {}
+    for n in ends:
+        lines = branch_directions(sg, n, fit_px)
+        if lines:
+            out[n] = -lines[0][1]  # away from the road, into the gap
+    cos_cone, cos_face = math.cos(math.radians(cone_deg)), math.cos(math.radians(45.0))
+    candidates = []
+    keys = sorted(out)
+    for i, a in enumerate(keys):
+        for b in keys[i + 1 :]:
+            v = pos[b] - pos[a]
+            dist = float(np.hypot(*v))
+            if dist == 0 or dist > max_px:
+                continue
+            u = v / dist
+            if (
+                np.dot(out[a], u) >= cos_cone
+                and np.dot(out[b], -u) >= cos_cone
+                and np.dot(out[a], -out[b]) >= cos_face
+            ):
+                candidates.append((dist, a, b))
+    joined: set[int] = set()
+    n_joins = 0
+    for _, a, b in sorted(candidates):
+        if a in joined or b in joined or nx.has_path(G, a, b):
+            continue
+        G.add_edge(a, b, path=np.vstack([pos[a], pos[b]]))
+        joined.update((a, b))
+        n_joins += 1
+    return n_joins
 
 
 def _merge_close_junctions(sg: SkeletonGraph, max_px: float) -> None:

@@ -3,6 +3,7 @@ from __future__ import annotations
 import json
 
 import geopandas as gpd
+import networkx as nx
 import numpy as np
 import pytest
 from affine import Affine
@@ -95,3 +96,19 @@ def test_vegas_tile_roads_are_found() -> None:
     s = score_roads(fs.layers["road_centrelines"], truth, buffer_m=2.0)
     # Measured, not the target: see benchmarks/results.md. This guards against regressions.
     assert s.completeness > 0.65 and s.correctness > 0.15  # measured 0.76 and 0.19 at this commit
+
+
+def test_gap_in_a_road_is_joined() -> None:
+    # A straight road interrupted for 10 m (a tree): two dead ends facing each other.
+    m = np.zeros((100, 400), bool)
+    m[45:55, 0:180] = True
+    m[45:55, 200:400] = True
+    sg = road_graph_from_mask(m, 0.5, gap_m=15.0)
+    assert nx.number_connected_components(sg.graph) == 1
+    apart = road_graph_from_mask(m, 0.5, gap_m=5.0)  # a 5 m search does not bridge 10 m
+    assert nx.number_connected_components(apart.graph) == 2
+    # Two parallel roads side by side are not joined: their ends do not face each other.
+    p = np.zeros((100, 400), bool)
+    p[20:28, 0:200] = True
+    p[60:68, 210:400] = True
+    assert nx.number_connected_components(road_graph_from_mask(p, 0.5, gap_m=30.0).graph) == 2
