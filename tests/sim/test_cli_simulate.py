@@ -20,6 +20,23 @@ def run(*args: str) -> tuple[int, str, str]:
     return r.exit_code, r.stdout, r.stderr
 
 
+def frames_cmd(ortho: str, camera: str, poses: str, *extra: str) -> tuple[int, str, str]:
+    """``tan simulate frames`` over ``ortho`` on flat ground at 0 m, plus extra arguments."""
+    return run(
+        "simulate",
+        "frames",
+        "--ortho",
+        ortho,
+        "--camera",
+        camera,
+        "--poses",
+        poses,
+        "--ground-alt-m",
+        "0",
+        *extra,
+    )
+
+
 @pytest.fixture(scope="module")
 def world(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("world")
@@ -94,17 +111,10 @@ def test_frames_over_the_world(world: Path, tmp_path: Path) -> None:
     poses.to_csv(tmp_path / "poses.csv", index=False)
     write_camera(PinholeCamera(320, 240, 300.0, 300.0, 159.5, 119.5), tmp_path / "cam.json")
     out = tmp_path / "flight"
-    code, _, err = run(
-        "simulate",
-        "frames",
-        "--ortho",
+    code, _, err = frames_cmd(
         str(world / "ortho_epoch2.tif"),
-        "--camera",
         str(tmp_path / "cam.json"),
-        "--poses",
         str(tmp_path / "poses.csv"),
-        "--ground-alt-m",
-        "0",
         "--effects",
         "season=dry,jpeg=85",
         "--movers",
@@ -127,17 +137,10 @@ def test_bad_poses_file_reports_every_bad_line(tmp_path: Path, world: Path) -> N
         "time_s,lat_deg,lon_deg,alt_m,roll_deg,pitch_deg,yaw_deg\n0,-34.9,138.6,100,0,0,0\n1,abc,138.6,100,0,0,0\n2,-34.9,138.6,100,0,95,0\n3,-34.9\n"
     )
     write_camera(PinholeCamera(32, 24, 30.0, 30.0, 15.5, 11.5), tmp_path / "cam.json")
-    code, _, err = run(
-        "simulate",
-        "frames",
-        "--ortho",
+    code, _, err = frames_cmd(
         str(world / "ortho_epoch1.tif"),
-        "--camera",
         str(tmp_path / "cam.json"),
-        "--poses",
         str(tmp_path / "poses.csv"),
-        "--ground-alt-m",
-        "0",
         "-o",
         str(tmp_path / "o"),
     )
@@ -193,17 +196,10 @@ def test_frames_off_the_ortho_are_flagged_and_stay_black(world: Path, tmp_path: 
         }
     ).to_csv(tmp_path / "poses.csv", index=False)
     write_camera(PinholeCamera(64, 48, 60.0, 60.0, 31.5, 23.5), tmp_path / "cam.json")
-    code, _, err = run(
-        "simulate",
-        "frames",
-        "--ortho",
+    code, _, err = frames_cmd(
         str(world / "ortho_epoch1.tif"),
-        "--camera",
         str(tmp_path / "cam.json"),
-        "--poses",
         str(tmp_path / "poses.csv"),
-        "--ground-alt-m",
-        "0",
         "--effects",
         "brightness=20,noise=5",
         "-o",
