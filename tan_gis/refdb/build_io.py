@@ -1,0 +1,464 @@
+"""``build_reference_db``: every source into one reference DB file (the file side of the builders).
+
+Vectors (OSM, GEODATA files, the simulated world) are read whole: they are small next to
+imagery. Imagery is read tile by tile (windowed reads, a geographic raster warped on the fly
+to UTM through a ``WarpedVRT``), each tile processed by :func:`_tile_job` — a pure function
+of its arguments, so it runs in a process pool today and on Dask later — and cached in a work
+folder beside the output, keyed by the source checksum and the parameters: an interrupted
+build resumes where it stopped. Peak memory is one tile per worker (see
+``docs/reference-db.md`` for the measured figure). The DB is written atomically.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import hashlib
+import json
+import logging
+import shutil
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import geopandas as gpd
+import numpy as np
+from pyproj import CRS
+
+from tan_gis import __version__
+from tan_gis._atomic import atomic_path
+from tan_gis._errors import RasterError, ValidationError
+from tan_gis.frames.crs import transformer, utm_crs_for_bounds
+from tan_gis.progress import ProgressCallback, report
+from tan_gis.refdb.build import (
+    Layers,
+    Tile,
+    combine,
+    layers_from_vectors,
+    merge_tiles,
+    tile_grid,
+    tile_layers,
+)
+from tan_gis.refdb.io import (
+    _write_gpkg,
+    file_checksum,
+    read_layers_file,
+    read_osm_sources,
+    read_vector_file,
+    read_vectors_gpkg,
+    write_db,
+)
+from tan_gis.refdb.schema import AZIMUTH_REFERENCE, FEATURE_LAYERS, SCHEMA_VERSION
+
+__all__ = ["BuildResult", "ImageryParams", "build_reference_db"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ImageryParams:
+    """Parameters of the imagery builder (part of the tile cache key).
+
+    Attributes
+    ----------
+    tile_size_m : float
+        Core size of a tile, metres.
+    overlap_m : float
+        Margin read around each core, metres: more than the road graph's context (gap joins up
+        to 30 m, spur pruning 12 m), so features in the core are extracted as in a whole image.
+    seam_tol_m : float
+        Line pieces meeting on a seam within this distance are joined, metres.
+    seed : int
+        Seed of the unsupervised classifier.
+    """
+
+    tile_size_m: float = 1000.0
+    overlap_m: float = 60.0
+    seam_tol_m: float = 3.0
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    """What a build wrote: the path, counts per layer, metadata and per-stage seconds."""
+
+    path: Path
+    counts: dict[str, int]
+    metadata: dict[str, Any]
+    seconds: dict[str, float] = field(default_factory=dict)
+
+
+# ----------------------------------------------------------------------------- raster helpers
+def _metric_grid(path: str) -> tuple[Any, Any]:
+    """(dataset, grid): the raster, and itself or a WarpedVRT of it in UTM (square pixels)."""
+    import rasterio
+    from rasterio.enums import Resampling
+    from rasterio.vrt import WarpedVRT
+    from rasterio.warp import calculate_default_transform
+
+    ds = rasterio.open(path)
+    if ds.crs is None or ds.transform.is_identity:
+        ds.close()
+        raise RasterError(f"imagery {path}: no CRS or geotransform; expected a georeferenced mosaic")
+    if not ds.crs.is_geographic and ds.transform.b == 0 and ds.transform.d == 0:
+        return ds, ds
+    dst = utm_crs_for_bounds(*rasterio.warp.transform_bounds(ds.crs, "EPSG:4326", *ds.bounds))
+    t, _, _ = calculate_default_transform(ds.crs, dst.to_wkt(), ds.width, ds.height, *ds.bounds)
+    res = float(np.sqrt(abs(t.a * t.e)))
+    t, w, h = calculate_default_transform(
+        ds.crs, dst.to_wkt(), ds.width, ds.height, *ds.bounds, resolution=res
+    )
+    vrt = WarpedVRT(ds, crs=dst.to_wkt(), transform=t, width=w, height=h, resampling=Resampling.bilinear)
+    return ds, vrt
+
+
+def _colour_bands(grid: Any) -> list[int]:
+    colour = [i + 1 for i, c in enumerate(grid.colorinterp) if c.name != "alpha"]
+    return colour[:3] if len(colour) >= 3 else colour[:1]
+
+
+def _stretch(grid: Any, bands: list[int]) -> tuple[float, float]:
+    """2nd and 98th percentiles of all colour bands together over an overview read of the
+    valid pixels: one stretch for the whole mosaic, so tiles look alike."""
+    shape = (min(grid.height, 1024), min(grid.width, 1024))
+    data = grid.read(bands, out_shape=(len(bands), *shape), masked=True)
+    valid = grid.dataset_mask(out_shape=shape) > 0
+    vals = np.ma.filled(data.astype("float64"), np.nan)[:, valid]
+    vals = vals[np.isfinite(vals)]
+    if vals.size == 0:
+        raise RasterError(f"imagery {grid.name}: every pixel is nodata")
+    lo, hi = np.percentile(vals, [2, 98])
+    return float(lo), float(hi)
+
+
+def _tile_job(args: tuple[str, Tile, tuple[float, float], ImageryParams, str, str, str]) -> str:
+    """Extract one tile and cache its core's layers; returns the cache file (pure but for
+    its own read and cache write, so it can run in any worker)."""
+    from rasterio.windows import Window
+
+    from tan_gis.features.extract import extract_features
+    from tan_gis.imagery.raster import GeoImage
+
+    path, tile, (lo, hi), params, source, epoch, cache = args
+    ds, grid = _metric_grid(path)
+    try:
+        win = Window(tile.col0, tile.row0, tile.width, tile.height)
+        bands = _colour_bands(grid)
+        raw = grid.read(bands, window=win, masked=True)
+        valid = (grid.dataset_mask(window=win) > 0) & ~np.ma.getmaskarray(raw).any(axis=0)
+        data = np.clip((np.ma.filled(raw.astype("float32"), 0.0) - lo) / max(hi - lo, 1e-9), 0.0, 1.0).astype(
+            np.float32
+        )
+        transform = grid.window_transform(win)
+        crs = CRS.from_wkt(grid.crs.to_wkt())
+    finally:
+        if grid is not ds:
+            grid.close()
+        ds.close()
+    from tan_gis.refdb.topology import empty_layer
+
+    if valid.sum() < 64 or min(valid.shape) < 16:
+        layers = {n: empty_layer(n, crs) for n in FEATURE_LAYERS}
+    else:
+        gsd = float(np.sqrt(abs(transform.a * transform.e)))
+        image = GeoImage(
+            np.moveaxis(data, 0, -1), valid, transform, crs, gsd, name=f"{path} tile {tile.index}"
+        )
+        fs = extract_features(image, source=source, epoch=epoch, seed=params.seed)
+        layers = tile_layers(fs.layers, tile)
+    target = Path(cache)
+    with atomic_path(target) as tmp:
+        _write_gpkg(tmp, layers, None)
+    return str(target)
+
+
+def _imagery_layers(
+    path: Path,
+    *,
+    params: ImageryParams,
+    epoch: str,
+    workers: int,
+    work_dir: Path,
+    checksum: str,
+    crs: CRS,
+    progress: ProgressCallback | None,
+) -> tuple[Layers, dict[str, Any]]:
+    ds, grid = _metric_grid(str(path))
+    try:
+        grid_crs = CRS.from_wkt(grid.crs.to_wkt())
+        tiles = tile_grid(
+            grid.width,
+            grid.height,
+            grid.transform,
+            tile_size_m=params.tile_size_m,
+            overlap_m=params.overlap_m,
+        )
+        stretch = _stretch(grid, _colour_bands(grid))
+        area_km2 = grid.width * grid.height * abs(grid.transform.a * grid.transform.e) / 1e6
+    finally:
+        if grid is not ds:
+            grid.close()
+        ds.close()
+    source = f"imagery:{path.name}"
+    work_dir.mkdir(parents=True, exist_ok=True)
+    jobs, cached = [], 0
+    caches = [
+        work_dir / f"tile_{t.index[0]}_{t.index[1]}_{_tile_key(t, checksum, params, epoch)}.gpkg"
+        for t in tiles
+    ]
+    for t, cache in zip(tiles, caches, strict=True):
+        if cache.exists():
+            cached += 1
+        else:
+            jobs.append((str(path), t, stretch, params, source, epoch, str(cache)))
+    done = cached
+    report(progress, "imagery", done / len(tiles), f"{path.name}: {len(tiles)} tiles ({cached} cached)")
+    if workers > 1 and len(jobs) > 1:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+            for fut in as_completed([pool.submit(_tile_job, j) for j in jobs]):
+                fut.result()
+                done += 1
+                report(progress, "imagery", done / len(tiles), f"{path.name}: tile {done}/{len(tiles)}")
+    else:
+        for j in jobs:
+            _tile_job(j)
+            done += 1
+            report(progress, "imagery", done / len(tiles), f"{path.name}: tile {done}/{len(tiles)}")
+    per_tile = [read_layers_file(c) for c in caches]
+    cores = [t.core for t in tiles]
+    merged = merge_tiles(per_tile, cores, grid_crs, tol_m=params.seam_tol_m)
+    merged = {n: g.to_crs(crs) for n, g in merged.items()}
+    info = {"tiles": len(tiles), "tiles_cached": cached, "area_km2": area_km2, "crs": grid_crs.name}
+    return merged, info
+
+
+def _tile_key(t: Tile, checksum: str, params: ImageryParams, epoch: str) -> str:
+    """Cache key of a tile: the source checksum, the window, the parameters and the versions."""
+    parts = [
+        checksum,
+        t.col0,
+        t.row0,
+        t.width,
+        t.height,
+        t.core,
+        params.__dict__,
+        epoch,
+        SCHEMA_VERSION,
+        __version__,
+    ]
+    return hashlib.sha256(json.dumps(parts).encode()).hexdigest()[:24]
+
+
+# ------------------------------------------------------------------------------------ build
+def _wgs84_bounds(
+    paths: Sequence[Path], frames: Sequence[gpd.GeoDataFrame]
+) -> tuple[float, float, float, float]:
+    import rasterio
+    from rasterio.warp import transform_bounds
+
+    boxes = []
+    for p in paths:
+        with rasterio.open(p) as ds:
+            if ds.crs is None:
+                raise RasterError(f"imagery {p}: no CRS; expected a georeferenced mosaic")
+            boxes.append(transform_bounds(ds.crs, "EPSG:4326", *ds.bounds))
+    for g in frames:
+        if len(g):
+            boxes.append(tuple(g.to_crs(4326).total_bounds))
+    if not boxes:
+        raise ValidationError("tan db build: no input features (all sources empty)")
+    b = np.asarray(boxes, dtype=float)
+    return float(b[:, 0].min()), float(b[:, 1].min()), float(b[:, 2].max()), float(b[:, 3].max())
+
+
+def build_reference_db(
+    output: str | Path,
+    *,
+    imagery: Sequence[str | Path] = (),
+    osm: Sequence[str | Path] = (),
+    vectors: Sequence[str | Path] = (),
+    roads: Sequence[str | Path] = (),
+    water: Sequence[str | Path] = (),
+    forest: Sequence[str | Path] = (),
+    field_map: Mapping[str, str] | None = None,
+    crs: Any = None,
+    epoch: str = "",
+    params: ImageryParams | None = None,
+    workers: int = 1,
+    work_dir: str | Path | None = None,
+    keep_work: bool = False,
+    progress: ProgressCallback | None = None,
+) -> BuildResult:
+    """Build one reference DB from any mix of sources, atomically.
+
+    Parameters
+    ----------
+    output : path
+        The GeoPackage to write (replaced atomically if it exists).
+    imagery : paths
+        Georeferenced mosaics (GeoTIFF, any CRS), built tile by tile.
+    osm : paths
+        ``.osm.pbf`` / ``.osm`` extracts (roads by :data:`tan_gis.features.io.OSM_ROAD_CLASSES`,
+        water, forest, coastline).
+    vectors : paths
+        GeoPackages with layers ``roads``, ``water``, ``forest``.
+    roads, water, forest : paths
+        Single OGR-readable files of one kind each.
+    field_map : mapping, optional
+        Column names of the single files (``{"road_class": "type"}``), see
+        :func:`tan_gis.refdb.io.read_vector_file`.
+    crs : CRS-like, optional
+        The DB's projected CRS; default the UTM zone of the centre of all inputs.
+    epoch : str
+        ``epoch`` of every feature (e.g. the survey year).
+    params : ImageryParams, optional
+        Imagery tiling; default :class:`ImageryParams()`.
+    workers : int
+        Processes for imagery tiles (1: in this process).
+    work_dir : path, optional
+        Tile cache; default ``.<output name>.work`` beside the output. Removed after a
+        successful build unless ``keep_work``.
+    progress : callable, optional
+        Receives :class:`~tan_gis.progress.ProgressEvent` (stages ``read``, ``imagery``,
+        ``write``).
+
+    Returns
+    -------
+    BuildResult
+    """
+    import time
+
+    t0 = time.perf_counter()
+    output = Path(output)
+    params = params or ImageryParams()
+    if workers < 1:
+        raise ValidationError(f"workers must be >= 1, got {workers}")
+    inputs = [("imagery", Path(p)) for p in imagery] + [("osm", Path(p)) for p in osm]
+    inputs += [("vectors", Path(p)) for p in vectors]
+    inputs += [(k, Path(p)) for k, ps in (("roads", roads), ("water", water), ("forest", forest)) for p in ps]
+    if not inputs:
+        raise ValidationError(
+            "tan db build: no sources; give --imagery, --osm, --vectors, --roads, --water or --forest"
+        )
+    for kind, p in inputs:
+        if not p.exists():
+            raise ValidationError(f"{kind} source {p} does not exist")
+    report(progress, "read", 0.0, "reading vector sources")
+    vec_sources: list[tuple[str, Path, dict[str, gpd.GeoDataFrame]]] = []
+    single: dict[str, list[Path]] = {"roads": [], "water": [], "forest": []}
+    for i, (kind, p) in enumerate(inputs):
+        if kind == "osm":
+            vec_sources.append((f"osm:{p.name}", p, read_osm_sources(p)))
+        elif kind == "vectors":
+            vec_sources.append((f"vectors:{p.name}", p, read_vectors_gpkg(p)))
+        elif kind in single:
+            vec_sources.append(
+                (f"{kind}:{p.name}", p, {kind: read_vector_file(p, kind=kind, field_map=field_map)})
+            )
+        report(progress, "read", (i + 1) / len(inputs), f"read {p.name}")
+    t_read = time.perf_counter() - t0
+    if crs is None:
+        crs = utm_crs_for_bounds(
+            *_wgs84_bounds(
+                [p for k, p in inputs if k == "imagery"], [g for _, _, s in vec_sources for g in s.values()]
+            )
+        )
+    crs = CRS.from_user_input(crs)
+    parts: list[Layers] = []
+    records: list[dict[str, Any]] = []
+    sums = {p: file_checksum(p) for _, p in inputs}
+    for kind, p in inputs:
+        records.append(
+            {
+                "kind": kind,
+                "path": str(p.resolve()),
+                "name": p.name,
+                "sha256": sums[p],
+                "size_bytes": p.stat().st_size,
+                "epoch": epoch,
+            }
+        )
+    t1 = time.perf_counter()
+    for label, _, s in vec_sources:
+        parts.append(
+            layers_from_vectors(
+                crs=crs,
+                source=label,
+                epoch=epoch,
+                roads=s.get("roads"),
+                water=s.get("water"),
+                forest=s.get("forest"),
+                coastline=s.get("coastline"),
+                confidence=1.0 if label.startswith("roads:") else 0.9,
+            )
+        )
+    t_vec = time.perf_counter() - t1
+    work = Path(work_dir) if work_dir else output.parent / f".{output.name}.work"
+    imagery_info = {}
+    t2 = time.perf_counter()
+    for kind, p in inputs:
+        if kind != "imagery":
+            continue
+        layers, info = _imagery_layers(
+            p,
+            params=params,
+            epoch=epoch,
+            workers=workers,
+            work_dir=work / p.stem,
+            checksum=sums[p],
+            crs=crs,
+            progress=progress,
+        )
+        parts.append(layers)
+        imagery_info[p.name] = info
+    t_img = time.perf_counter() - t2
+    layers = combine(parts, crs)
+    report(progress, "write", 0.0, f"writing {output.name}")
+    bounds = np.array([g.total_bounds for g in layers.values() if len(g)])
+    extent = (
+        [*bounds[:, :2].min(axis=0).tolist(), *bounds[:, 2:].max(axis=0).tolist()] if len(bounds) else None
+    )
+    extent_wgs84 = (
+        list(
+            transformer(crs, 4326).transform_bounds(
+                extent[0], extent[1], extent[2], extent[3], densify_pts=21
+            )
+        )
+        if extent
+        else None
+    )
+    counts = {n: len(layers[n]) for n in FEATURE_LAYERS}
+    metadata: dict[str, Any] = {
+        "schema_version": SCHEMA_VERSION,
+        "crs": crs.to_wkt(),
+        "crs_name": crs.name,
+        "azimuth_reference": AZIMUTH_REFERENCE,
+        "sources": records,
+        "build_parameters": {
+            "imagery": params.__dict__,
+            "epoch": epoch,
+            "field_map": dict(field_map or {}),
+            "imagery_tiles": imagery_info,
+        },
+        "tool_version": f"tan_gis {__version__}",
+        "built_utc": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
+        "extent": extent,
+        "extent_wgs84": extent_wgs84,
+        "counts": counts,
+    }
+    t3 = time.perf_counter()
+    write_db(output, layers, metadata)
+    t_write = time.perf_counter() - t3
+    if not keep_work and work.exists():
+        shutil.rmtree(work, ignore_errors=True)
+    report(progress, "write", 1.0, ", ".join(f"{v} {k}" for k, v in counts.items()))
+    seconds = {
+        "read": t_read,
+        "vectors": t_vec,
+        "imagery": t_img,
+        "write": t_write,
+        "total": time.perf_counter() - t0,
+    }
+    return BuildResult(output, counts, metadata, seconds)
