@@ -298,8 +298,8 @@ def tile_grid(width: int, height: int, transform: Any, *, tile_size_m: float, ov
     for j, r in enumerate(range(0, height, step)):
         for i, c in enumerate(range(0, width, step)):
             c1, r1 = min(c + step, width), min(r + step, height)
-            x0, y0 = transform * (c, r)
-            x1, y1 = transform * (c1, r1)
+            x0, y0 = transform @ (c, r)
+            x1, y1 = transform @ (c1, r1)
             cc0, rr0 = max(c - pad, 0), max(r - pad, 0)
             cc1, rr1 = min(c1 + pad, width), min(r1 + pad, height)
             tiles.append(
@@ -322,7 +322,7 @@ def _grid_to_true(crs: Any, gdf: gpd.GeoDataFrame) -> gpd.GeoDataFrame:
     xy = shapely.get_coordinates(gdf.geometry.values)
     off = grid_north_offset_deg(crs, xy[:, 0], xy[:, 1])
     az = [
-        sorted(round((a - o) % 360.0, 2) for a in json.loads(s))
+        sorted(round((a - o) % 360.0, 2) % 360.0 for a in json.loads(s))
         for s, o in zip(gdf["branch_azimuths_deg"], off, strict=True)
     ]
     gdf = gdf.copy()

@@ -261,7 +261,7 @@ def road_network(
     grid_az = np.degrees(np.arctan2(fxy[:, 0] - nxy[:, 0], fxy[:, 1] - nxy[:, 1]))
     true_az = (grid_az - grid_north_offset_deg(crs, nxy[:, 0], nxy[:, 1])) % 360.0
     jpos = pd.DataFrame({"vid": b_vid, "x": nxy[:, 0], "y": nxy[:, 1]}).groupby("vid")[["x", "y"]].first()
-    az_lists = pd.Series(np.round(true_az, 2)).groupby(b_vid).agg(lambda s: sorted(s.tolist()))
+    az_lists = pd.Series(np.round(true_az, 2) % 360.0).groupby(b_vid).agg(lambda s: sorted(s.tolist()))
     jpos = jpos.loc[junction_vids]
     az_lists = az_lists.loc[junction_vids]
     inter = gpd.GeoDataFrame(

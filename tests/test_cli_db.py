@@ -1,0 +1,118 @@
+"""``tan db build / info / query`` through click, and the kill-mid-build atomicity test."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import geopandas as gpd
+import pytest
+from click.testing import CliRunner
+from shapely.geometry import LineString
+
+from tan_gis.cli.db import db
+from tan_gis.frames.crs import from_projected
+from tan_gis.refdb import ReferenceDB
+
+UTM33 = "EPSG:32633"
+
+
+def _roads_file(tmp_path: Path, n: int = 4) -> Path:
+    x0, y0, step = 500_000.0, 6_600_000.0, 100.0
+    lines = []
+    for i in range(n):
+        lines.append(LineString([(x0 + k * step, y0 + i * step) for k in range(n)]))
+        lines.append(LineString([(x0 + i * step, y0 + k * step) for k in range(n)]))
+    path = tmp_path / "roads.gpkg"
+    gpd.GeoDataFrame({"type": ["residential"] * len(lines)}, geometry=lines, crs=UTM33).to_file(path)
+    return path
+
+
+def _run(*args: str) -> tuple[int, str]:
+    r = CliRunner().invoke(db, list(args), obj={"progress": "none"})
+    return r.exit_code, r.output
+
+
+def test_build_info_query(tmp_path: Path) -> None:
+    out = tmp_path / "ref.gpkg"
+    code, text = _run(
+        "build", "-o", str(out), "--roads", str(_roads_file(tmp_path)), "--field", "road_class=type"
+    )
+    assert code == 0, text
+    assert "12 intersections" in text
+    code, text = _run("info", str(out), "--json")
+    info = json.loads(text)
+    assert info["layers"]["intersections"]["features"] == 12
+    assert all(v["rtree"] for v in info["layers"].values())
+    code, text = _run("info", str(out))
+    assert code == 0 and "rtree=yes" in text and "roads.gpkg" in text
+    lat, lon = from_projected(500_100.0, 6_600_100.0, UTM33)
+    code, text = _run(
+        "query", str(out), "--lat", str(float(lat)), "--lon", str(float(lon)), "--radius-m", "50", "--json"
+    )
+    assert code == 0, text
+    got = json.loads(text)
+    assert len(got["intersections"]) == 1 and got["intersections"][0]["n_branches"] == 4
+    assert got["intersections"][0]["distance_m"] < 0.05
+    db_ = ReferenceDB.open(out)
+    assert db_.metadata["build_parameters"]["field_map"] == {"road_class": "type"}
+
+
+def test_bad_inputs_are_clear(tmp_path: Path) -> None:
+    code, text = _run("build", "-o", str(tmp_path / "x.gpkg"))
+    assert code != 0
+    from tan_gis._errors import ValidationError
+
+    r = CliRunner().invoke(db, ["build", "-o", str(tmp_path / "x.gpkg")], obj={"progress": "none"})
+    assert isinstance(r.exception, ValidationError) and "no sources" in str(r.exception)
+    r = CliRunner().invoke(
+        db,
+        ["build", "-o", str(tmp_path / "x.gpkg"), "--roads", str(_roads_file(tmp_path)), "--field", "oops"],
+        obj={"progress": "none"},
+    )
+    assert r.exit_code == 2 and "KEY=COLUMN" in r.output
+
+
+def test_killed_build_leaves_previous_db_intact(tmp_path: Path) -> None:
+    """Start ``tan db build`` in a subprocess, SIGKILL it while it writes, check the old DB."""
+    out = tmp_path / "ref.gpkg"
+    roads = _roads_file(tmp_path)
+    assert _run("build", "-o", str(out), "--roads", str(roads))[0] == 0
+    before = out.read_bytes()
+    env = dict(os.environ, TAN_GIS_REFDB_WRITE_DELAY_S="5")  # sleep after each layer is written
+    code = "import sys; from tan_gis.cli.db import db; db(sys.argv[1:], obj={'progress': 'none'})"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, "build", "-o", str(out), "--roads", str(roads), "--epoch", "second"],
+        env=env,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not list(tmp_path.glob(".ref.*.tmp.gpkg")):  # the temporary DB beside the target
+            assert proc.poll() is None, "the build ended before it started writing"
+            assert time.monotonic() < deadline, "the build never started writing"
+            time.sleep(0.05)
+        time.sleep(0.3)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == -signal.SIGKILL
+    assert out.read_bytes() == before
+    assert ReferenceDB.open(out).metadata["build_parameters"]["epoch"] == ""
+    # a killed process cannot clean up: its temporary file is left beside the target, never at it
+    assert all(p.name.startswith(".ref.") for p in tmp_path.glob("*.tmp.gpkg*"))
+
+
+@pytest.mark.parametrize("args", [["info"], ["query", "--lat", "0", "--lon", "0", "--radius-m", "5"]])
+def test_missing_db_is_one_clear_error(tmp_path: Path, args: list[str]) -> None:
+    from tan_gis._errors import ReferenceDBError
+
+    cmd = [args[0], str(tmp_path / "none.gpkg"), *args[1:]]
+    r = CliRunner().invoke(db, cmd, obj={"progress": "none"})
+    assert isinstance(r.exception, ReferenceDBError) and "does not exist" in str(r.exception)
