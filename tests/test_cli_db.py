@@ -64,8 +64,7 @@ def test_build_info_query(tmp_path: Path) -> None:
 
 
 def test_bad_inputs_are_clear(tmp_path: Path) -> None:
-    code, text = _run("build", "-o", str(tmp_path / "x.gpkg"))
-    assert code != 0
+    assert _run("build", "-o", str(tmp_path / "x.gpkg"))[0] != 0
     from tan_gis._errors import ValidationError
 
     r = CliRunner().invoke(db, ["build", "-o", str(tmp_path / "x.gpkg")], obj={"progress": "none"})
