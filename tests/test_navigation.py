@@ -179,7 +179,7 @@ def test_filter_re_anchors_after_consistent_rejections(truth) -> None:  # type: 
     """A filter started 200 m off with a falsely small σ rejects good fixes at first, then recovers."""
     imu, _ = corrupt_imu(ideal_imu(truth), ImuErrorModel(), seed=2)
     s0 = NavState.from_truth(truth)
-    init = NavState(0.0, s0.position_ned_m + [200.0, 0.0, 0.0], s0.velocity_ned_m_s, s0.R_ned_body)
+    init = NavState(0.0, s0.position_ned_m + np.array([200.0, 0.0, 0.0]), s0.velocity_ned_m_s, s0.R_ned_body)
     frames = [FlightFrame(i, t) for i, t in enumerate(np.arange(0.0, 100.0, 1.0))]
     r = navigate(
         imu,
