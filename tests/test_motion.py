@@ -45,7 +45,7 @@ def test_featureless_frames_fail_with_a_reason() -> None:
 def test_toledo_consecutive_frames_match_gps() -> None:
     """4 same-pass pairs of the real DJI survey agree with GPS within 3 m (of 20–35 m).
 
-    The median over all 17 same-pass pairs (1.24 m, under the 1.5 m target) is measured by
+    The median over all 17 same-pass pairs (1.35 m, under the 1.5 m target) is measured by
     ``benchmarks/bench_navigation.py``; this subset is kept small for speed.
     """
     import cv2
