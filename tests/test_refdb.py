@@ -307,3 +307,16 @@ def test_schema_names_match_image_chain() -> None:
     from tan_gis.features.extract import LAYERS
 
     assert tuple(LAYERS) == FEATURE_LAYERS
+
+
+def test_shipped_spec_matches_schema() -> None:
+    """reference_db/schema_v<N>.json is the schema module written out; they must not drift."""
+    from tan_gis.refdb.schema import METADATA_KEYS
+
+    spec_path = Path(__file__).resolve().parents[1] / "reference_db" / f"schema_v{SCHEMA_VERSION}.json"
+    spec = json.loads(spec_path.read_text())
+    assert spec["schema_version"] == SCHEMA_VERSION
+    assert spec["layers"] == {
+        n: {"geometry_type": s.geometry_type, "columns": dict(s.columns)} for n, s in COLUMNS.items()
+    }
+    assert spec["metadata_table"]["keys"] == list(METADATA_KEYS)

@@ -35,7 +35,10 @@ def test_helsinki_osm_pbf(tmp_path: Path) -> None:
     pos = dict(zip(inter.intersection_id, inter.geometry, strict=True))
     cl = region.layers["road_centrelines"]
     linked = cl[cl.start_intersection >= 0]
-    d = [pos[i].distance(shapely.Point(g.coords[0])) for i, g in zip(linked.start_intersection, linked.geometry, strict=True)]
+    d = [
+        pos[i].distance(shapely.Point(g.coords[0]))
+        for i, g in zip(linked.start_intersection, linked.geometry, strict=True)
+    ]
     assert np.median(d) < 1.0
     assert info["sources"][0]["sha256"] and info["sources"][0]["kind"] == "osm"
 
@@ -59,7 +62,10 @@ def test_vegas_labels_vs_imagery(tmp_path: Path) -> None:
     assert len(lab) == 4 and len(img) > 0
     for s in lab.branch_angles_deg:
         assert sorted(json.loads(s))[:2] == pytest.approx([90.0, 90.0], abs=6.0)
-    assert set(region.layers["road_centrelines"].source) == {"roads:sample_roads_for_masking.geojson", "imagery:road_mask_input.tif"}
+    assert set(region.layers["road_centrelines"].source) == {
+        "roads:sample_roads_for_masking.geojson",
+        "imagery:road_mask_input.tif",
+    }
 
 
 def test_orthophoto_tiles_have_no_duplicate_intersections(tmp_path: Path) -> None:
@@ -73,7 +79,9 @@ def test_orthophoto_tiles_have_no_duplicate_intersections(tmp_path: Path) -> Non
         xy = shapely.get_coordinates(inter.geometry.values)
         assert not cKDTree(xy).query_pairs(1.0)  # no intersection kept twice by two tiles
     # resumable: the cache is reused and gives the same DB content
-    again = build_reference_db(tmp_path / "bali2.gpkg", imagery=[tif], params=params, work_dir=tmp_path / ".bali.gpkg.work")
+    again = build_reference_db(
+        tmp_path / "bali2.gpkg", imagery=[tif], params=params, work_dir=tmp_path / ".bali.gpkg.work"
+    )
     info2 = again.metadata["build_parameters"]["imagery_tiles"]["bali_pix4d_0p35m.tif"]
     assert info2["tiles_cached"] == tiles
     assert again.counts == result.counts
