@@ -29,3 +29,9 @@ dem_ray_tolerance_m: float = 1e-4
 
 #: Points per image edge used to draw a camera footprint polygon on the ground.
 footprint_points_per_edge: int = 16
+
+#: Feature extraction works at no finer than this ground sample distance (metres/pixel): finer
+#: images (drone frames at a few cm, aerial orthophotos at 0.1 m) are area-averaged down to it
+#: first. Roads are metres wide, so nothing is lost, and the chain's cost falls with the square of
+#: the factor.
+extract_work_gsd_m: float = 0.3

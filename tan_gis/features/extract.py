@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from rasterio.features import shapes
 from shapely.geometry import LineString, Point, shape
 
+from tan_gis import settings
 from tan_gis.features.roads import centreline_spline, intersections_from_graph, road_graph_from_mask
 from tan_gis.imagery.classify import (
     BARE,
@@ -38,6 +39,7 @@ from tan_gis.imagery.morphology import (
     directional_opening,
     disk,
     filter_components,
+    linear_support,
 )
 from tan_gis.imagery.raster import GeoImage
 from tan_gis.progress import ProgressCallback, report
@@ -50,9 +52,14 @@ LAYERS = ("intersections", "road_centrelines", "water_bodies", "shorelines", "ve
 
 @dataclass(frozen=True, eq=False)
 class FeatureSet:
-    """Features of one image, as GeoDataFrames in the image's metric CRS."""
+    """Features of one image, as GeoDataFrames in the image's metric CRS.
+
+    ``road_mask`` and ``classification`` are on the pixels of ``image``, the image the chain
+    worked on (the input, or its copy at the working resolution).
+    """
 
     layers: dict[str, gpd.GeoDataFrame]
+    image: GeoImage
     road_mask: NDArray[np.bool_]
     context: Context
     classification: Classification
@@ -74,6 +81,15 @@ def road_mask(
     binary = cv2.morphologyEx(binary.astype(np.uint8), cv2.MORPH_CLOSE, disk(p.close_m, image.gsd_m)).astype(
         bool
     )
+    binary = linear_support(
+        binary,
+        image.gsd_m,
+        length_m=p.support_length_m,
+        width_m=p.support_width_m,
+        min_along=p.support_min_along,
+        max_across=p.support_max_across,
+    )
+    binary = cv2.morphologyEx(binary.astype(np.uint8), cv2.MORPH_CLOSE, disk(2.0, image.gsd_m)).astype(bool)
     binary = directional_opening(binary, p.line_m, image.gsd_m)
     return filter_components(binary, image.gsd_m, p), ctx
 
@@ -114,9 +130,26 @@ def extract_features(
     source: str = "imagery",
     epoch: str = "",
     seed: int = 0,
+    work_gsd_m: float | None = None,
     progress: ProgressCallback | None = None,
 ) -> FeatureSet:
     """Run the whole chain on one image.
+
+    Parameters
+    ----------
+    image : GeoImage
+        In a metric CRS (or none, for image + mask experiments).
+    classification : Classification, optional
+        Per-pixel class memberships of ``image`` (e.g. from a supervised model); by default the
+        unsupervised classifier runs.
+    source, epoch : str
+        Copied into every feature's ``source`` and ``epoch`` columns.
+    seed : int
+        Seed of the unsupervised classifier.
+    work_gsd_m : float, optional
+        Images finer than this (metres/pixel) are area-averaged to it first (default
+        :data:`tan_gis.settings.extract_work_gsd_m`); ``FeatureSet.image`` is the image worked on.
+        Ignored when ``classification`` is given (it is tied to the input's pixels).
 
     Returns
     -------
@@ -129,6 +162,8 @@ def extract_features(
         ``vegetation_edges`` (LineString). Every layer has ``class``, ``source``, ``epoch`` and
         ``confidence``.
     """
+    if classification is None:
+        image = image.resampled(settings.extract_work_gsd_m if work_gsd_m is None else work_gsd_m)
     report(progress, "extract", 0.0, "classifying")
     cls = classification or classify_unsupervised(image, seed=seed)
     report(progress, "extract", 0.3, "road mask")
@@ -237,4 +272,4 @@ def extract_features(
         "urban_fraction": cls.fraction(URBAN),
         "bare_fraction": cls.fraction(BARE),
     }
-    return FeatureSet(layers, mask, ctx, cls, info)
+    return FeatureSet(layers, image, mask, ctx, cls, info)

@@ -131,7 +131,7 @@ class FuzzyCMeans:
             np.maximum((Z * Z).sum(axis=1)[:, None] + (C * C).sum(axis=1)[None, :] - 2.0 * (Z @ C.T), 0.0)
             + 1e-12
         )
-        inv = d2 ** (-1.0 / (self.m - 1.0))
+        inv = 1.0 / d2 if self.m == 2.0 else d2 ** (-1.0 / (self.m - 1.0))  # m = 2: no pow
         return inv / inv.sum(axis=1, keepdims=True)
 
     def memberships(self, X: NDArray[np.floating]) -> NDArray[np.float32]:
@@ -153,7 +153,7 @@ class FuzzyCMeans:
             Z = (np.asarray(X[i : i + step], dtype=np.float32) - mu) / sd
             d2 = (Z * Z).sum(axis=1)[:, None] + c2[None, :] - 2.0 * (Z @ C.T)
             np.maximum(d2, 1e-12, out=d2)
-            inv = d2**power
+            inv = np.reciprocal(d2) if self.m == 2.0 else d2**power
             out[i : i + step] = inv / inv.sum(axis=1, keepdims=True)
         return out
 
@@ -250,6 +250,19 @@ class Classification:
     memberships: NDArray[np.float32]
     labels: NDArray[np.int8]
     cluster_classes: NDArray[np.int64]
+
+    @staticmethod
+    def from_mask(road: NDArray[np.bool_], valid: NDArray[np.bool_]) -> Classification:
+        """A given road mask (e.g. a CNN's output or a labelled mask) as a classification:
+        road membership 1 on the mask, ``other`` elsewhere, −1 labels where invalid."""
+        road = np.asarray(road, dtype=bool)
+        if road.shape != valid.shape:
+            raise ValidationError(f"road mask {road.shape} does not match the image {valid.shape}")
+        m = np.zeros((*road.shape, len(CLASSES)), dtype=np.float32)
+        m[..., ROAD] = road & valid
+        m[..., OTHER] = ~road & valid
+        labels = np.where(valid, np.where(road, ROAD, OTHER), -1).astype(np.int8)
+        return Classification(m, labels, np.array([ROAD, OTHER], dtype=np.int64))
 
     def fraction(self, cls: int) -> float:
         """Fraction of the valid pixels labelled ``cls``."""

@@ -165,6 +165,35 @@ def open_raster(path: str | Path) -> FileRasterSource:
     return FileRasterSource(Path(path))
 
 
+def raster_kind(path: str | Path) -> str:
+    """What a raster holds, from its bands, data type, nodata and values.
+
+    Returns
+    -------
+    str
+        ``"elevation"`` for one band of a signed integer or floating type (a DEM or another
+        measurement grid, not an image: imagery is unsigned); ``"mask"`` for one unsigned band
+        holding only two values, one of them 0 (a road mask: 0/1 or 0/255); ``"image"``
+        otherwise (and for plain photos).
+    """
+    path = Path(path)
+    src = _open(path, "raster")
+    with src:
+        colour = [i + 1 for i, c in enumerate(src.colorinterp) if c.name != "alpha"]
+        if len(colour) != 1:
+            return "image"
+        dtype = np.dtype(src.dtypes[colour[0] - 1])
+        if dtype.kind in "fi":
+            return "elevation"
+        step = max(1, int(np.sqrt(src.width * src.height / 1e6)))
+        try:
+            sample = src.read(colour[0], out_shape=(max(1, src.height // step), max(1, src.width // step)))
+        except RasterioIOError as e:
+            raise RasterError(f"raster {path}: corrupt or truncated data ({e})") from e
+        values = np.unique(sample)
+        return "mask" if len(values) == 2 and values[0] == 0 else "image"
+
+
 def read_image(path: str | Path, *, max_pixels: int = 64_000_000) -> GeoImage:
     """Read a georeferenced raster for extraction: 1, 3 or 4 bands, any bit depth, any CRS.
 

@@ -63,6 +63,81 @@ def directional_opening(
     return out.astype(bool)
 
 
+def linear_support(
+    mask: NDArray[np.bool_],
+    gsd_m: float,
+    *,
+    length_m: float,
+    width_m: float,
+    min_along: float,
+    max_across: float,
+    n_angles: int = 12,
+    cell_m: float = 1.0,
+) -> NDArray[np.bool_]:
+    """Pixels of ``mask`` that lie on a long, narrow run of the mask: a road, not a blob.
+
+    For each of ``n_angles`` directions, the fraction of mask pixels along a line of
+    ``length_m`` centred on a pixel ("along") and along the perpendicular line of ``width_m``
+    ("across") are box-filtered; a pixel is kept when, in some direction, along ≥ ``min_along``
+    and across ≤ ``max_across``. Unlike an opening (which needs *every* pixel of the line), a
+    few gaps (cars, shadows, lane paint) are tolerated, and unlike component filtering a tree
+    clump fused to a road is cut off the road rather than keeping (or dropping) both.
+
+    The fractions are computed on a grid of ``cell_m`` (or the image's own pixels when coarser)
+    — the support is a coarse measure — and the result is refined back to the mask's pixels.
+
+    Parameters
+    ----------
+    mask : (rows, cols) ndarray of bool
+    gsd_m : float
+        Metres per pixel of ``mask``.
+    length_m, width_m : float
+        Lengths of the along and across lines, metres.
+    min_along, max_across : float
+        Fractions in [0, 1].
+
+    Returns
+    -------
+    (rows, cols) ndarray of bool, a subset of ``mask``.
+    """
+    if not (0.0 <= min_along <= 1.0 and 0.0 <= max_across <= 1.0):
+        raise ValidationError(f"min_along and max_across must be in [0, 1], got {min_along}, {max_across}")
+    rows, cols = mask.shape
+    step = max(cell_m, gsd_m)
+    w, h = max(8, round(cols * gsd_m / step)), max(8, round(rows * gsd_m / step))
+    f = cv2.resize(mask.astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
+    la = max(3, int(round(length_m / step)) | 1)
+    lc = max(3, int(round(width_m / step)) | 1)
+    # Line averages at angle θ are box filters in an image rotated by θ (O(1) per pixel, where
+    # filter2D with a rotated line kernel costs a DFT per direction); θ and θ + 90° share one
+    # rotation. Fractions are of the in-image cells only, so roads keep their support where
+    # they leave the image.
+    d = int(np.ceil(np.hypot(w, h))) + 2
+    keep = np.zeros((h, w), dtype=bool)
+    ones = np.ones((h, w), np.float32)
+    for i in range((n_angles + 1) // 2):
+        theta = 180.0 * i / n_angles
+        m = cv2.getRotationMatrix2D(((w - 1) / 2, (h - 1) / 2), theta, 1.0)
+        m[:, 2] += ((d - w) / 2, (d - h) / 2)
+        rf = cv2.warpAffine(f, m, (d, d), flags=cv2.INTER_LINEAR, borderValue=0.0)
+        rn = cv2.warpAffine(ones, m, (d, d), flags=cv2.INTER_LINEAR, borderValue=0.0)
+        rk = np.zeros((d, d), dtype=bool)
+        for a, c in (((la, 1), (1, lc)), ((1, la), (lc, 1))):  # along x / across y, then swapped
+            along = cv2.boxFilter(rf, -1, a, normalize=False) / np.maximum(
+                cv2.boxFilter(rn, -1, a, normalize=False), 1e-3
+            )
+            across = cv2.boxFilter(rf, -1, c, normalize=False) / np.maximum(
+                cv2.boxFilter(rn, -1, c, normalize=False), 1e-3
+            )
+            rk |= (along >= min_along) & (across <= max_across)
+        back = cv2.warpAffine(
+            rk.astype(np.uint8), m, (w, h), flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP, borderValue=0
+        )
+        keep |= back.astype(bool)
+    up = cv2.resize(keep.astype(np.uint8), (cols, rows), interpolation=cv2.INTER_NEAREST).astype(bool)
+    return up & mask
+
+
 def adaptive_threshold(membership: NDArray[np.floating], valid: NDArray[np.bool_]) -> float:
     """Otsu threshold of a membership map over the valid pixels (clamped to [0.3, 0.7])."""
     vals = np.clip(membership[valid] * 255.0, 0, 255).astype(np.uint8)
@@ -84,13 +159,16 @@ def content_context(fractions: dict[str, float]) -> Context:
     """Decide whether a scene is water-dominated, urban or rural.
 
     - **water**: more than 40 % water;
-    - **urban**: more than 25 % urban (buildings) — roads are then wide and regular and false
-      positives (roofs, car parks, shadows) abound, so filtering is strict;
+    - **urban**: more than 25 % urban (buildings), or more than 30 % built-up (buildings and
+      paved, road-like surfaces together: a residential grid whose roofs are partly classed as
+      road) — roads are then wide and regular and false positives (roofs, car parks, drives,
+      tree shadows) abound, so filtering is strict;
     - **rural**: otherwise — roads are sparse and narrow, so filtering keeps more.
     """
     if fractions.get("water", 0.0) > 0.4:
         return Context("water", fractions)
-    if fractions.get("urban", 0.0) > 0.25:
+    urban, road = fractions.get("urban", 0.0), fractions.get("road", 0.0)
+    if urban > 0.25 or urban + road > 0.3:
         return Context("urban", fractions)
     return Context("rural", fractions)
 
@@ -105,11 +183,26 @@ class RoadMaskParams:
     min_elongation: float = 3.0  # major/minor ellipse axis ratio of a road-like component
     max_fill: float = 0.55  # component area / bounding-box area for non-elongated, large ones
     max_width_m: float = 30.0  # a component wider than this everywhere is not a road
+    # linear support (see linear_support): a road pixel lies on a run of at least
+    # support_min_along of support_length_m, across which at most support_max_across of
+    # support_width_m is road
+    support_length_m: float = 20.0
+    support_width_m: float = 30.0
+    support_min_along: float = 0.8
+    support_max_across: float = 0.6
 
     @staticmethod
     def for_context(ctx: Context) -> RoadMaskParams:
         if ctx.kind == "urban":
-            return RoadMaskParams(line_m=28.0, min_area_m2=250.0, min_elongation=3.5)
+            return RoadMaskParams(
+                line_m=28.0,
+                min_area_m2=250.0,
+                min_elongation=3.5,
+                support_length_m=30.0,
+                support_width_m=40.0,
+                support_min_along=0.9,
+                support_max_across=0.5,
+            )
         if ctx.kind == "water":
             return RoadMaskParams(line_m=25.0, min_area_m2=200.0, min_elongation=4.0)
         return RoadMaskParams(line_m=18.0, min_area_m2=100.0, min_elongation=2.5)

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 import shapely
 from affine import Affine
 from numpy.typing import NDArray
 from pyproj import CRS
 
-from tan_gis._errors import RasterError
+from tan_gis._errors import RasterError, ValidationError
 
 __all__ = ["GeoImage", "percentile_stretch"]
 
@@ -110,3 +111,29 @@ class GeoImage:
         """Pixel (col, row) — (0, 0) the centre of the top-left pixel — to CRS metres."""
         x, y = self.transform @ (np.asarray(cols, float) + 0.5, np.asarray(rows, float) + 0.5)  # type: ignore[operator]
         return np.asarray(x), np.asarray(y)
+
+    def resampled(self, gsd_m: float) -> GeoImage:
+        """An area-averaged copy at a coarser ground sample distance ``gsd_m`` (metres/pixel).
+
+        Returns ``self`` when the image is already at least that coarse. A coarse pixel is valid
+        only when every fine pixel under it is. The extent is kept: the pixel size becomes
+        ``extent / new_shape``, within a fraction of a pixel of ``gsd_m``.
+        """
+        if not (np.isfinite(gsd_m) and gsd_m > 0):
+            raise ValidationError(f"gsd_m must be a positive number of metres, got {gsd_m}")
+        f = gsd_m / self.gsd_m
+        if f <= 1.0 + 1e-6:
+            return self
+        rows, cols = self.shape
+        new = (max(8, round(cols / f)), max(8, round(rows / f)))  # (width, height) for OpenCV
+        data = cv2.resize(self.data, new, interpolation=cv2.INTER_AREA)
+        valid = cv2.resize(self.valid.astype(np.float32), new, interpolation=cv2.INTER_AREA) > 0.999
+        sx, sy = cols / new[0], rows / new[1]
+        return GeoImage(
+            np.asarray(data, dtype=np.float32).reshape(new[1], new[0], -1),
+            valid,
+            self.transform @ Affine.scale(sx, sy),
+            self.crs,
+            self.gsd_m * float(np.sqrt(sx * sy)),
+            self.name,
+        )

@@ -95,7 +95,8 @@ def test_vegas_tile_roads_are_found() -> None:
     truth = gpd.read_file(shared_file("spacenet_vegas_gray/sample_roads_for_masking.geojson")).to_crs(img.crs)
     s = score_roads(fs.layers["road_centrelines"], truth, buffer_m=2.0)
     # Measured, not the target: see benchmarks/results.md. This guards against regressions.
-    assert s.completeness > 0.65 and s.correctness > 0.15  # measured 0.76 and 0.19 at this commit
+    # measured 0.51 and 0.91 (quality 0.49) with linear support filtering in an urban context
+    assert s.quality > 0.4 and s.correctness > 0.8 and s.completeness > 0.4
 
 
 def test_gap_in_a_road_is_joined() -> None:

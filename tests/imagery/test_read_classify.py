@@ -135,3 +135,35 @@ def test_morphology_in_metres() -> None:
     f = filter_components(kept, 0.5, p)
     assert f[100, 100] and f.sum() > 0.9 * kept[95:105].sum()
     assert content_context({"water": 0.5}).kind == "water" and content_context({"urban": 0.3}).kind == "urban"
+
+
+def test_linear_support_cuts_blobs_off_roads() -> None:
+    from tan_gis.imagery.morphology import linear_support
+
+    gsd = 0.5
+    m = np.zeros((400, 400), bool)
+    m[195:205, :] = True  # a 5 m wide road across the image
+    m[205:229, 100:140] = True  # a 20 × 12 m tree clump fused to it
+    m[20:100, 250:330] = True  # a 40 m lawn on its own
+    out = linear_support(m, gsd, length_m=30.0, width_m=40.0, min_along=0.9, max_across=0.5)
+    assert out[198:202, 20:380].mean() > 0.95  # the road stays, beside the clump too
+    assert out[214:229, 100:140].mean() < 0.05  # the clump goes (beyond the 1 m support cells)
+    assert not out[20:100, 250:330].any()  # the lawn goes
+    assert not (out & ~m).any()
+    with pytest.raises(ValidationError, match="min_along"):
+        linear_support(m, gsd, length_m=30.0, width_m=40.0, min_along=1.5, max_across=0.5)
+
+
+def test_resampled_keeps_extent_and_validity() -> None:
+    data = np.random.default_rng(0).random((300, 200, 1)).astype(np.float32)
+    valid = np.ones((300, 200), bool)
+    valid[:10, :10] = False
+    img = GeoImage(data, valid, Affine(0.1, 0, 500_000.0, 0, -0.1, 6_000_000.0), None, 0.1)
+    low = img.resampled(0.3)
+    assert low.shape == (100, 67)
+    assert low.gsd_m == pytest.approx(0.3, rel=0.01)
+    assert (low.transform @ (67, 100)) == pytest.approx(img.transform @ (200, 300))
+    assert not low.valid[:3, :3].any() and low.valid[4:, 4:].all()
+    assert img.resampled(0.05) is img  # never upsampled
+    with pytest.raises(ValidationError, match="gsd_m"):
+        img.resampled(0.0)

@@ -1,0 +1,138 @@
+"""Onboard frames: a plain image plus its camera model and pose → a ground-rectified GeoImage.
+
+An onboard frame has no geotransform; what georeferences it is the camera model and the pose
+(measured, or a prior). Resampling the frame onto a ground grid (plane at a known height, or a
+DEM) turns it into the same kind of :class:`~tan_gis.imagery.raster.GeoImage` a satellite tile
+is, so the extraction chain runs on it unchanged and its features come out in map metres,
+placed where the pose says the camera looked. With a prior pose, these are the features the
+registration then moves onto the reference DB.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from affine import Affine
+from pyproj import CRS
+
+from tan_gis import settings
+from tan_gis._errors import CameraModelError, ValidationError
+from tan_gis.camera.ground import CameraModel, footprint, gsd_at_pixel, world_to_pixel
+from tan_gis.frames.crs import as_crs, from_projected, metric_crs_for
+from tan_gis.frames.pose import Pose
+from tan_gis.imagery.dem import DEM
+from tan_gis.imagery.raster import GeoImage
+
+__all__ = ["rectify_frame"]
+
+#: Ground cells between exact projections; the maps are bilinearly interpolated in between
+#: (the projection is smooth over a few metres, so the error is far below a pixel).
+_MAP_STEP = 8
+
+
+def rectify_frame(
+    image: GeoImage,
+    camera: CameraModel,
+    pose: Pose,
+    *,
+    height_m: float | None = None,
+    dem: DEM | None = None,
+    gsd_m: float | None = None,
+    crs: CRS | str | int | None = None,
+) -> GeoImage:
+    """Resample a frame onto the ground: the onboard case of the extraction chain.
+
+    Parameters
+    ----------
+    image : GeoImage
+        The frame's pixels (``read_plain_image``; its transform and CRS are ignored), of the
+        camera's ``(height, width)``.
+    camera : CameraModel
+        Pinhole or CAHVOR model of the frame (pixel (col, row), (0, 0) the centre of the
+        top-left pixel).
+    pose : Pose
+        Camera-carrier pose (WGS84 lat/lon in degrees, ellipsoidal height in metres, body
+        roll/pitch/yaw in degrees) — measured or a prior.
+    height_m : float, optional
+        Ellipsoidal height of a flat ground (metres), in the same datum as ``pose.alt_m``.
+    dem : DEM, optional
+        Terrain instead of a flat ground; its height at the footprint centre sets the plane
+        (the frame is small against terrain variation at onboard altitudes; a DEM-exact
+        orthorectification is left to the reference side).
+    gsd_m : float, optional
+        Output ground sample distance in metres; default the frame's GSD at its centre, but
+        no finer than :data:`tan_gis.settings.extract_work_gsd_m` (the extraction would
+        average it down anyway).
+    crs : CRS-like, optional
+        Output metric CRS; default the UTM zone of the pose (UPS near the poles).
+
+    Returns
+    -------
+    GeoImage
+        North-up ground image in ``crs``; pixels outside the frame are invalid.
+
+    Raises
+    ------
+    CameraModelError
+        When the frame's size is not the camera's.
+    ValidationError
+        When neither or both of ``height_m`` and ``dem`` are given, or the frame sees the
+        horizon (its footprint is unbounded).
+    """
+    if (height_m is None) == (dem is None):
+        raise ValidationError("rectify_frame needs exactly one of height_m (flat ground) or dem")
+    rows, cols = image.shape
+    if (cols, rows) != (camera.width, camera.height):
+        raise CameraModelError(
+            f"frame {image.name} is {cols} × {rows} px but camera {camera.name or '?'} is "
+            f"{camera.width} × {camera.height} px: wrong camera model for this frame"
+        )
+    if dem is not None:
+        centre = np.asarray(dem.sample_geodetic(pose.lat_deg, pose.lon_deg), dtype=float)
+        if not np.isfinite(centre).all():
+            raise ValidationError(
+                f"the DEM has no height under the pose ({pose.lat_deg:.6f}, {pose.lon_deg:.6f})"
+            )
+        height_m = float(centre)
+    assert height_m is not None
+    out_crs = metric_crs_for(pose.lat_deg, pose.lon_deg) if crs is None else as_crs(crs)
+    poly = footprint(camera, pose, height_m=height_m, crs=out_crs)
+    if gsd_m is None:
+        gsd = max(gsd_at_pixel(camera, pose, height_m=height_m), settings.extract_work_gsd_m)
+    else:
+        gsd = float(gsd_m)
+    if not (np.isfinite(gsd) and gsd > 0):
+        raise ValidationError(f"output gsd_m must be a positive number of metres, got {gsd}")
+    x0, y0, x1, y1 = poly.bounds
+    out_cols, out_rows = int(np.ceil((x1 - x0) / gsd)), int(np.ceil((y1 - y0) / gsd))
+    if out_cols * out_rows > 64e6:
+        raise ValidationError(
+            f"rectified frame would be {out_cols} × {out_rows} px at {gsd:.3f} m: "
+            "the footprint is too large for this GSD (oblique view?); pass a coarser gsd_m"
+        )
+    transform = Affine(gsd, 0.0, x0, 0.0, -gsd, y1)
+    # Exact frame pixels on a coarse grid of ground cells, then bilinear maps for every cell.
+    gc = np.arange(0, out_cols + _MAP_STEP, _MAP_STEP, dtype=float)
+    gr = np.arange(0, out_rows + _MAP_STEP, _MAP_STEP, dtype=float)
+    cc, rr = np.meshgrid(gc, gr)
+    x, y = transform @ (cc + 0.5, rr + 0.5)
+    lat, lon = from_projected(np.ravel(x), np.ravel(y), out_crs)
+    px = world_to_pixel(camera, pose, np.column_stack([lat, lon, np.full(lat.shape, height_m)]))
+    map_c = px[:, 0].reshape(cc.shape).astype(np.float32)
+    map_r = px[:, 1].reshape(cc.shape).astype(np.float32)
+    # Bilinear interpolation of the coarse maps (node k at cell k·step) at every cell.
+    fc, fr = np.meshgrid(
+        np.arange(out_cols, dtype=np.float32) / _MAP_STEP, np.arange(out_rows, dtype=np.float32) / _MAP_STEP
+    )
+    full_c = cv2.remap(map_c, fc, fr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    full_r = cv2.remap(map_r, fc, fr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    bad = ~(np.isfinite(full_c) & np.isfinite(full_r))
+    full_c[bad], full_r[bad] = -1e6, -1e6
+    data = cv2.remap(image.data, full_c, full_r, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+    data = np.asarray(data, dtype=np.float32).reshape(out_rows, out_cols, -1)
+    inside = cv2.remap(
+        image.valid.astype(np.uint8), full_c, full_r, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT
+    ).astype(bool)
+    # One pixel of margin: bilinear samples at the frame's edge mix in the black border.
+    inside = cv2.erode(inside.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    return GeoImage(data, inside, transform, out_crs, gsd, name=f"{image.name} (rectified)")
