@@ -89,14 +89,29 @@ def cli(ctx: click.Context, progress: str) -> None:
 
 
 def _register() -> None:
-    from tan_gis.cli import camera, classify, demo, extract, roads, simulate
+    from tan_gis.cli import (
+        camera,
+        classify,
+        db,
+        demo,
+        extract,
+        motion,
+        navigate,
+        roads,
+        simulate,
+        simulate_flight,
+    )
 
     cli.add_command(demo.demo)
     cli.add_command(camera.camera)
     cli.add_command(simulate.simulate)
+    simulate.simulate.add_command(simulate_flight.flight)
     cli.add_command(extract.extract)
     cli.add_command(roads.roads)
     cli.add_command(classify.classify)
+    cli.add_command(db.db)
+    cli.add_command(motion.motion)
+    cli.add_command(navigate.navigate)
 
 
 _register()
