@@ -1,4 +1,8 @@
-"""Render :class:`~tan_gis.progress.ProgressEvent` as a rich progress bar or JSON lines."""
+"""Render :class:`~tan_gis.progress.ProgressEvent` as a rich progress bar or JSON lines.
+
+``rich`` is imported only when a bar is drawn, so that ``tan --help`` and ``--progress json``
+runs (the QGIS provider) do not pay for it.
+"""
 
 from __future__ import annotations
 
@@ -6,11 +10,12 @@ import contextlib
 import json
 import sys
 from collections.abc import Iterator
-
-from rich.console import Console
-from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
+from typing import TYPE_CHECKING
 
 from tan_gis.progress import ProgressCallback, ProgressEvent
+
+if TYPE_CHECKING:
+    from rich.progress import TaskID
 
 MODES = ("bar", "json", "none")
 
@@ -30,6 +35,9 @@ def progress_renderer(mode: str) -> Iterator[ProgressCallback | None]:
 
         yield emit
         return
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
     console = Console(stderr=True)
     bar = Progress(
         TextColumn("[bold]{task.fields[stage]:<10}"),

@@ -1,4 +1,8 @@
-"""``tan camera``: inspect, convert and project camera models."""
+"""``tan camera``: inspect, convert and project camera models.
+
+Library modules are imported inside the commands (here and in every ``tan_gis.cli`` module) so
+that ``tan --help`` and ``tan --version`` start fast.
+"""
 
 from __future__ import annotations
 
@@ -6,21 +10,6 @@ import json
 from pathlib import Path
 
 import click
-
-from tan_gis.camera import (
-    CAHVORCamera,
-    PinholeCamera,
-    cahvor_to_pinhole,
-    camera_to_dict,
-    footprint_layer,
-    pinhole_to_cahvor,
-    read_camera,
-    read_pose,
-    read_rig,
-    write_camera,
-)
-from tan_gis.imagery import read_dem
-from tan_gis.vector_io import write_layers
 
 _FILE = click.Path(exists=True, dir_okay=False, path_type=Path)
 
@@ -35,6 +24,8 @@ def camera() -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print JSON for machines.")
 def info(path: Path, as_json: bool) -> None:
     """Show a camera file (JSON or .cahvor) and its derived quantities."""
+    from tan_gis.camera import CAHVORCamera, camera_to_dict, read_camera
+
     cam = read_camera(path)
     d = camera_to_dict(cam)
     if isinstance(cam, CAHVORCamera):
@@ -64,6 +55,15 @@ def info(path: Path, as_json: bool) -> None:
 )
 def convert(path: Path, target: str, output: Path) -> None:
     """Convert a camera model and report the conversion residual in pixels."""
+    from tan_gis.camera import (
+        CAHVORCamera,
+        PinholeCamera,
+        cahvor_to_pinhole,
+        pinhole_to_cahvor,
+        read_camera,
+        write_camera,
+    )
+
     cam = read_camera(path)
     if target == "pinhole":
         if not isinstance(cam, CAHVORCamera):
@@ -115,6 +115,10 @@ def footprint(
     """Project the image border of a camera (or every camera of a rig) onto the ground."""
     if (ground_alt_m is None) == (dem_path is None):
         raise click.UsageError("give exactly one of --ground-alt-m or --dem")
+    from tan_gis.camera import footprint_layer, read_camera, read_pose, read_rig
+    from tan_gis.imagery import read_dem
+    from tan_gis.vector_io import write_layers
+
     cams = read_rig(path).cameras if is_rig else (read_camera(path),)
     dem = read_dem(dem_path, geoid_offset_m=geoid_offset_m) if dem_path else None
     layer = footprint_layer(cams, read_pose(pose_path), height_m=ground_alt_m, dem=dem)

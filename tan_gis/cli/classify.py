@@ -6,9 +6,6 @@ from pathlib import Path
 
 import click
 
-from tan_gis.imagery.io import read_image, read_mask, read_plain_image
-from tan_gis.imagery.supervised import SupervisedRoadClassifier, save_model
-
 _FILE = click.Path(exists=True, dir_okay=False, path_type=Path)
 
 
@@ -49,6 +46,9 @@ def train(
     """Train a road / not-road random forest and save it in skops' safe format."""
     if len(images) != len(masks):
         raise click.UsageError(f"give one --mask per --image (got {len(images)} images, {len(masks)} masks)")
+    from tan_gis.imagery.io import read_image, read_mask, read_plain_image
+    from tan_gis.imagery.supervised import SupervisedRoadClassifier, save_model
+
     imgs = [read_plain_image(p, gsd_m=gsd_m) if gsd_m else read_image(p) for p in images]
     mks = [read_mask(m, img.shape) for m, img in zip(masks, imgs, strict=True)]
     clf = SupervisedRoadClassifier(seed=seed).fit(imgs, mks)

@@ -8,8 +8,6 @@ from pathlib import Path
 import click
 
 from tan_gis.cli._progress import progress_renderer
-from tan_gis.refdb import ImageryParams, ReferenceDB, build_reference_db
-from tan_gis.refdb.schema import FEATURE_LAYERS
 
 _FILE = click.Path(exists=True, dir_okay=False, path_type=Path)
 
@@ -77,6 +75,9 @@ def build(
     seed: int,
 ) -> None:
     """Build a reference DB from imagery, OSM and vector files (written atomically)."""
+    from tan_gis.refdb import ImageryParams, build_reference_db
+    from tan_gis.refdb.schema import FEATURE_LAYERS
+
     params = ImageryParams(tile_size_m=tile_size_m, overlap_m=overlap_m, seed=seed)
     with progress_renderer(ctx.obj["progress"] if ctx.obj else "none") as progress:
         result = build_reference_db(
@@ -106,6 +107,8 @@ def build(
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def info(path: Path, as_json: bool) -> None:
     """Layers, counts, extent and sources of a reference DB."""
+    from tan_gis.refdb import ReferenceDB
+
     d = ReferenceDB.open(path).info()
     if as_json:
         click.echo(json.dumps(d, indent=2))
@@ -134,6 +137,8 @@ def info(path: Path, as_json: bool) -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def query(path: Path, lat: float, lon: float, radius_m: float, n_branches: int | None, as_json: bool) -> None:
     """Features within a radius of a WGS84 position (for inspection)."""
+    from tan_gis.refdb import ReferenceDB
+
     ref = ReferenceDB.open(path)
     region = ref.load_region(center=(lon, lat), radius_m=radius_m, crs="EPSG:4326")
     near = region.intersections_near(lon, lat, radius_m, n_branches=n_branches, crs="EPSG:4326")

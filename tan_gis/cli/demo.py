@@ -7,7 +7,6 @@ from pathlib import Path
 import click
 
 from tan_gis.cli._progress import progress_renderer
-from tan_gis.demo import run_demo
 
 
 @click.command()
@@ -24,6 +23,8 @@ from tan_gis.demo import run_demo
 @click.pass_context
 def demo(ctx: click.Context, out_dir: Path, quick: bool, seed: int) -> None:
     """Run every stage on the embedded default world and write the outputs."""
+    from tan_gis.demo import run_demo
+
     with progress_renderer(ctx.obj["progress"]) as progress:
         result = run_demo(out_dir, quick=quick, seed=seed, progress=progress)
     s = result.summary

@@ -7,15 +7,7 @@ from pathlib import Path
 import click
 
 from tan_gis._errors import RasterError, ValidationError
-from tan_gis.camera import read_camera, read_pose
 from tan_gis.cli._progress import progress_renderer
-from tan_gis.features.extract import LAYERS, extract_features
-from tan_gis.imagery import read_dem, read_image
-from tan_gis.imagery.classify import Classification
-from tan_gis.imagery.io import raster_kind, read_plain_image, write_mask
-from tan_gis.imagery.onboard import rectify_frame
-from tan_gis.imagery.supervised import load_model
-from tan_gis.vector_io import write_layers
 
 _FILE = click.Path(exists=True, dir_okay=False, path_type=Path)
 
@@ -81,6 +73,15 @@ def extract(
     raster is taken as a road mask. An onboard frame (plain JPEG/PNG) needs --camera, --pose
     and --ground-alt-m or --dem: it is rectified onto the ground first.
     """
+    from tan_gis.camera import read_camera, read_pose
+    from tan_gis.features.extract import LAYERS, extract_features
+    from tan_gis.imagery import read_dem, read_image
+    from tan_gis.imagery.classify import Classification
+    from tan_gis.imagery.io import raster_kind, read_plain_image, write_mask
+    from tan_gis.imagery.onboard import rectify_frame
+    from tan_gis.imagery.supervised import load_model
+    from tan_gis.vector_io import write_layers
+
     onboard = camera_path is not None or pose_path is not None
     if onboard:
         if camera_path is None or pose_path is None:

@@ -8,9 +8,6 @@ from pathlib import Path
 import click
 
 from tan_gis._errors import FileFormatError, ValidationError
-from tan_gis.camera import read_camera
-from tan_gis.camera.pinhole import PinholeCamera
-from tan_gis.navigation.flow import frame_motion
 
 _FILE = click.Path(exists=True, dir_okay=False, path_type=Path)
 
@@ -43,6 +40,10 @@ def motion(
     frame_a: Path, frame_b: Path, camera_path: Path, alt_agl_m: float, max_side_px: int, as_json: bool
 ) -> None:
     """Ground displacement from FRAME_A to FRAME_B (metres, in A's camera axes) and rotation."""
+    from tan_gis.camera import read_camera
+    from tan_gis.camera.pinhole import PinholeCamera
+    from tan_gis.navigation.flow import frame_motion
+
     cam = read_camera(camera_path)
     if not isinstance(cam, PinholeCamera):
         raise ValidationError(f"{camera_path}: motion needs a pinhole camera, got {cam.model_name}")

@@ -8,7 +8,6 @@ from pathlib import Path
 import click
 
 from tan_gis.cli._progress import progress_renderer
-from tan_gis.navigation.io import navigate_flight
 
 
 @click.command()
@@ -74,6 +73,8 @@ def navigate(
     """Fuse IMU, optical flow and fixes; write layers trajectory, trajectory_line and fixes."""
     if db is not None:
         raise click.UsageError("--db (registration fixes) is not wired yet; use --fixes simulated or none")
+    from tan_gis.navigation.io import navigate_flight
+
     with progress_renderer(ctx.obj["progress"] if ctx.obj else "none") as progress:
         out = navigate_flight(
             flight_dir,

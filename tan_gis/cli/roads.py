@@ -7,9 +7,6 @@ from pathlib import Path
 
 import click
 
-from tan_gis.features.io import read_lines
-from tan_gis.metrics import score_roads
-
 
 @click.group()
 def roads() -> None:
@@ -33,6 +30,9 @@ def roads() -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print JSON for machines.")
 def score(pred: Path, truth: Path, buffer_m: float, as_json: bool) -> None:
     """Completeness, correctness, quality (length-based, buffer in metres) and APLS-style."""
+    from tan_gis.features.io import read_lines
+    from tan_gis.metrics import score_roads
+
     t = read_lines(truth)
     if t.crs.is_geographic:  # score in metres: the reference's UTM zone
         t = t.to_crs(t.estimate_utm_crs())

@@ -6,13 +6,14 @@ from pathlib import Path
 
 import click
 
-from tan_gis.camera import read_camera, read_poses_csv, read_rig
 from tan_gis.cli._progress import progress_renderer
-from tan_gis.imagery import open_raster, read_dem
-from tan_gis.sim.io import read_movers, write_frames, write_world
-from tan_gis.sim.world import DEFAULT_ORIGIN, WorldSpec, layout_from_osm
 
 _FILE = click.Path(exists=True, dir_okay=False, path_type=Path)
+
+# The default world centre, as in tan_gis.sim.world.DEFAULT_ORIGIN: repeated here (a test checks
+# they agree) because importing tan_gis.sim.world pulls in geopandas and scipy, which would make
+# every `tan --help` slow.
+DEFAULT_ORIGIN: tuple[float, float] = (-34.90, 138.60)
 
 
 @click.group()
@@ -78,6 +79,9 @@ def world(
     workers: int | None,
 ) -> None:
     """Generate a georeferenced world: vectors.gpkg, orthophotos per epoch, movers."""
+    from tan_gis.sim.io import write_world
+    from tan_gis.sim.world import WorldSpec, layout_from_osm
+
     spec = WorldSpec(
         size_m=size_km * 1000.0, gsd_m=gsd_m, seed=seed, epochs=epochs, origin_lat_deg=lat, origin_lon_deg=lon
     )
@@ -131,6 +135,10 @@ def frames(
         raise click.UsageError("give exactly one of --camera or --rig")
     if (ground_alt_m is None) == (dem_path is None):
         raise click.UsageError("give exactly one of --ground-alt-m or --dem")
+    from tan_gis.camera import read_camera, read_poses_csv, read_rig
+    from tan_gis.imagery import open_raster, read_dem
+    from tan_gis.sim.io import read_movers, write_frames
+
     cams = read_rig(rig_path) if rig_path else read_camera(camera_path)  # type: ignore[arg-type]
     times, pose_list = read_poses_csv(poses)
     dem = read_dem(dem_path) if dem_path else None

@@ -7,11 +7,7 @@ from pathlib import Path
 import click
 
 from tan_gis._errors import ValidationError
-from tan_gis.camera import read_camera
-from tan_gis.camera.pinhole import PinholeCamera
 from tan_gis.cli._progress import progress_renderer
-from tan_gis.imagery import open_raster
-from tan_gis.navigation.io import read_waypoints, write_flight
 
 _FILE = click.Path(exists=True, dir_okay=False, path_type=Path)
 
@@ -56,6 +52,11 @@ def flight(
 
     The IMU has the MEMS error model of tan_gis.navigation.ImuErrorModel (defaults), seeded.
     """
+    from tan_gis.camera import read_camera
+    from tan_gis.camera.pinhole import PinholeCamera
+    from tan_gis.imagery import open_raster
+    from tan_gis.navigation.io import read_waypoints, write_flight
+
     cam = read_camera(camera_path)
     if not isinstance(cam, PinholeCamera):
         raise ValidationError(
