@@ -89,12 +89,14 @@ def line_parts(geoms: gpd.GeoSeries | NDArray[Any]) -> NDArray[Any]:
 
 
 def spline_centrelines(
-    lines: NDArray[Any], *, densify_m: float = 2.0
+    lines: NDArray[Any], *, densify_m: float = 2.0, smooth_m: float = 0.1
 ) -> tuple[list[shapely.LineString], list[str], NDArray[np.float64], NDArray[np.float64]]:
     """Fit the image chain's centreline spline to each polyline (metric CRS).
 
     The polylines are densified to ``densify_m`` first, so sparse vector vertices and dense
-    skeleton paths give splines of the same smoothness.
+    skeleton paths give splines of the same node placement. Map vectors are the reference, so
+    the fit may leave them by only ``smooth_m`` RMS (the image chain's pixel paths use 1 m):
+    registration aligns frames to these lines, and a smoothed-away bend is a registration error.
 
     Returns
     -------
@@ -104,7 +106,7 @@ def spline_centrelines(
     """
     geoms, nodes_json, cmean, cmax = [], [], [], []
     for line in shapely.segmentize(np.asarray(lines, dtype=object), densify_m):
-        samples, nodes, curv = centreline_spline(shapely.get_coordinates(line))
+        samples, nodes, curv = centreline_spline(shapely.get_coordinates(line), smooth_m=smooth_m)
         if len(samples) < 2:  # a degenerate fit: keep the input polyline
             samples = shapely.get_coordinates(line)
             nodes = samples[[0, -1]]

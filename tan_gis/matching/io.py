@@ -1,0 +1,211 @@
+"""Registration from files: frames, the batch frames CSV, the DB region around a prior, fix outputs."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import geopandas as gpd
+import shapely
+
+from tan_gis._atomic import atomic_write_text
+from tan_gis._errors import FileFormatError, ValidationError
+from tan_gis.camera.ground import CameraModel, footprint
+from tan_gis.frames.pose import Pose
+from tan_gis.imagery.dem import DEM
+from tan_gis.imagery.io import read_plain_image
+from tan_gis.matching.register import RegistrationParams, register_frame
+from tan_gis.matching.result import FailedRegistration, Registration
+from tan_gis.progress import ProgressCallback, report
+from tan_gis.refdb.io import ReferenceDB
+from tan_gis.refdb.query import Region
+from tan_gis.vector_io import write_layers
+
+__all__ = [
+    "FIX_COLUMNS",
+    "FRAMES_CSV_COLUMNS",
+    "load_search_region",
+    "read_frames_csv",
+    "register_file",
+    "register_files",
+    "write_fixes",
+]
+
+FRAMES_CSV_COLUMNS = ("file", "lat_deg", "lon_deg", "alt_m", "roll_deg", "pitch_deg", "yaw_deg")
+FIX_COLUMNS = (
+    "file",
+    "ok",
+    "lat_deg",
+    "lon_deg",
+    "alt_m",
+    "yaw_deg",
+    "sigma_h_m",
+    "n_matches",
+    "modules",
+    "time_ms",
+    "reason",
+)
+
+
+def load_search_region(
+    db: ReferenceDB,
+    camera: CameraModel,
+    prior: Pose,
+    *,
+    sigma_h_m: float,
+    height_m: float | None = None,
+    dem: DEM | None = None,
+    params: RegistrationParams | None = None,
+) -> Region:
+    """DB features under the prior footprint grown by the search radius (plus 60 m for the
+    fine stage's margin), read through the DB's R-tree."""
+    p = params or RegistrationParams()
+    if dem is not None:
+        height_m = float(dem.sample_geodetic(prior.lat_deg, prior.lon_deg))
+    poly = footprint(camera, prior, height_m=height_m, crs=db.crs)
+    return db.load_region(polygon=shapely.buffer(poly, p.search_sigmas * sigma_h_m + 60.0))
+
+
+def read_frames_csv(path: str | Path) -> list[tuple[Path, Pose]]:
+    """The batch input: header ``file,lat_deg,lon_deg,alt_m,roll_deg,pitch_deg,yaw_deg`` (the
+    prior of each frame; ``file`` relative to the CSV). Every bad line is reported at once."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise FileFormatError(f"frames file {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise FileFormatError(f"frames file {path} cannot be read: {e}") from e
+    rows = list(csv.reader(text.splitlines()))
+    if not rows:
+        raise FileFormatError(
+            f"frames file {path} is empty; expected a header {','.join(FRAMES_CSV_COLUMNS)}"
+        )
+    header = [h.strip() for h in rows[0]]
+    missing = [c for c in FRAMES_CSV_COLUMNS if c not in header]
+    if missing:
+        raise FileFormatError(f"frames file {path}: column(s) {missing} missing from the header {header}")
+    idx = {c: header.index(c) for c in FRAMES_CSV_COLUMNS}
+    out: list[tuple[Path, Pose]] = []
+    problems: list[str] = []
+    for lineno, row in enumerate(rows[1:], 2):
+        if not row or all(not c.strip() for c in row):
+            continue
+        if len(row) < len(header):
+            problems.append(f"line {lineno}: {len(row)} fields, expected {len(header)}")
+            continue
+        values: dict[str, float] = {}
+        for c in FRAMES_CSV_COLUMNS[1:]:
+            try:
+                values[c] = float(row[idx[c]])
+            except ValueError:
+                problems.append(f"line {lineno}: {c} = {row[idx[c]]!r} is not a number")
+                break
+            if not math.isfinite(values[c]):
+                problems.append(f"line {lineno}: {c} = {row[idx[c]]!r} is not finite")
+                break
+        else:
+            frame = (path.parent / row[idx["file"]].strip()).resolve()
+            if not frame.is_file():
+                problems.append(f"line {lineno}: frame {row[idx['file']]!r} not found (looked at {frame})")
+                continue
+            try:
+                out.append((frame, Pose(**values)))
+            except ValidationError as e:
+                problems.append(f"line {lineno}: {e}")
+    if problems:
+        shown = "; ".join(problems[:10]) + (f"; and {len(problems) - 10} more" if len(problems) > 10 else "")
+        raise FileFormatError(f"frames file {path}: {len(problems)} bad line(s): {shown}")
+    if not out:
+        raise FileFormatError(f"frames file {path} has a header but no frames")
+    return out
+
+
+def register_file(
+    frame_path: str | Path,
+    db: ReferenceDB,
+    camera: CameraModel,
+    prior: Pose,
+    *,
+    sigma_h_m: float = 50.0,
+    sigma_yaw_deg: float = 5.0,
+    height_m: float | None = None,
+    dem: DEM | None = None,
+    params: RegistrationParams | None = None,
+    seed: int = 0,
+    progress: ProgressCallback | None = None,
+) -> Registration | FailedRegistration:
+    """Read a frame (JPEG/PNG/TIFF) and register it (see :func:`register_frame`)."""
+    frame = read_plain_image(frame_path, gsd_m=1.0)
+    region = load_search_region(
+        db, camera, prior, sigma_h_m=sigma_h_m, height_m=height_m, dem=dem, params=params
+    )
+    return register_frame(
+        frame,
+        camera,
+        prior,
+        region,
+        sigma_h_m=sigma_h_m,
+        sigma_yaw_deg=sigma_yaw_deg,
+        height_m=height_m,
+        dem=dem,
+        params=params,
+        seed=seed,
+        progress=progress,
+    )
+
+
+def register_files(
+    frames: list[tuple[Path, Pose]],
+    db: ReferenceDB,
+    camera: CameraModel,
+    *,
+    progress: ProgressCallback | None = None,
+    **kwargs: Any,
+) -> Iterator[tuple[Path, Registration | FailedRegistration]]:
+    """Register frames one by one (a generator, so a long batch reports as it goes)."""
+    for k, (path, prior) in enumerate(frames):
+        report(progress, "register", k / len(frames), f"frame {k + 1}/{len(frames)}: {path.name}")
+        yield path, register_file(path, db, camera, prior, **kwargs)
+    report(progress, "register", 1.0, f"{len(frames)} frames")
+
+
+def fix_row(path: Path | str, result: Registration | FailedRegistration) -> dict[str, Any]:
+    """One output row (:data:`FIX_COLUMNS`)."""
+    d = result.to_dict()
+    row: dict[str, Any] = {c: None for c in FIX_COLUMNS}
+    row.update({k: d.get(k) for k in FIX_COLUMNS if k in d})
+    row["file"] = str(Path(path).name)
+    row["modules"] = "+".join(d.get("modules", []))
+    row["reason"] = d.get("reason", "")
+    return row
+
+
+def write_fixes(rows: list[dict[str, Any]], path: str | Path) -> Path:
+    """Write fix rows as CSV, or as a GeoPackage point layer ``fixes`` (WGS84) when ``path``
+    ends in ``.gpkg``; atomically."""
+    path = Path(path)
+    if path.suffix.lower() == ".gpkg":
+        geoms = [shapely.Point(r["lon_deg"], r["lat_deg"]) if r["ok"] else None for r in rows]
+        gdf = gpd.GeoDataFrame(rows, columns=list(FIX_COLUMNS), geometry=geoms, crs="EPSG:4326")
+        return write_layers(path, {"fixes": gdf})  # failed frames: rows without a geometry
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(FIX_COLUMNS), lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow(
+            {
+                k: (
+                    ""
+                    if v is None
+                    else (f"{v:.9f}" if isinstance(v, float) and k in ("lat_deg", "lon_deg") else v)
+                )
+                for k, v in r.items()
+            }
+        )
+    atomic_write_text(path, buf.getvalue())
+    return path

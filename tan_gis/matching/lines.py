@@ -1,0 +1,279 @@
+"""Line features (road centrelines, shorelines, vegetation edges): coarse chamfer search and
+fine robust alignment against the DB lines (pure functions, metres in the DB's projected CRS).
+
+The DB stays vectors only: its lines are rasterised on demand around the prior into a distance
+map (``cv2.distanceTransform``), which is what the frame's line evidence is aligned to — a
+chamfer match, robust to missing and extra lines on either side.
+
+- :func:`search_lines` (coarse): every yaw step within the prior's yaw uncertainty and every
+  translation within its position uncertainty at once, as a template correlation
+  (``cv2.matchTemplate``, FFT-based) of the frame's line samples against the DB's proximity map
+  ``exp(-d² / 2s²)``; returns the best hypothesis and how distinct it is from the best one
+  elsewhere (a self-similar grid gives several equal peaks and is refused upstream).
+- :func:`refine_lines` (fine): ``scipy.optimize.least_squares`` with a soft-L1 loss on the
+  distance-map values at the moved samples, over (rotation, translation); the covariance comes
+  from the Jacobian, and a degenerate geometry (all lines parallel) shows as one large axis.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+import cv2
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from scipy.ndimage import map_coordinates
+from scipy.optimize import least_squares
+
+from tan_gis._errors import ValidationError
+from tan_gis.matching.result import Rigid2D
+
+__all__ = [
+    "DistanceMap",
+    "LineFit",
+    "LineHypothesis",
+    "distance_map",
+    "refine_lines",
+    "sample_lines",
+    "search_lines",
+]
+
+
+def sample_lines(geoms: Iterable[shapely.Geometry], step_m: float) -> NDArray[np.float64]:
+    """Points every ``step_m`` metres along (multi)line or polygon-boundary geometries, ``(N, 2)``."""
+    arr = np.asarray([g for g in geoms if g is not None and not g.is_empty], dtype=object)
+    if len(arr) == 0:
+        return np.empty((0, 2))
+    dense = shapely.segmentize(arr, step_m)
+    return np.asarray(shapely.get_coordinates(dense), dtype=float)
+
+
+@dataclass(frozen=True)
+class DistanceMap:
+    """Distance (metres) to the nearest DB line on a north-up grid.
+
+    ``dist[row, col]`` is at easting ``x0 + (col + 0.5) res``, northing ``y1 - (row + 0.5) res``
+    (pixel (0, 0) the centre of the top-left cell).
+    """
+
+    dist: NDArray[np.float32]
+    x0: float
+    y1: float
+    res: float
+
+    def to_px(self, xy: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(col, row) of points ``(N, 2)``."""
+        return (xy[:, 0] - self.x0) / self.res - 0.5, (self.y1 - xy[:, 1]) / self.res - 0.5
+
+    def sample(self, xy: NDArray[np.float64], *, outside_m: float) -> NDArray[np.float64]:
+        """Bilinear distance at points ``(N, 2)``; ``outside_m`` beyond the grid."""
+        c, r = self.to_px(xy)
+        return np.asarray(
+            map_coordinates(self.dist, [r, c], order=1, mode="constant", cval=outside_m), dtype=float
+        )
+
+
+def distance_map(
+    geoms: Iterable[shapely.Geometry],
+    bounds: tuple[float, float, float, float],
+    res: float,
+    *,
+    max_m: float = 50.0,
+) -> DistanceMap:
+    """Rasterise lines (and polygon boundaries) over ``bounds`` at ``res`` metres and take the
+    distance transform, clipped at ``max_m``."""
+    if not res > 0:
+        raise ValidationError(f"distance map resolution must be > 0 m, got {res}")
+    x0, y0, x1, y1 = bounds
+    cols, rows = max(int(np.ceil((x1 - x0) / res)), 1), max(int(np.ceil((y1 - y0) / res)), 1)
+    if cols * rows > 60e6:
+        raise ValidationError(f"distance map {cols} × {rows} at {res} m is too large; search a smaller area")
+    canvas = np.full((rows, cols), 255, np.uint8)
+    dm = DistanceMap(np.zeros((1, 1), np.float32), x0, y1, res)
+    for g in geoms:
+        if g is None or g.is_empty:
+            continue
+        for part in shapely.get_parts(g.boundary if g.geom_type.endswith("Polygon") else g):
+            xy = np.asarray(shapely.get_coordinates(part), dtype=float)
+            if len(xy) < 2:
+                continue
+            c, r = dm.to_px(xy)
+            pts = np.round(np.column_stack([c, r]) * 16).astype(np.int32)  # 4 fractional bits
+            cv2.polylines(canvas, [pts], False, 0, 1, cv2.LINE_8, shift=4)
+    if canvas.min() == 255:
+        dist = np.full((rows, cols), max_m, np.float32)
+    else:
+        dist = cv2.distanceTransform(canvas, cv2.DIST_L2, cv2.DIST_MASK_PRECISE).astype(np.float32) * res
+    return DistanceMap(np.minimum(dist, max_m), x0, y1, res)
+
+
+@dataclass(frozen=True)
+class LineHypothesis:
+    """Best coarse alignment of the frame's lines.
+
+    ``score`` is the mean DB-line proximity at the moved frame samples (0–1); ``second`` the best
+    score at least ``exclusion_m`` away from it; ``background`` the median over the search;
+    ``distinctiveness`` = (score − background) / (second − background).
+    """
+
+    correction: Rigid2D
+    score: float
+    second: float
+    background: float
+    n_samples: int
+
+    @property
+    def distinctiveness(self) -> float:
+        return float((self.score - self.background) / max(self.second - self.background, 1e-6))
+
+
+def search_lines(
+    frame_xy: NDArray[np.float64],
+    db_lines: Iterable[shapely.Geometry],
+    centre: tuple[float, float],
+    *,
+    radius_m: float,
+    yaw_range_deg: float,
+    yaw_step_deg: float = 1.0,
+    res: float = 2.0,
+    sigma_m: float = 3.0,
+    exclusion_m: float = 15.0,
+) -> LineHypothesis | None:
+    """Coarse search of rotation (± ``yaw_range_deg`` about ``centre``) and translation
+    (within ``radius_m``) aligning frame line samples ``(N, 2)`` to DB lines.
+
+    Returns None when there is nothing to match (no samples, or no DB line near).
+    """
+    pts = np.asarray(frame_xy, dtype=float)
+    db = [g for g in db_lines if g is not None and not g.is_empty]
+    if len(pts) < 10 or not db:
+        return None
+    fx0, fy0 = pts.min(axis=0)
+    fx1, fy1 = pts.max(axis=0)
+    reach = float(np.hypot(fx1 - fx0, fy1 - fy0)) / 2 + radius_m + 3 * sigma_m
+    cx, cy = centre
+    bounds = (cx - reach, cy - reach, cx + reach, cy + reach)
+    dm = distance_map(db, bounds, res, max_m=6 * sigma_m)
+    prox = np.exp(-(dm.dist**2) / (2 * sigma_m**2)).astype(np.float32)
+    n_yaw = max(int(np.floor(yaw_range_deg / yaw_step_deg)), 0)
+    best: tuple[float, Rigid2D] | None = None
+    scores: list[tuple[Any, float, float, float]] = []
+    for k in range(-n_yaw, n_yaw + 1):
+        rot = Rigid2D(np.radians(k * yaw_step_deg), 0.0, 0.0, cx, cy)
+        q = rot.apply(pts)
+        qx0, qy1 = q[:, 0].min(), q[:, 1].max()
+        tc = np.floor((q[:, 0] - qx0) / res).astype(int)
+        tr = np.floor((qy1 - q[:, 1]) / res).astype(int)
+        tpl = np.zeros((tr.max() + 1, tc.max() + 1), np.float32)
+        np.add.at(tpl, (tr, tc), 1.0)
+        if tpl.shape[0] >= prox.shape[0] or tpl.shape[1] >= prox.shape[1]:
+            continue
+        resp = cv2.matchTemplate(prox, tpl, cv2.TM_CCORR) / len(q)
+        # Template placed at image cell (u, v): shift of the template's origin from where it is.
+        u0 = (qx0 - dm.x0) / res
+        v0 = (dm.y1 - qy1) / res
+        vv, uu = np.mgrid[0 : resp.shape[0], 0 : resp.shape[1]]
+        sx, sy = (uu - u0) * res, -(vv - v0) * res
+        inside = sx**2 + sy**2 <= radius_m**2
+        if not inside.any():
+            continue
+        resp = np.asarray(np.where(inside, resp, np.nan), dtype=np.float32)
+        i = int(np.nanargmax(resp))
+        r, c = divmod(i, resp.shape[1])
+        s = float(resp[r, c])
+        scores.append((resp, float(u0), float(v0), float(k * yaw_step_deg)))
+        if best is None or s > best[0]:
+            best = (s, Rigid2D(np.radians(k * yaw_step_deg), float(sx[r, c]), float(sy[r, c]), cx, cy))
+    if best is None:
+        return None
+    s_best, corr = best
+    second, background = 0.0, []
+    for r_map, u0, v0, _ in scores:
+        resp = r_map
+        vv, uu = np.mgrid[0 : resp.shape[0], 0 : resp.shape[1]]
+        sx, sy = (uu - u0) * res, -(vv - v0) * res
+        far = np.hypot(sx - corr.tx, sy - corr.ty) > exclusion_m
+        vals = resp[far & np.isfinite(resp)]
+        if vals.size:
+            second = max(second, float(vals.max()))
+        background.append(np.nanmedian(resp))
+    return LineHypothesis(corr, s_best, second, float(np.median(background)), len(pts))
+
+
+@dataclass(frozen=True)
+class LineFit:
+    """Fine alignment: the correction, its covariance and the residuals.
+
+    ``covariance`` is over (theta_rad, tx_m, ty_m); ``inliers`` counts samples within
+    ``inlier_m`` of a DB line after the fit.
+    """
+
+    correction: Rigid2D
+    covariance: NDArray[np.float64]
+    rms_m: float
+    inliers: int
+    n_samples: int
+
+
+def refine_lines(
+    frame_xy: NDArray[np.float64],
+    db_lines: Iterable[shapely.Geometry],
+    start: Rigid2D,
+    *,
+    res: float = 0.5,
+    margin_m: float = 40.0,
+    f_scale_m: float = 1.0,
+    inlier_m: float = 2.0,
+    correlation_m: float = 6.0,
+    step_m: float = 2.0,
+) -> LineFit | None:
+    """Robust chamfer alignment of frame samples to DB lines from ``start``.
+
+    The covariance is ``s² (JᵀJ)⁻¹`` with ``s²`` the inliers' mean squared residual, inflated by
+    ``correlation_m / step_m`` because neighbouring samples along a line share their error.
+    Returns None with fewer than 10 samples.
+    """
+    pts = np.asarray(frame_xy, dtype=float)
+    db = [g for g in db_lines if g is not None and not g.is_empty]
+    if len(pts) < 10 or not db:
+        return None
+    moved = start.apply(pts)
+    x0, y0 = moved.min(axis=0) - margin_m
+    x1, y1 = moved.max(axis=0) + margin_m
+    dm = distance_map(db, (x0, y0, x1, y1), res, max_m=margin_m)
+    cx, cy = start.cx, start.cy
+
+    # Gradient of the distance (per metre, east and north) for an analytic Jacobian: finite
+    # differences of a piecewise-linear map with a kink on every line are unreliable.
+    gy_img, gx_img = np.gradient(dm.dist)
+    gx_map = DistanceMap((gx_img / res).astype(np.float32), dm.x0, dm.y1, res)
+    gy_map = DistanceMap((-gy_img / res).astype(np.float32), dm.x0, dm.y1, res)
+    d = pts - (cx, cy)
+
+    def resid(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        return dm.sample(Rigid2D(p[0], p[1], p[2], cx, cy).apply(pts), outside_m=margin_m)
+
+    def jac(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        q = Rigid2D(p[0], p[1], p[2], cx, cy).apply(pts)
+        gx, gy = gx_map.sample(q, outside_m=0.0), gy_map.sample(q, outside_m=0.0)
+        c, s = np.cos(p[0]), np.sin(p[0])
+        dth = gx * (-s * d[:, 0] - c * d[:, 1]) + gy * (c * d[:, 0] - s * d[:, 1])
+        return np.column_stack([dth, gx, gy])
+
+    p0 = np.array([start.theta_rad, start.tx, start.ty])
+    sol = least_squares(
+        resid, p0, jac=jac, loss="soft_l1", f_scale=f_scale_m, x_scale=[1e-3, 1.0, 1.0], max_nfev=60
+    )
+    r = sol.fun
+    inl = r < inlier_m
+    J = sol.jac[inl]
+    s2 = float(np.mean(r[inl] ** 2)) if inl.any() else float(np.mean(r**2))
+    try:
+        cov = np.linalg.inv(J.T @ J) * max(s2, (res / 2) ** 2) * max(correlation_m / step_m, 1.0)
+    except np.linalg.LinAlgError:
+        cov = np.full((3, 3), np.inf)
+    fit = Rigid2D(float(sol.x[0]), float(sol.x[1]), float(sol.x[2]), cx, cy)
+    return LineFit(fit, cov, float(np.sqrt(s2)), int(inl.sum()), len(pts))

@@ -1,0 +1,360 @@
+"""Frame → reference DB → absolute fix: the hierarchy of modules and the logic layer (pure).
+
+1. The frame is rectified onto the ground with the prior pose (in the DB's CRS) and the
+   extraction chain turns it into features, placed where the prior says.
+2. **Modules**, in the order of the accuracy they give: ``intersections`` (polygon-based pattern
+   matching, :mod:`~tan_gis.matching.intersections`), then ``lines`` (coarse chamfer search of
+   road centrelines, shorelines and vegetation edges, :func:`~tan_gis.matching.lines.search_lines`).
+   The logic layer skips a module the frame has no evidence for (fewer than 3 intersections; no
+   line samples) and stops at the first confident hypothesis. With ``parallel=True`` both run
+   at once in threads (OpenCV and numpy release the GIL), within ``time_budget_s``.
+3. **Consistency**: a hypothesis is refused when it is ambiguous (a second, different
+   hypothesis almost as good: a self-similar grid), when the line evidence does not support it,
+   or when the fine alignment moves it far or leaves large residuals.
+4. **Fine stage**: robust chamfer alignment of all the frame's line samples to the DB lines
+   (:func:`~tan_gis.matching.lines.refine_lines`); its Jacobian gives the covariance. An
+   alignment constrained in one direction only (one straight road) is refused.
+5. The ground correction moves the prior camera position and heading into the fix.
+"""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import TimeoutError as FutureTimeout
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import shapely
+
+from tan_gis.camera.ground import CameraModel
+from tan_gis.features.extract import FeatureSet, extract_features
+from tan_gis.frames.crs import from_projected, to_projected
+from tan_gis.frames.pose import Pose
+from tan_gis.imagery.classify import Classification
+from tan_gis.imagery.dem import DEM
+from tan_gis.imagery.onboard import rectify_frame
+from tan_gis.imagery.raster import GeoImage
+from tan_gis.matching.intersections import IntersectionSet, match_intersections
+from tan_gis.matching.lines import refine_lines, sample_lines, search_lines
+from tan_gis.matching.result import FailedRegistration, Registration, Rigid2D
+from tan_gis.progress import ProgressCallback, report
+from tan_gis.refdb.query import Region
+from tan_gis.refdb.schema import INTERSECTIONS, ROAD_CENTRELINES, SHORELINES, VEGETATION_EDGES, WATER_BODIES
+from tan_gis.refdb.topology import grid_north_offset_deg
+
+__all__ = ["RegistrationParams", "register_features", "register_frame"]
+
+LINE_LAYERS = (ROAD_CENTRELINES, SHORELINES, VEGETATION_EDGES)
+
+
+@dataclass(frozen=True)
+class RegistrationParams:
+    """Thresholds of the association (metres, degrees); defaults tuned on the benchmark worlds.
+
+    Attributes
+    ----------
+    search_sigmas : float
+        The search region is this many prior σ around the prior (localised search).
+    min_distinct_polygon : int
+        An intersection hypothesis needs this many more vertices than the best different one,
+        or it is ambiguous.
+    min_line_distinctiveness : float
+        ``(best − background) / (second − background)`` of the coarse line search.
+    min_line_score : float
+        Mean DB-line proximity (0–1) of the frame's line samples at the hypothesis.
+    max_refine_shift_m : float
+        The fine stage may move a hypothesis by at most this much.
+    max_sigma_h_m : float
+        Refuse fixes whose horizontal 1-σ exceeds this (a degenerate, one-direction alignment).
+    min_inlier_fraction : float
+        Fraction of the frame's line samples within 2 m of a DB line after the fine stage.
+    sample_step_m : float
+        Spacing of the line samples.
+    """
+
+    search_sigmas: float = 3.0
+    min_distinct_polygon: int = 2
+    min_line_distinctiveness: float = 1.25
+    min_line_score: float = 0.25
+    max_refine_shift_m: float = 8.0
+    max_sigma_h_m: float = 5.0
+    min_inlier_fraction: float = 0.3
+    sample_step_m: float = 2.0
+
+
+def _line_geoms(layers: dict[str, Any]) -> list[shapely.Geometry]:
+    out: list[shapely.Geometry] = []
+    for name in LINE_LAYERS:
+        if name in layers and len(layers[name]):
+            out.extend(layers[name].geometry.to_list())
+    if (
+        WATER_BODIES in layers
+        and len(layers[WATER_BODIES])
+        and not (SHORELINES in layers and len(layers[SHORELINES]))
+    ):
+        out.extend(g.boundary for g in layers[WATER_BODIES].geometry)
+    return out
+
+
+def register_features(
+    features: dict[str, Any],
+    region: Region,
+    centre: tuple[float, float],
+    *,
+    sigma_h_m: float,
+    sigma_yaw_deg: float,
+    params: RegistrationParams | None = None,
+    parallel: bool = False,
+    time_budget_s: float | None = None,
+) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
+    """Associate frame features (layers in the region's CRS, placed by the prior) with the DB.
+
+    Parameters
+    ----------
+    features : dict of str to GeoDataFrame
+        The frame's ``intersections`` and line layers (as :func:`extract_features` gives them).
+    region : Region
+        DB features around the prior.
+    centre : (float, float)
+        Centre of rotation, metres (the prior's nadir point).
+    sigma_h_m, sigma_yaw_deg : float
+        Prior horizontal and heading 1-σ.
+
+    Returns
+    -------
+    (Rigid2D, dict) or FailedRegistration
+        The correction and its diagnostics (``modules``, ``matches``, ``residual_m``,
+        ``covariance`` over (theta, tx, ty)), or why there is none.
+    """
+    p = params or RegistrationParams()
+    t0 = time.perf_counter()
+    radius = p.search_sigmas * sigma_h_m
+    yaw_range = p.search_sigmas * sigma_yaw_deg
+    details: dict[str, Any] = {}
+    modules: list[str] = []
+    frame_lines = _line_geoms(features)
+    db_lines = _line_geoms(region.layers)
+    samples = sample_lines(frame_lines, p.sample_step_m)
+    # Frame intersections: grid azimuths of the frame CRS (= the region's CRS). DB azimuths are
+    # from true North: grid = true + convergence.
+    f_int = IntersectionSet.from_frame(features.get(INTERSECTIONS, region.layers[INTERSECTIONS].iloc[:0]))
+    db_pts = region.layers[INTERSECTIONS]
+    if len(db_pts):
+        conv = grid_north_offset_deg(region.crs, db_pts.geometry.x.to_numpy(), db_pts.geometry.y.to_numpy())
+        d_int = IntersectionSet.from_frame(db_pts, azimuth_offset_deg=conv)
+    else:
+        d_int = IntersectionSet(np.empty((0, 2)), ())
+
+    def run_intersections() -> tuple[Rigid2D | None, str]:
+        if len(f_int) < 3:
+            return None, f"{len(f_int)} intersections in the frame (3 needed)"
+        best, second = match_intersections(
+            f_int, d_int, centre, radius_m=radius + 10.0, yaw_range_deg=yaw_range
+        )
+        details["intersections"] = {
+            "frame": len(f_int),
+            "db": len(d_int),
+            "best": best.size if best else 0,
+            "second": second.size if second else 0,
+        }
+        if best is None:
+            return None, "no polygon of 3 compatible intersections"
+        if second is not None and best.size - second.size < p.min_distinct_polygon:
+            return (
+                None,
+                f"ambiguous intersections: {best.size} vs {second.size} matched at two places (self-similar grid?)",
+            )
+        details["intersections"]["rms_m"] = best.rms_m
+        return best.correction, ""
+
+    def run_lines() -> tuple[Rigid2D | None, str]:
+        if len(samples) < 20:
+            return None, f"{len(samples)} line samples in the frame"
+        hyp = search_lines(samples, db_lines, centre, radius_m=radius, yaw_range_deg=yaw_range)
+        if hyp is None:
+            return None, "no DB lines within the search region"
+        details["lines"] = {
+            "score": hyp.score,
+            "second": hyp.second,
+            "background": hyp.background,
+            "distinctiveness": hyp.distinctiveness,
+        }
+        if hyp.score < p.min_line_score:
+            return None, f"line evidence does not fit the DB (score {hyp.score:.2f} < {p.min_line_score})"
+        if hyp.distinctiveness < p.min_line_distinctiveness:
+            return (
+                None,
+                f"ambiguous line match (distinctiveness {hyp.distinctiveness:.2f} < {p.min_line_distinctiveness})",
+            )
+        return hyp.correction, ""
+
+    plan = [("intersections", run_intersections), ("lines", run_lines)]
+    if len(f_int) < 3:  # the logic layer: no module without evidence
+        plan = plan[1:]
+    reasons: list[str] = []
+    hypothesis: Rigid2D | None = None
+    if parallel and len(plan) > 1:
+        with ThreadPoolExecutor(max_workers=len(plan)) as pool:
+            futures = {name: pool.submit(fn) for name, fn in plan}
+            for name, fut in futures.items():
+                try:
+                    remaining = (
+                        None
+                        if time_budget_s is None
+                        else max(time_budget_s - (time.perf_counter() - t0), 0.01)
+                    )
+                    h, why = fut.result(timeout=remaining)
+                except FutureTimeout:
+                    h, why = None, "time budget exceeded"
+                modules.append(name)
+                if h is not None and hypothesis is None:
+                    hypothesis = h
+                elif h is None:
+                    reasons.append(f"{name}: {why}")
+    else:
+        for name, fn in plan:
+            if time_budget_s is not None and time.perf_counter() - t0 > time_budget_s:
+                reasons.append(f"{name}: time budget exceeded")
+                break
+            h, why = fn()
+            modules.append(name)
+            if h is not None:
+                hypothesis = h
+                break
+            reasons.append(f"{name}: {why}")
+    if hypothesis is None:
+        return FailedRegistration("; ".join(reasons) or "no usable features", tuple(modules), details=details)
+    # Fine stage on all line evidence.
+    fit = refine_lines(samples, db_lines, hypothesis, step_m=p.sample_step_m)
+    modules.append("refine")
+    if fit is None:
+        return FailedRegistration("too few line samples to refine the fix", tuple(modules), details=details)
+    moved = float(np.hypot(fit.correction.tx - hypothesis.tx, fit.correction.ty - hypothesis.ty))
+    sigma_h = (
+        float(np.sqrt(np.max(np.linalg.eigvalsh(fit.covariance[1:, 1:]))))
+        if np.isfinite(fit.covariance).all()
+        else np.inf
+    )
+    details["refine"] = {
+        "moved_m": moved,
+        "rms_m": fit.rms_m,
+        "inliers": fit.inliers,
+        "samples": fit.n_samples,
+        "sigma_h_m": sigma_h,
+    }
+    if moved > p.max_refine_shift_m:
+        return FailedRegistration(
+            f"the fine alignment moved the hypothesis {moved:.1f} m: inconsistent",
+            tuple(modules),
+            details=details,
+        )
+    if fit.inliers < p.min_inlier_fraction * fit.n_samples:
+        return FailedRegistration(
+            f"only {fit.inliers} of {fit.n_samples} line samples fit the DB after alignment",
+            tuple(modules),
+            details=details,
+        )
+    if not sigma_h <= p.max_sigma_h_m:
+        return FailedRegistration(
+            f"the alignment is constrained in one direction only (σ {sigma_h:.1f} m > {p.max_sigma_h_m} m)",
+            tuple(modules),
+            details=details,
+        )
+    details.update(
+        modules=tuple(modules), matches=fit.inliers, residual_m=fit.rms_m, covariance=fit.covariance
+    )
+    return fit.correction, details
+
+
+def register_frame(
+    frame: GeoImage,
+    camera: CameraModel,
+    prior: Pose,
+    region: Region,
+    *,
+    sigma_h_m: float = 50.0,
+    sigma_yaw_deg: float = 5.0,
+    height_m: float | None = None,
+    dem: DEM | None = None,
+    classification: Classification | None = None,
+    params: RegistrationParams | None = None,
+    parallel: bool = False,
+    time_budget_s: float | None = None,
+    seed: int = 0,
+    progress: ProgressCallback | None = None,
+) -> Registration | FailedRegistration:
+    """Register one onboard frame to the reference DB.
+
+    Parameters
+    ----------
+    frame : GeoImage
+        The frame's pixels (``read_plain_image``), of the camera's size.
+    camera : CameraModel
+        Its pinhole or CAHVOR model.
+    prior : Pose
+        Prior pose (WGS84 degrees, ellipsoidal metres, body roll/pitch/yaw degrees).
+    region : Region
+        DB features around the prior (``ReferenceDB.load_region``); wide enough for the
+        footprint plus ``search_sigmas × sigma_h_m``.
+    sigma_h_m, sigma_yaw_deg : float
+        Prior 1-σ: horizontal position (metres) and heading (degrees).
+    height_m, dem : float or DEM
+        The ground (exactly one): flat ellipsoidal height, or a terrain model.
+
+    Returns
+    -------
+    Registration or FailedRegistration
+    """
+    t0 = time.perf_counter()
+    report(progress, "register", 0.0, "rectifying the frame")
+    try:
+        rect = rectify_frame(frame, camera, prior, height_m=height_m, dem=dem, crs=region.crs)
+    except ValueError as e:
+        return FailedRegistration(f"the frame cannot be put on the ground with the prior: {e}")
+    report(progress, "register", 0.2, "extracting features")
+    fs: FeatureSet = extract_features(rect, classification=classification, seed=seed)
+    cx, cy = to_projected(prior.lat_deg, prior.lon_deg, region.crs)
+    centre = (float(cx), float(cy))
+    report(progress, "register", 0.6, "associating with the DB")
+    out = register_features(
+        dict(fs.layers),
+        region,
+        centre,
+        sigma_h_m=sigma_h_m,
+        sigma_yaw_deg=sigma_yaw_deg,
+        params=params,
+        parallel=parallel,
+        time_budget_s=time_budget_s,
+    )
+    ms = 1000.0 * (time.perf_counter() - t0)
+    if isinstance(out, FailedRegistration):
+        report(progress, "register", 1.0, f"no fix: {out.reason}")
+        return FailedRegistration(out.reason, out.modules, ms, out.details)
+    corr, details = out
+    xy = corr.apply(np.array([[cx, cy]]))[0]
+    lat, lon = from_projected(xy[0], xy[1], region.crs)
+    cov3 = np.asarray(details.pop("covariance"))
+    # Position covariance: translation block, plus the rotation's lever arm is nil at the centre.
+    enu = np.zeros((3, 3))
+    enu[:2, :2] = cov3[1:, 1:]
+    enu[2, 2] = sigma_h_m**2  # altitude is not observed by a planar fit: the prior's
+    yaw = (prior.yaw_deg - np.degrees(corr.theta_rad) + 180.0) % 360.0 - 180.0
+    report(progress, "register", 1.0, f"fix moved {corr.shift_m:.1f} m")
+    return Registration(
+        lat_deg=float(lat),
+        lon_deg=float(lon),
+        alt_m=prior.alt_m,
+        yaw_deg=float(yaw),
+        roll_deg=prior.roll_deg,
+        pitch_deg=prior.pitch_deg,
+        covariance_enu_m2=enu,
+        sigma_yaw_deg=float(np.degrees(np.sqrt(max(cov3[0, 0], 0.0)))),
+        correction=corr,
+        matches=int(details.pop("matches")),
+        residual_m=float(details.pop("residual_m")),
+        modules=tuple(details.pop("modules")),
+        time_ms=ms,
+        details=details,
+    )

@@ -1,0 +1,146 @@
+"""Association modules on synthetic features: intersections, lines, ambiguity, degeneracy."""
+
+from __future__ import annotations
+
+import json
+
+import geopandas as gpd
+import numpy as np
+import pytest
+from pyproj import CRS
+from shapely.geometry import LineString, Point
+
+from tan_gis.matching.intersections import IntersectionSet, match_intersections
+from tan_gis.matching.lines import refine_lines, sample_lines, search_lines
+from tan_gis.matching.register import register_features
+from tan_gis.matching.result import FailedRegistration, Rigid2D
+from tan_gis.refdb.build import layers_from_vectors
+from tan_gis.refdb.query import Region
+
+UTM = CRS.from_epsg(32754)
+C = (280_000.0, 6_135_000.0)
+TRUE = Rigid2D(np.radians(2.5), 27.0, -19.0, *C)  # prior footprint → DB
+
+
+def _inverse(r: Rigid2D) -> Rigid2D:
+    """The motion that undoes ``r`` (DB → prior placement), same centre."""
+    c, s = np.cos(-r.theta_rad), np.sin(-r.theta_rad)
+    return Rigid2D(-r.theta_rad, -(c * r.tx - s * r.ty), -(s * r.tx + c * r.ty), r.cx, r.cy)
+
+
+def _irregular_intersections(rng: np.random.Generator, n: int = 120) -> IntersectionSet:
+    xy = np.column_stack([rng.uniform(-400, 400, n), rng.uniform(-400, 400, n)]) + C
+    az = tuple(
+        np.sort(rng.choice(np.arange(0, 360, 5.0), size=rng.integers(3, 5), replace=False)) for _ in range(n)
+    )
+    return IntersectionSet(xy, az)
+
+
+def test_inverse_helper_undoes() -> None:
+    p = np.array([[C[0] + 100, C[1] - 50]])
+    np.testing.assert_allclose(_inverse(TRUE).apply(TRUE.apply(p)), p, atol=1e-9)
+
+
+def test_intersection_polygon_recovers_the_correction(rng: np.random.Generator) -> None:
+    db = _irregular_intersections(rng)
+    near = np.flatnonzero(np.hypot(*(db.xy - C).T) < 200)[:7]
+    assert len(near) >= 4
+    inv = _inverse(TRUE)
+    fxy = inv.apply(db.xy[near]) + rng.normal(0, 0.5, (len(near), 2))
+    faz = [
+        ((db.azimuths[k] + np.degrees(TRUE.theta_rad)) % 360)[1:]
+        if j == 0
+        else (db.azimuths[k] + np.degrees(TRUE.theta_rad)) % 360
+        for j, k in enumerate(near)
+    ]  # one lost branch
+    extra = np.column_stack([rng.uniform(-150, 150, 3), rng.uniform(-150, 150, 3)]) + C  # false detections
+    frame = IntersectionSet(np.vstack([fxy, extra]), (*faz, *(np.array([10.0, 100.0, 200.0]),) * 3))
+    best, second = match_intersections(frame, db, C, radius_m=150.0, yaw_range_deg=15.0)
+    assert best is not None and best.size >= len(near) - 1
+    moved = best.correction.apply(fxy)
+    assert np.median(np.hypot(*(moved - db.xy[near]).T)) < 1.0
+    assert abs(np.degrees(best.correction.theta_rad - TRUE.theta_rad)) < 0.5
+    assert second is None or second.size <= best.size - 2
+
+
+def test_self_similar_grid_is_refused() -> None:
+    g = np.arange(-6, 7) * 60.0
+    xx, yy = np.meshgrid(g, g)
+    db = IntersectionSet(
+        np.column_stack([xx.ravel(), yy.ravel()]) + C, (np.array([0.0, 90.0, 180.0, 270.0]),) * xx.size
+    )
+    block = np.flatnonzero((np.abs(xx.ravel()) <= 60) & (np.abs(yy.ravel()) <= 60))
+    frame = IntersectionSet(db.xy[block] + (12.0, -7.0), (np.array([0.0, 90.0, 180.0, 270.0]),) * len(block))
+    best, second = match_intersections(frame, db, C, radius_m=150.0, yaw_range_deg=15.0)
+    assert best is not None and second is not None
+    assert second.size >= best.size - 1  # one block over matches as well: ambiguous
+    # the same frame with a tight prior (radius below the block size) is unique
+    best, second = match_intersections(frame, db, C, radius_m=30.0, yaw_range_deg=15.0)
+    assert best is not None and second is None
+    assert best.correction.shift_m == pytest.approx(np.hypot(12.0, 7.0), abs=0.5)
+
+
+def _curvy_roads() -> list[LineString]:
+    t = np.linspace(0, 1, 200)
+    roads = [
+        LineString(np.column_stack([C[0] - 400 + 800 * t, C[1] + 60 * np.sin(6 * t)])),
+        LineString(np.column_stack([C[0] - 100 + 40 * np.cos(5 * t), C[1] - 400 + 800 * t])),
+        LineString(np.column_stack([C[0] - 400 + 800 * t, C[1] - 200 + 150 * t**2])),
+        LineString(np.column_stack([C[0] + 150 + 30 * t, C[1] - 400 + 800 * t])),
+    ]
+    return roads
+
+
+def test_line_search_and_refinement_recover_the_correction(rng: np.random.Generator) -> None:
+    db = _curvy_roads()
+    pts = sample_lines(db, 2.0)
+    pts = pts[np.hypot(*(pts - C).T) < 150]
+    frame = _inverse(TRUE).apply(pts) + rng.normal(0, 0.5, pts.shape)
+    hyp = search_lines(frame, db, C, radius_m=100.0, yaw_range_deg=8.0)
+    assert hyp is not None and hyp.distinctiveness > 1.5
+    assert np.hypot(hyp.correction.tx - TRUE.tx, hyp.correction.ty - TRUE.ty) < 6.0
+    fit = refine_lines(frame, db, hyp.correction)
+    assert fit is not None
+    assert np.hypot(fit.correction.tx - TRUE.tx, fit.correction.ty - TRUE.ty) < 0.2  # from 0.5 m noise
+    assert abs(np.degrees(fit.correction.theta_rad - TRUE.theta_rad)) < 0.05
+    assert np.sqrt(fit.covariance[1, 1]) < 0.5 and np.isfinite(fit.covariance).all()
+
+
+def _region(roads: list[LineString]) -> Region:
+    layers = layers_from_vectors(crs=UTM, source="test", roads=gpd.GeoDataFrame(geometry=roads, crs=UTM))
+    return Region.from_layers(layers)
+
+
+def _frame_layers(lines: list[LineString]) -> dict[str, gpd.GeoDataFrame]:
+    empty_pts = gpd.GeoDataFrame({"branch_azimuths_deg": []}, geometry=[], crs=UTM)
+    return {"intersections": empty_pts, "road_centrelines": gpd.GeoDataFrame(geometry=lines, crs=UTM)}
+
+
+def test_single_straight_road_is_refused() -> None:
+    road = LineString([(C[0] - 500, C[1]), (C[0] + 500, C[1])])
+    frame = [LineString([(C[0] - 120, C[1] - 10), (C[0] + 120, C[1] - 10)])]
+    out = register_features(_frame_layers(frame), _region([road]), C, sigma_h_m=30.0, sigma_yaw_deg=3.0)
+    assert isinstance(out, FailedRegistration) and not out
+    assert "ambiguous" in out.reason or "one direction" in out.reason
+
+
+def test_featureless_frame_fails_clearly() -> None:
+    out = register_features(_frame_layers([]), _region(_curvy_roads()), C, sigma_h_m=30.0, sigma_yaw_deg=3.0)
+    assert isinstance(out, FailedRegistration)
+    assert "line samples" in out.reason
+
+
+def test_register_features_on_curvy_roads(rng: np.random.Generator) -> None:
+    db = _curvy_roads()
+    window = Point(C).buffer(150.0)
+    frame = [
+        LineString(_inverse(TRUE).apply(np.asarray(g.intersection(window).coords)))
+        for g in db
+        if g.intersects(window) and g.intersection(window).geom_type == "LineString"
+    ]
+    out = register_features(_frame_layers(frame), _region(db), C, sigma_h_m=40.0, sigma_yaw_deg=3.0)
+    assert not isinstance(out, FailedRegistration), out
+    corr, details = out
+    assert np.hypot(corr.tx - TRUE.tx, corr.ty - TRUE.ty) < 0.5
+    assert "lines" in details["modules"] and "refine" in details["modules"]
+    json.dumps({k: v for k, v in details.items() if k != "covariance"}, default=str)
