@@ -97,6 +97,7 @@ def _register() -> None:
         extract,
         motion,
         navigate,
+        register,
         roads,
         simulate,
         simulate_flight,
@@ -112,6 +113,7 @@ def _register() -> None:
     cli.add_command(db.db)
     cli.add_command(motion.motion)
     cli.add_command(navigate.navigate)
+    cli.add_command(register.register)
 
 
 _register()
