@@ -249,8 +249,8 @@ def refine_lines(
     # Gradient of the distance (per metre, east and north) for an analytic Jacobian: finite
     # differences of a piecewise-linear map with a kink on every line are unreliable.
     gy_img, gx_img = np.gradient(dm.dist)
-    gx_map = DistanceMap((gx_img / res).astype(np.float32), dm.x0, dm.y1, res)
-    gy_map = DistanceMap((-gy_img / res).astype(np.float32), dm.x0, dm.y1, res)
+    gx_map = DistanceMap(np.asarray(gx_img / res, dtype=np.float32), dm.x0, dm.y1, res)
+    gy_map = DistanceMap(np.asarray(-gy_img / res, dtype=np.float32), dm.x0, dm.y1, res)
     d = pts - (cx, cy)
 
     def resid(p: NDArray[np.float64]) -> NDArray[np.float64]:
