@@ -164,6 +164,15 @@ def extract_features(
     """
     if classification is None:
         image = image.resampled(settings.extract_work_gsd_m if work_gsd_m is None else work_gsd_m)
+        d = image.data
+        if (
+            d.shape[2] == 3
+            and np.abs(d[..., 0] - d[..., 1]).max() < 1e-3
+            and np.abs(d[..., 0] - d[..., 2]).max() < 1e-3
+        ):
+            # a grey image stored as RGB (e.g. a panchromatic frame saved as JPEG): the colour
+            # rules (vegetation index, chroma) would see no colour; use the grey-image features
+            image = GeoImage(d[..., :1], image.valid, image.transform, image.crs, image.gsd_m, image.name)
     report(progress, "extract", 0.0, "classifying")
     cls = classification or classify_unsupervised(image, seed=seed)
     report(progress, "extract", 0.3, "road mask")

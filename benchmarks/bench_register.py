@@ -1,0 +1,297 @@
+"""Registration: frames rendered over orthophotos, registered to vector and imagery DBs, against
+an ORB + RANSAC homography baseline on the same frames (success, errors, false fixes, time).
+
+Frames: 1024 × 768, f = 1000 px, 300 m above ground (0.3 m GSD), random position and heading,
+roll = pitch = 0 (known to the prior); priors off by 20–200 m horizontally and ±5° in yaw, with
+σ_h = max(offset / 2, 20 m) and σ_yaw = 5° (so the truth lies at about 2σ). A fix is *false*
+when it is reported ok and more than 5 m off.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import geopandas as gpd
+import numpy as np
+import rasterio
+from affine import Affine
+from rasterio.windows import from_bounds
+
+from tan_gis.camera import PinholeCamera
+from tan_gis.camera.ground import footprint
+from tan_gis.frames import Pose
+from tan_gis.frames.crs import from_projected, to_projected
+from tan_gis.imagery import ArraySource, GeoImage, open_raster, read_image
+from tan_gis.matching import register_frame
+from tan_gis.refdb import ImageryParams, ReferenceDB, build_reference_db
+from tan_gis.refdb.build import layers_from_vectors
+from tan_gis.refdb.io import read_vectors_gpkg
+from tan_gis.refdb.query import Region
+from tan_gis.sim.effects import apply_effects
+from tan_gis.sim.io import write_world
+from tan_gis.sim.render import render_frame
+from tan_gis.sim.world import WorldSpec
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+N_FRAMES = int(os.environ.get("TAN_BENCH_REGISTER_FRAMES", "15"))
+STRONG = "season=dry,gamma=1.5,contrast=0.7,shadows=0.5,blur=1.0,noise=3"
+
+
+def row(bench: str, metric: str, value: float, unit: str, data: str) -> dict[str, object]:
+    return {"benchmark": bench, "metric": metric, "value": float(value), "unit": unit, "data": data}
+
+
+@dataclass
+class Case:
+    truth_xy: tuple[float, float]
+    truth: Pose
+    prior: Pose
+    sigma_h: float
+    frame: np.ndarray  # (rows, cols, 3) uint8
+    valid: np.ndarray
+
+
+def _cases(
+    source: Any, cam: PinholeCamera, crs: Any, box: tuple[float, float, float, float], rng: np.random.Generator,
+    *, alt: float, offsets: tuple[float, float], effects: str | None, n: int,
+) -> list[Case]:  # fmt: skip
+    out: list[Case] = []
+    for _ in range(50 * n):
+        if len(out) == n:
+            break
+        x, y = rng.uniform(box[0], box[2]), rng.uniform(box[1], box[3])
+        lat, lon = from_projected(x, y, crs)
+        yaw = float(rng.uniform(0, 360))
+        truth = Pose(float(lat), float(lon), alt, 0.0, 0.0, yaw)
+        fr = render_frame(source, cam, truth, height_m=0.0)
+        if fr.valid.mean() < 0.98:
+            continue
+        img = apply_effects(fr.image, effects, seed=len(out)) if effects else fr.image
+        off, ang = rng.uniform(*offsets), rng.uniform(0, 2 * np.pi)
+        plat, plon = from_projected(x + off * np.cos(ang), y + off * np.sin(ang), crs)
+        prior = Pose(float(plat), float(plon), alt, 0.0, 0.0, yaw + float(rng.uniform(-5, 5)))
+        out.append(Case((x, y), truth, prior, max(off / 2.0, 20.0), img, fr.valid))
+    return out
+
+
+def _ours(
+    cases: list[Case], cam: PinholeCamera, region_of: Any, crs: Any
+) -> tuple[list[float | None], list[float]]:
+    errs: list[float | None] = []
+    times: list[float] = []
+    for c in cases:
+        img = GeoImage(c.frame.astype(np.float32) / 255.0, c.valid, Affine.identity(), None, 1.0, "frame")
+        region = region_of(c)
+        t = time.perf_counter()
+        res = register_frame(img, cam, c.prior, region, sigma_h_m=c.sigma_h, sigma_yaw_deg=5.0, height_m=0.0)
+        times.append(time.perf_counter() - t)
+        if res:
+            ex, ey = to_projected(res.lat_deg, res.lon_deg, crs)
+            errs.append(float(np.hypot(ex - c.truth_xy[0], ey - c.truth_xy[1])))
+        else:
+            errs.append(None)
+    return errs, times
+
+
+def _orb(
+    cases: list[Case], cam: PinholeCamera, ortho_path: Path, crs: Any, kind: str = "orb"
+) -> tuple[list[float | None], list[float]]:
+    """What a user would pick instead: ORB (4000) or SIFT + RANSAC homography of the frame against
+    the reference orthophoto cropped to the prior's footprint grown by 3σ, resampled to 0.3 m."""
+    det = cv2.ORB_create(4000) if kind == "orb" else cv2.SIFT_create(4000)
+    norm = cv2.NORM_HAMMING if kind == "orb" else cv2.NORM_L2
+    errs: list[float | None] = []
+    times: list[float] = []
+    with rasterio.open(ortho_path) as src:
+        for c in cases:
+            t = time.perf_counter()
+            poly = footprint(cam, c.prior, height_m=0.0, crs=crs).buffer(3 * c.sigma_h)
+            x0, y0, x1, y1 = poly.bounds
+            gsd = 0.3
+            w, h = int((x1 - x0) / gsd), int((y1 - y0) / gsd)
+            ref = src.read(
+                [1, 2, 3],
+                window=from_bounds(x0, y0, x1, y1, src.transform),
+                out_shape=(3, h, w),
+                boundless=True,
+            )
+            ref_g = cv2.cvtColor(np.ascontiguousarray(ref.transpose(1, 2, 0)), cv2.COLOR_RGB2GRAY)
+            fr_g = cv2.cvtColor(c.frame, cv2.COLOR_RGB2GRAY)
+            k1, d1 = det.detectAndCompute(fr_g, None)
+            k2, d2 = det.detectAndCompute(ref_g, None)
+            est = None
+            if d1 is not None and d2 is not None and len(k1) >= 8 and len(k2) >= 8:
+                pairs = cv2.BFMatcher(norm).knnMatch(d1, d2, k=2)
+                good = [p[0] for p in pairs if len(p) == 2 and p[0].distance < 0.8 * p[1].distance]
+                if len(good) >= 8:
+                    a = np.float32([k1[m.queryIdx].pt for m in good])
+                    b = np.float32([k2[m.trainIdx].pt for m in good])
+                    H, inl = cv2.findHomography(a, b, cv2.RANSAC, 5.0)
+                    if H is not None and int(inl.sum()) >= 15:
+                        p = H @ np.array([cam.cx, cam.cy, 1.0])
+                        col, rr = p[0] / p[2], p[1] / p[2]
+                        est = (x0 + (col + 0.5) * gsd, y1 - (rr + 0.5) * gsd)
+            times.append(time.perf_counter() - t)
+            errs.append(
+                None if est is None else float(np.hypot(est[0] - c.truth_xy[0], est[1] - c.truth_xy[1]))
+            )
+    return errs, times
+
+
+def _report(
+    rows: list[dict[str, object]],
+    bench: str,
+    name: str,
+    errs: list[float | None],
+    times: list[float],
+    data: str,
+) -> None:
+    ok = [e for e in errs if e is not None]
+    good = [e for e in ok if e <= 5.0]
+    rows.append(row(bench, f"{name}: success", 100.0 * len(good) / len(errs), "%", data))
+    rows.append(
+        row(bench, f"{name}: median error", float(np.median(good)) if good else float("nan"), "m", data)
+    )
+    rows.append(
+        row(
+            bench,
+            f"{name}: 95th pct error",
+            float(np.percentile(good, 95)) if good else float("nan"),
+            "m",
+            data,
+        )
+    )
+    rows.append(row(bench, f"{name}: false fixes (> 5 m)", len(ok) - len(good), f"of {len(errs)}", data))
+    rows.append(
+        row(
+            bench,
+            f"{name}: time per frame",
+            1000.0 * float(np.median(times)),
+            "ms",
+            data + "; median, 1 process",
+        )
+    )
+
+
+def _world(rows: list[dict[str, object]], tmp: Path) -> None:
+    spec = WorldSpec(size_m=1600.0, gsd_m=0.5, seed=7)
+    files = write_world(spec, tmp / "world", n_movers=0)
+    vec = read_vectors_gpkg(files["vectors_epoch1"])
+    crs = vec["roads"].crs
+    vec_region = Region.from_layers(layers_from_vectors(crs=crs, source="world vectors", **vec))
+    t = time.perf_counter()
+    img_db = build_reference_db(
+        tmp / "img.gpkg",
+        imagery=[files["ortho_epoch1"]],
+        epoch="1",
+        params=ImageryParams(tile_size_m=800.0),
+        workers=2,
+    )
+    rows.append(
+        row(
+            "registration, world",
+            "imagery DB build",
+            time.perf_counter() - t,
+            "s",
+            "1.6 km world ortho, 0.5 m, 2 workers",
+        )
+    )
+    idb = ReferenceDB.open(img_db.path)
+    cam = PinholeCamera(1024, 768, 1000.0, 1000.0, 511.5, 383.5, name="uav")
+    c0 = 800.0 - 300.0
+    minx, miny, maxx, maxy = vec_region.area.bounds
+    cxm, cym = (minx + maxx) / 2, (miny + maxy) / 2
+    box = (cxm - c0 + 200, cym - c0 + 200, cxm + c0 - 200, cym + c0 - 200)
+    data = f"procedural 1.6 km world (seed 7, 0.5 m); {N_FRAMES} frames 1024 × 768 at 0.3 m; priors 20–200 m, ±5°"
+    from tan_gis.matching.io import load_search_region
+
+    def vec_of(c: Case) -> Region:
+        return vec_region
+
+    def img_of(c: Case) -> Region:
+        return load_search_region(idb, cam, c.prior, sigma_h_m=c.sigma_h, height_m=0.0)
+
+    for epoch, effects, label in (
+        (1, None, "same epoch"),
+        (2, None, "epoch 2 (other season)"),
+        (2, STRONG, "epoch 2 + strong change"),
+    ):
+        with open_raster(files[f"ortho_epoch{epoch}"]) as src:
+            cases = _cases(
+                src,
+                cam,
+                crs,
+                box,
+                np.random.default_rng(epoch * 10 + (effects is not None)),
+                alt=300.0,
+                offsets=(20.0, 200.0),
+                effects=effects,
+                n=N_FRAMES,
+            )
+        bench = f"registration, world, {label}"
+        _report(rows, bench, "ours, vector DB", *_ours(cases, cam, vec_of, crs), data)
+        _report(rows, bench, "ours, imagery DB (epoch 1)", *_ours(cases, cam, img_of, crs), data)
+        _report(
+            rows,
+            bench,
+            "ORB + homography vs epoch-1 ortho",
+            *_orb(cases, cam, files["ortho_epoch1"], crs),
+            data,
+        )
+        _report(
+            rows,
+            bench,
+            "SIFT + homography vs epoch-1 ortho",
+            *_orb(cases, cam, files["ortho_epoch1"], crs, "sift"),
+            data,
+        )
+
+
+def _vegas(rows: list[dict[str, object]]) -> None:
+    tif = DATA / "spacenet_vegas_gray" / "road_mask_input.tif"
+    if not tif.exists():
+        return
+    img = read_image(tif)
+    crs = img.crs
+    grey = np.clip(img.grey * 255, 0, 255).astype(np.uint8)
+    src = ArraySource(np.stack([grey] * 3), img.transform, crs, valid=img.valid)
+    truth = gpd.read_file(DATA / "spacenet_vegas_gray" / "sample_roads_for_masking.geojson").to_crs(crs)
+    region = Region.from_layers(
+        layers_from_vectors(crs=crs, source="SpaceNet labels", roads=truth[["geometry"]])
+    )
+    cam = PinholeCamera(640, 480, 500.0, 500.0, 319.5, 239.5, name="uav_small")
+    b = img.bounds_box().bounds
+    box = (b[0] + 110, b[1] + 100, b[2] - 110, b[3] - 100)
+    cases = _cases(
+        src,
+        cam,
+        crs,
+        box,
+        np.random.default_rng(3),
+        alt=150.0,
+        offsets=(10.0, 40.0),
+        effects=None,
+        n=N_FRAMES,
+    )
+    data = f"SpaceNet Vegas tile (real, 0.3 m) + its 9 labelled centrelines as the DB; {N_FRAMES} frames 640 × 480 at 0.3 m; priors 10–40 m"
+    _report(
+        rows,
+        "registration, Vegas",
+        "ours, labelled-vector DB",
+        *_ours(cases, cam, lambda c: region, crs),
+        data,
+    )
+
+
+def run() -> list[dict[str, object]]:
+    rows: list[dict[str, object]] = []
+    _vegas(rows)
+    with tempfile.TemporaryDirectory() as tmp:
+        _world(rows, Path(tmp))
+    return rows
