@@ -1,0 +1,343 @@
+"""Movers: detection by registered three-frame differencing, tracking on the ground, mover layers.
+
+Detection (per camera, frame k): frames k−1 and k+1 of the same camera are warped onto frame k
+by the ground-plane homography of the model (pixels of k → ground → pixels of k±1), and a
+pixel moves when it differs from *both* (``min(|I_k − W I_{k−1}|, |I_k − W I_{k+1}|)``): a
+vehicle shows at its position at time k only, not where it was or will be. Blobs are kept when
+their ground area is within ``area_m2``.
+
+Tracking is done on the ground (metres in a projected CRS), so a vehicle crossing from one
+camera into the next keeps its track: detections of one frame closer than ``merge_m`` (the
+same vehicle in two overlapping cameras) are merged, then constant-velocity Kalman tracks
+(``filterpy``) are associated to detections by the Hungarian method
+(``scipy.optimize.linear_sum_assignment``) within a gate. Track ids are stable and increasing;
+tracks with fewer than ``min_hits`` detections are dropped as clutter.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import cv2
+import geopandas as gpd
+import numpy as np
+import pandas as pd
+import shapely
+from filterpy.kalman import KalmanFilter
+from numpy.typing import NDArray
+from pyproj import CRS
+from scipy.optimize import linear_sum_assignment
+
+from tan_gis._errors import ValidationError
+from tan_gis.camera.ground import CameraModel, gsd_at_pixel, pixel_to_ground, world_to_pixel
+from tan_gis.frames.crs import to_projected
+from tan_gis.frames.pose import Pose
+
+__all__ = [
+    "DetectParams",
+    "TrackParams",
+    "detect_movers",
+    "mover_layers",
+    "track_movers",
+]
+
+Array = NDArray[np.float64]
+
+#: ``time`` of the layers is this instant plus ``time_s`` (the scenario has no absolute clock).
+EPOCH = dt.datetime(2024, 1, 1, tzinfo=dt.UTC)
+
+
+@dataclass(frozen=True)
+class DetectParams:
+    """Detection parameters.
+
+    Attributes
+    ----------
+    threshold : float
+        Grey-level difference (0–255) of a moving pixel.
+    area_m2 : (float, float)
+        Ground area range of a vehicle blob.
+    """
+
+    threshold: float = 30.0
+    area_m2: tuple[float, float] = (3.0, 40.0)
+
+
+def _homography(cam: CameraModel, pose_to: Pose, pose_from: Pose, height_m: float) -> Array | None:
+    """Homography mapping pixels of ``pose_to``'s frame to pixels of ``pose_from``'s frame (ground plane)."""
+    u = np.linspace(0, cam.width - 1, 5)
+    v = np.linspace(0, cam.height - 1, 5)
+    uu, vv = np.meshgrid(u, v)
+    px = np.column_stack([uu.ravel(), vv.ravel()])
+    g = pixel_to_ground(cam, pose_to, px, height_m=height_m)
+    q = world_to_pixel(cam, pose_from, g)
+    ok = np.all(np.isfinite(q), axis=1)
+    if ok.sum() < 4:
+        return None
+    H, _ = cv2.findHomography(px[ok], q[ok], 0)
+    return None if H is None else np.asarray(H, dtype=float)
+
+
+def detect_movers(
+    frames: Sequence[NDArray[np.uint8]],
+    camera: CameraModel,
+    poses: Sequence[Pose],
+    *,
+    height_m: float = 0.0,
+    params: DetectParams | None = None,
+) -> pd.DataFrame:
+    """Moving blobs in a sequence of one camera's grey frames.
+
+    Parameters
+    ----------
+    frames : sequence of (height, width) uint8 ndarray
+        Consecutive frames of one camera (0 = no data).
+    camera : CameraModel
+        Its model (nominal is enough: only frame-to-frame registration depends on it).
+    poses : sequence of Pose
+        Pose of each frame (recorded).
+    height_m : float
+        Ground height for the registration homography.
+
+    Returns
+    -------
+    DataFrame
+        ``frame`` (index into ``frames``), ``col``, ``row`` (blob centroid, pixels),
+        ``area_m2``; the first and last frame give none (they lack a neighbour).
+    """
+    p = DetectParams() if params is None else params
+    if len(frames) != len(poses):
+        raise ValidationError(f"detect_movers: {len(frames)} frames but {len(poses)} poses")
+    rows = []
+    kernel = np.ones((3, 3), np.uint8)
+    for k in range(1, len(frames) - 1):
+        cur = frames[k].astype(np.int16)
+        gsd = gsd_at_pixel(camera, poses[k], height_m=height_m)
+        diffs = []
+        for j in (k - 1, k + 1):
+            H = _homography(camera, poses[k], poses[j], height_m)
+            if H is None:
+                break
+            warped = cv2.warpPerspective(
+                frames[j], H, (camera.width, camera.height), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
+            )
+            d = np.abs(cur - warped.astype(np.int16))
+            d[(warped == 0) | (frames[k] == 0)] = 0
+            diffs.append(d)
+        if len(diffs) != 2:
+            continue
+        moving = (np.minimum(diffs[0], diffs[1]) > p.threshold).astype(np.uint8)
+        moving = np.asarray(cv2.morphologyEx(moving, cv2.MORPH_CLOSE, kernel), dtype=np.uint8)
+        _, _, stats, cent = cv2.connectedComponentsWithStats(moving, connectivity=8)
+        area = stats[1:, cv2.CC_STAT_AREA] * gsd * gsd
+        keep = (area >= p.area_m2[0]) & (area <= p.area_m2[1])
+        for (c, r), a in zip(cent[1:][keep], area[keep], strict=True):
+            rows.append({"frame": k, "col": float(c), "row": float(r), "area_m2": float(a)})
+    return pd.DataFrame(rows, columns=["frame", "col", "row", "area_m2"])
+
+
+@dataclass(frozen=True)
+class TrackParams:
+    """Tracking parameters (metres and seconds).
+
+    Attributes
+    ----------
+    gate_m : float
+        Largest distance between a track's prediction and a detection it takes.
+    merge_m : float
+        Detections of one frame closer than this are one vehicle (camera overlaps).
+    max_missed : int
+        Frames a track may go without a detection before it ends.
+    min_hits : int
+        Tracks with fewer detections are dropped.
+    accel_mps2 : float
+        Process noise (white acceleration) of the constant-velocity model.
+    sigma_m : float
+        Measurement noise of a detection on the ground.
+    """
+
+    gate_m: float = 12.0
+    merge_m: float = 4.0
+    max_missed: int = 2
+    min_hits: int = 3
+    accel_mps2: float = 3.0
+    sigma_m: float = 1.5
+
+
+@dataclass
+class _Track:
+    id: int
+    kf: KalmanFilter
+    hits: int = 1
+    missed: int = 0
+    rows: list[int] = field(default_factory=list)
+
+
+def _new_filter(xy: Array, p: TrackParams) -> KalmanFilter:
+    kf = KalmanFilter(dim_x=4, dim_z=2)
+    kf.x = np.array([xy[0], xy[1], 0.0, 0.0])
+    kf.H = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
+    kf.P = np.diag([p.sigma_m**2, p.sigma_m**2, 20.0**2, 20.0**2])
+    kf.R = np.eye(2) * p.sigma_m**2
+    return kf
+
+
+def _predict(kf: KalmanFilter, dt_s: float, q: float) -> None:
+    kf.F = np.array([[1, 0, dt_s, 0], [0, 1, 0, dt_s], [0, 0, 1, 0], [0, 0, 0, 1]], dtype=float)
+    g = np.array([[dt_s**2 / 2, 0], [0, dt_s**2 / 2], [dt_s, 0], [0, dt_s]])
+    kf.Q = g @ g.T * q * q
+    kf.predict()
+
+
+def merge_duplicates(xy: Array, frame: NDArray[np.int64], merge_m: float) -> NDArray[np.int64]:
+    """Group label per detection: detections of the same frame within ``merge_m`` share one."""
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    labels = np.arange(len(xy))
+    if len(xy) == 0:
+        return labels
+    pts = np.column_stack([xy, frame * 1e7])  # frames far apart in a third dimension
+    pairs = cKDTree(pts).query_pairs(merge_m, output_type="ndarray")
+    from scipy.sparse import coo_matrix
+
+    m = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(xy), len(xy)))
+    _, lab = connected_components(m, directed=False)
+    return np.asarray(lab, dtype=np.int64)
+
+
+def track_movers(
+    xy: Array, frame: NDArray[np.int64], times_s: Sequence[float], params: TrackParams | None = None
+) -> NDArray[np.int64]:
+    """Track ids of ground detections (−1 for clutter).
+
+    Parameters
+    ----------
+    xy : (N, 2) ndarray
+        Detection positions, projected metres.
+    frame : (N,) ndarray of int
+        Frame of each detection (merge duplicates first, see :func:`merge_duplicates`).
+    times_s : sequence of float
+        Time of each frame, seconds.
+
+    Returns
+    -------
+    (N,) ndarray of int
+        Track id per detection, 0, 1, … in order of track start; −1 for detections in tracks
+        shorter than ``min_hits``.
+    """
+    p = TrackParams() if params is None else params
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    frame = np.asarray(frame, dtype=np.int64).ravel()
+    out = np.full(len(xy), -1, dtype=np.int64)
+    active: list[_Track] = []
+    finished: list[_Track] = []
+    next_id = 0
+    frames = np.unique(frame)
+    prev_t: float | None = None
+    for f in frames:
+        t = float(times_s[int(f)])
+        dt_s = 0.0 if prev_t is None else t - prev_t
+        prev_t = t
+        for tr in active:
+            _predict(tr.kf, dt_s, p.accel_mps2)
+        det = np.nonzero(frame == f)[0]
+        taken = np.zeros(det.size, bool)
+        if active and det.size:
+            pred = np.array([tr.kf.x[:2] for tr in active])
+            cost = np.linalg.norm(pred[:, None, :] - xy[det][None, :, :], axis=2)
+            big = 1e6
+            cost = np.where(cost <= p.gate_m, cost, big)
+            ri, ci = linear_sum_assignment(cost)
+            matched = set()
+            for a, b in zip(ri, ci, strict=True):
+                if cost[a, b] >= big:
+                    continue
+                tr = active[a]
+                tr.kf.update(xy[det[b]])
+                tr.hits += 1
+                tr.missed = 0
+                tr.rows.append(int(det[b]))
+                taken[b] = True
+                matched.add(a)
+            for a, tr in enumerate(active):
+                if a not in matched:
+                    tr.missed += 1
+        else:
+            for tr in active:
+                tr.missed += 1
+        still: list[_Track] = []
+        for tr in active:
+            (finished if tr.missed > p.max_missed else still).append(tr)
+        active = still
+        for b in np.nonzero(~taken)[0]:
+            active.append(_Track(next_id, _new_filter(xy[det[b]], p), rows=[int(det[b])]))
+            next_id += 1
+    finished += active
+    kept = sorted((tr for tr in finished if tr.hits >= p.min_hits), key=lambda tr: tr.id)
+    for new_id, tr in enumerate(kept):
+        out[tr.rows] = new_id
+    return out
+
+
+def mover_layers(
+    lla: Array,
+    raw_lla: Array,
+    time_s: Array,
+    track_id: NDArray[np.int64],
+    camera_id: Sequence[str],
+    sigma_m: Array,
+    crs: CRS,
+) -> tuple[gpd.GeoDataFrame, gpd.GeoDataFrame]:
+    """The ``movers`` (points) and ``tracks`` (lines) layers in ``crs``.
+
+    ``movers``: Point at the corrected position; ``time_s``, ``time`` (UTC datetime, :data:`EPOCH`
+    + ``time_s``), ``track_id``, ``camera_id``, ``sigma_m``, ``raw_x``, ``raw_y`` (uncorrected
+    position in ``crs``). Detections without a track (clutter) are left out. ``tracks``: one
+    LineString per track with ``track_id``, ``start_time``, ``end_time``, ``n_points``,
+    ``length_m``, ``mean_speed_mps``. Both load into ``movingpandas.TrajectoryCollection(gdf,
+    traj_id_col="track_id", t="time")``.
+    """
+    keep = (np.asarray(track_id) >= 0) & np.all(np.isfinite(lla[:, :2]), axis=1)
+    x, y = to_projected(lla[keep, 0], lla[keep, 1], crs)
+    rx, ry = to_projected(raw_lla[keep, 0], raw_lla[keep, 1], crs)
+    ts = np.asarray(time_s, dtype=float)[keep]
+    movers = gpd.GeoDataFrame(
+        {
+            "time_s": ts,
+            "time": pd.to_datetime(EPOCH) + pd.to_timedelta(ts, unit="s"),
+            "track_id": np.asarray(track_id)[keep].astype(np.int64),
+            "camera_id": np.asarray(camera_id, dtype=object)[keep],
+            "sigma_m": np.asarray(sigma_m, dtype=float)[keep],
+            "raw_x": np.asarray(rx),
+            "raw_y": np.asarray(ry),
+        },
+        geometry=gpd.points_from_xy(x, y),
+        crs=crs,
+    )
+    movers = movers.sort_values(["track_id", "time_s"]).reset_index(drop=True)
+    rows = []
+    for tid, g in movers.groupby("track_id", sort=True):
+        xy = np.column_stack([g.geometry.x, g.geometry.y])
+        length = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+        dur = float(g.time_s.max() - g.time_s.min())
+        rows.append(
+            {
+                "track_id": int(tid),
+                "start_time": g.time.min(),
+                "end_time": g.time.max(),
+                "n_points": len(g),
+                "length_m": length,
+                "mean_speed_mps": length / dur if dur > 0 else 0.0,
+                "geometry": shapely.LineString(xy) if len(xy) >= 2 else shapely.LineString([xy[0], xy[0]]),
+            }
+        )
+    tracks = gpd.GeoDataFrame(
+        rows,
+        columns=["track_id", "start_time", "end_time", "n_points", "length_m", "mean_speed_mps", "geometry"],
+        geometry="geometry",
+        crs=crs,
+    )
+    return movers, tracks

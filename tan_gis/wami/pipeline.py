@@ -1,0 +1,290 @@
+"""The two WAMI operations behind ``tan wami calibrate`` and ``tan wami correct``.
+
+:func:`calibrate` (phase 1 with GCPs, phase 2 automatic) and :func:`correct` (detections →
+geo-corrected movers and tracks) take a WAMI folder read by :func:`tan_gis.wami.io.read_wami`.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from tan_gis._errors import ValidationError
+from tan_gis.camera.ground import pixel_to_ground
+from tan_gis.camera.rig import CameraRig
+from tan_gis.frames.crs import metric_crs_for
+from tan_gis.frames.pose import Pose
+from tan_gis.progress import ProgressCallback, report
+from tan_gis.wami.calibrate import Correspondences, Solution, solve_rig
+from tan_gis.wami.correspond import MapFeatures, MatchParams, frame_correspondences
+from tan_gis.wami.gcps import GcpSet, check_location
+from tan_gis.wami.model import RigCorrection, apply_to_pose, apply_to_rig, geocode
+from tan_gis.wami.movers import TrackParams, merge_duplicates, track_movers
+
+__all__ = ["AutoResult", "auto_calibrate", "gcp_correspondences", "geocode_sigma_m", "geocode_tracks"]
+
+logger = logging.getLogger(__name__)
+
+Array = NDArray[np.float64]
+
+
+def gcp_correspondences(
+    gcps: GcpSet, rig: CameraRig, poses: Sequence[Pose], *, min_points: int = 8
+) -> Correspondences:
+    """GCPs as correspondences, after checking their number and location.
+
+    Raises
+    ------
+    ValidationError
+        Fewer than ``min_points`` usable points (every bad line is listed), frames without a
+        pose, or points far from the imaged area (a wrong CRS header, see
+        :func:`tan_gis.wami.gcps.check_location`).
+    """
+    p0 = poses[0]
+    where = check_location(gcps, p0.lat_deg, p0.lon_deg, max_km=max(20.0, p0.alt_m / 100.0))
+    if where:
+        raise ValidationError(where + ("\n" + gcps.report() if gcps.issues else ""))
+    pts = gcps.points
+    if len(pts) < min_points:
+        raise ValidationError(
+            f"{gcps.source}: {len(pts)} usable ground control points, at least {min_points} needed"
+            + ("; problems:\n" + gcps.report() if gcps.issues else "")
+        )
+    if (pts.frame >= len(poses)).any():
+        raise ValidationError(
+            f"{gcps.source}: GCP frames go up to {int(pts.frame.max())}, nav.csv has {len(poses)} poses"
+        )
+    names = [c.name for c in rig.cameras]
+    return Correspondences(
+        pts.camera.map(names.index).to_numpy(),
+        pts.frame.to_numpy(),
+        pts[["col", "row"]].to_numpy(float),
+        pts[["lat_deg", "lon_deg", "h_m"]].to_numpy(float),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class AutoResult:
+    """Result of :func:`auto_calibrate`: the final solution, the correspondences and per-pass counts."""
+
+    solution: Solution
+    correspondences: Correspondences
+    passes: list[dict[str, Any]]
+
+
+def _correspondences(
+    frames: pd.DataFrame,
+    read: Any,
+    rig: CameraRig,
+    corr: RigCorrection,
+    poses: Sequence[Pose],
+    feats: MapFeatures,
+    params: MatchParams,
+    progress: ProgressCallback | None,
+    stage: str,
+) -> Correspondences:
+    fixed = apply_to_rig(rig, corr)
+    parts = []
+    rng = np.random.default_rng(0)
+    for n, r in enumerate(frames.itertuples()):
+        pose = apply_to_pose(poses[int(r.frame)], corr.position_ned_m)
+        parts.append(
+            frame_correspondences(
+                read(r.path),
+                fixed.cameras[int(r.camera_index)],
+                int(r.camera_index),
+                int(r.frame),
+                pose,
+                feats,
+                params,
+                rng=rng,
+            )
+        )
+        report(progress, stage, (n + 1) / len(frames), f"{sum(len(p) for p in parts)} correspondences")
+    return Correspondences.concat(parts)
+
+
+def auto_calibrate(
+    frames: pd.DataFrame,
+    read: Any,
+    rig: CameraRig,
+    poses: Sequence[Pose],
+    feats: MapFeatures,
+    *,
+    initial: RigCorrection | None = None,
+    first_frames: int = 4,
+    params: MatchParams | None = None,
+    fine_search_m: float = 15.0,
+    progress: ProgressCallback | None = None,
+) -> AutoResult:
+    """Phase 2: calibrate from DB road intersections found in the frames.
+
+    Pass 1 matches the first ``first_frames`` frame sets with a wide search (``params.search_m``)
+    and solves; cameras whose correspondences fail the cross-camera check (a correction above
+    2° or a poor fit: a whole-frame match one street-grid period off) are dropped from it and the
+    rest re-solved. Pass 2 re-predicts *every* frame through that solution and matches with a
+    search of only ``fine_search_m`` (no grid ambiguity left), then solves all cameras jointly
+    (shared attitude and position bias, per-camera mounts, soft-L1 loss), starting from pass 1.
+
+    Parameters
+    ----------
+    frames : DataFrame
+        ``frame, camera_index, path`` rows (:attr:`tan_gis.wami.io.WamiData.frames`).
+    read : callable
+        ``read(path) -> (H, W) uint8`` grey frame.
+    rig, poses : CameraRig, sequence of Pose
+        Nominal rig and recorded poses.
+    feats : MapFeatures
+        DB roads and intersections.
+    """
+    p = MatchParams() if params is None else params
+    corr = RigCorrection.zero(rig) if initial is None else initial
+    passes: list[dict[str, Any]] = []
+    first = frames[frames.frame.isin(sorted(frames.frame.unique())[:first_frames])]
+    obs1 = _correspondences(first, read, rig, corr, poses, feats, p, progress, "wami_match_coarse")
+    if len(obs1) < 6:
+        raise ValidationError(
+            f"automatic calibration: only {len(obs1)} DB intersections found in the first {first_frames} frame sets; "
+            "is the DB of this area?"
+        )
+    sol = solve_rig(rig, poses, obs1, initial=initial)
+    dropped: list[str] = []
+    for _ in range(3):
+        if sol.consistent:
+            break
+        w = np.degrees(np.linalg.norm(sol.correction.mount_rotvec_rad, axis=1))
+        rms = np.array([v["rms_after_px"] for v in sol.per_camera.values()])
+        worst = int(np.nanargmax(np.where(np.isfinite(rms), rms, 0) + w * 100))
+        dropped.append(rig.cameras[worst].name)
+        obs1 = obs1.subset(obs1.camera_index != worst)
+        sol = solve_rig(rig, poses, obs1, initial=initial)
+    passes.append(
+        {"pass": 1, "frames": int(first.frame.nunique()), "points": len(obs1), "dropped_cameras": dropped}
+    )
+    fine = replace(p, search_m=fine_search_m)
+    obs2 = _correspondences(
+        frames, read, rig, sol.correction, poses, feats, fine, progress, "wami_match_fine"
+    )
+    if len(obs2) < 6:
+        raise ValidationError(f"automatic calibration: only {len(obs2)} correspondences in the fine pass")
+    sol2 = solve_rig(rig, poses, obs2, initial=sol.correction)
+    passes.append({"pass": 2, "frames": int(frames.frame.nunique()), "points": int(sol2.inliers.sum())})
+    return AutoResult(sol2, obs2, passes)
+
+
+def geocode_sigma_m(
+    rig: CameraRig, corr: RigCorrection | None, pose: Pose, *, height_m: float = 0.0
+) -> Array:
+    """1-sigma horizontal geo-coding uncertainty (m) at each camera's image centre.
+
+    Propagates the correction's covariance (or, for the nominal model, a prior of 0.5° per
+    mount, 0.3° attitude and 30 m position: the scenario's error ranges) through the numerical
+    Jacobian of the ground point with respect to the parameters.
+    """
+    n = len(rig)
+    base = RigCorrection.zero(rig) if corr is None else corr
+    if corr is not None and corr.covariance is not None:
+        cov = corr.covariance
+    else:
+        cov = np.diag(
+            np.r_[np.full(3 * n, np.radians(0.5)), np.full(3, np.radians(0.3)), np.full(3, 30.0)] ** 2
+        )
+    x0 = base.as_vector()
+    names = list(base.camera_names)
+    crs = metric_crs_for(pose.lat_deg, pose.lon_deg)
+    from tan_gis.frames.crs import to_projected
+
+    def ground(x: Array) -> Array:
+        c = RigCorrection.from_vector(names, x)
+        r = apply_to_rig(rig, c)
+        ps = apply_to_pose(pose, c.position_ned_m)
+        pts = np.array(
+            [
+                pixel_to_ground(cam, ps, [[(cam.width - 1) / 2, (cam.height - 1) / 2]], height_m=height_m)[0]
+                for cam in r.cameras
+            ]
+        )
+        e, nn = to_projected(pts[:, 0], pts[:, 1], crs)
+        return np.column_stack([e, nn])
+
+    g0 = ground(x0)
+    J = np.zeros((n, 2, x0.size))
+    for j in range(x0.size):
+        h = 1e-6 if j < 3 * n + 3 else 1e-2
+        dx = np.zeros_like(x0)
+        dx[j] = h
+        J[:, :, j] = (ground(x0 + dx) - g0) / h
+    C = np.einsum("nij,jk,nlk->nil", J, cov, J)
+    return np.asarray(np.sqrt(np.clip(np.trace(C, axis1=1, axis2=2) / 2, 0, None)), dtype=float)
+
+
+def geocode_tracks(
+    rig: CameraRig,
+    corr: RigCorrection | None,
+    poses: Sequence[Pose],
+    times_s: Sequence[float],
+    detections: pd.DataFrame,
+    *,
+    height_m: float = 0.0,
+    track_params: TrackParams | None = None,
+) -> dict[str, Any]:
+    """Geo-code detections (corrected and raw), merge camera-overlap duplicates, track on the ground.
+
+    ``detections`` has ``frame, camera_index, col, row, time_s``. Returns arrays (per merged
+    detection): ``lla``, ``raw_lla``, ``time_s``, ``track_id``, ``camera_id``, ``sigma_m``, and
+    the CRS they were tracked in.
+    """
+    if len(detections) == 0:
+        raise ValidationError("no detections to geo-code")
+    ci = detections.camera_index.to_numpy(int)
+    fi = detections.frame.to_numpy(int)
+    px = detections[["col", "row"]].to_numpy(float)
+    lla = geocode(rig, corr, poses, ci, fi, px, height_m=height_m)
+    raw = geocode(rig, None, poses, ci, fi, px, height_m=height_m)
+    crs = metric_crs_for(poses[0].lat_deg, poses[0].lon_deg)
+    from tan_gis.frames.crs import to_projected
+
+    ok = np.all(np.isfinite(lla[:, :2]), axis=1)
+    e, n = to_projected(
+        np.where(ok, lla[:, 0], poses[0].lat_deg), np.where(ok, lla[:, 1], poses[0].lon_deg), crs
+    )
+    xy = np.column_stack([e, n])
+    tp = TrackParams() if track_params is None else track_params
+    lab = merge_duplicates(xy, fi, tp.merge_m)
+    _, first = np.unique(lab, return_index=True)
+    groups = lab[first]
+    # Merged detection: mean position of its members; camera of the first.
+    inv = np.searchsorted(groups, lab)
+    cnt = np.bincount(inv)
+    mxy = np.column_stack([np.bincount(inv, xy[:, 0]), np.bincount(inv, xy[:, 1])]) / cnt[:, None]
+    mlla = np.column_stack([np.bincount(inv, lla[:, k]) for k in range(3)]) / cnt[:, None]
+    mraw = np.column_stack([np.bincount(inv, raw[:, k]) for k in range(3)]) / cnt[:, None]
+    mf = fi[first]
+    tid = track_movers(mxy, mf, times_s, tp)
+    tid[~ok[first]] = -1
+    sig = geocode_sigma_m(rig, corr, poses[0], height_m=height_m)
+    names = np.array([c.name for c in rig.cameras], dtype=object)
+    return {
+        "lla": mlla,
+        "raw_lla": mraw,
+        "time_s": detections.time_s.to_numpy(float)[first],
+        "frame": mf,
+        "track_id": tid,
+        "camera_id": names[ci[first]],
+        "sigma_m": sig[ci[first]],
+        "crs": crs,
+    }
+
+
+def rotation_error_deg(a: Array, b: Array) -> Array:
+    """Angle (degrees) between rotation matrices ``a`` and ``b`` ``(n, 3, 3)``."""
+    return np.asarray(
+        np.degrees(Rotation.from_matrix(np.einsum("nji,njk->nik", a, b)).magnitude()), dtype=float
+    )
