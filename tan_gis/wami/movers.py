@@ -156,6 +156,8 @@ class TrackParams:
         Process noise (white acceleration) of the constant-velocity model.
     sigma_m : float
         Measurement noise of a detection on the ground.
+    max_speed_mps : float
+        A track with one detection (velocity unknown) gates ``gate_m + max_speed_mps × dt``.
     """
 
     gate_m: float = 12.0
@@ -164,6 +166,7 @@ class TrackParams:
     min_hits: int = 3
     accel_mps2: float = 3.0
     sigma_m: float = 1.5
+    max_speed_mps: float = 35.0
 
 
 @dataclass
@@ -249,7 +252,8 @@ def track_movers(
             pred = np.array([tr.kf.x[:2] for tr in active])
             cost = np.linalg.norm(pred[:, None, :] - xy[det][None, :, :], axis=2)
             big = 1e6
-            cost = np.where(cost <= p.gate_m, cost, big)
+            gate = np.array([p.gate_m + (p.max_speed_mps * dt_s if tr.hits == 1 else 0.0) for tr in active])
+            cost = np.where(cost <= gate[:, None], cost, big)
             ri, ci = linear_sum_assignment(cost)
             matched = set()
             for a, b in zip(ri, ci, strict=True):

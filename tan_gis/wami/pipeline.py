@@ -288,3 +288,45 @@ def rotation_error_deg(a: Array, b: Array) -> Array:
     return np.asarray(
         np.degrees(Rotation.from_matrix(np.einsum("nji,njk->nik", a, b)).magnitude()), dtype=float
     )
+
+
+def detect_all(
+    frames: pd.DataFrame,
+    rig: CameraRig,
+    poses: Sequence[Pose],
+    times_s: Sequence[float],
+    *,
+    read: Any = None,
+    progress: ProgressCallback | None = None,
+) -> pd.DataFrame:
+    """Run :func:`tan_gis.wami.movers.detect_movers` on every camera's frame sequence.
+
+    Returns detections ``frame, camera_index, col, row, time_s``.
+    """
+    from tan_gis.wami.io import read_frame_gray
+    from tan_gis.wami.movers import detect_movers
+
+    read = read_frame_gray if read is None else read
+    out = []
+    cams = sorted(frames.camera_index.unique())
+    for n, ci in enumerate(cams):
+        f = frames[frames.camera_index == ci].sort_values("frame")
+        imgs = [read(p) for p in f.path]
+        idx = f.frame.to_numpy(int)
+        d = detect_movers(imgs, rig.cameras[int(ci)], [poses[int(k)] for k in idx])
+        if len(d):
+            fr = idx[d.frame.to_numpy(int)]
+            out.append(
+                pd.DataFrame(
+                    {
+                        "frame": fr,
+                        "camera_index": int(ci),
+                        "col": d.col,
+                        "row": d.row,
+                        "time_s": np.asarray(times_s, dtype=float)[fr],
+                    }
+                )
+            )
+        report(progress, "wami_detect", (n + 1) / len(cams), f"camera {rig.cameras[int(ci)].name}")
+    cols = ["frame", "camera_index", "col", "row", "time_s"]
+    return pd.concat(out, ignore_index=True)[cols] if out else pd.DataFrame(columns=cols)
