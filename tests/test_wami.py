@@ -126,7 +126,7 @@ def test_toledo_gcp_file_every_bad_line_reported_and_wrong_zone_detected():
 def test_tracking_across_a_camera_seam(scenario):
     sc = scenario
     # A vehicle driving East at 12 m/s across the seam between cam1 and cam2 (left/right).
-    c1, c2 = sc.true_rig.cameras[0], sc.true_rig.cameras[1]
+    c1, _c2 = sc.true_rig.cameras[0], sc.true_rig.cameras[1]
     k0 = 0
     mid = pixel_to_ground(c1, sc.true_poses[k0], [[c1.width - 1.0, c1.height / 2]], height_m=0.0)[0]
     from tan_gis.frames.crs import from_projected, metric_crs_for
@@ -148,7 +148,7 @@ def test_tracking_across_a_camera_seam(scenario):
     ids = out["track_id"]
     assert (ids >= 0).all() and len(set(ids)) == 1
     assert set(out["camera_id"]) >= {"cam1", "cam2"}
-    movers, tracks = mover_layers(
+    _movers, tracks = mover_layers(
         out["lla"], out["raw_lla"], out["time_s"], ids, out["camera_id"], out["sigma_m"], out["crs"]
     )
     assert len(tracks) == 1 and abs(tracks.mean_speed_mps.iloc[0] - 12.0) < 1.0
@@ -230,7 +230,7 @@ def test_cli_simulate_calibrate_correct(tmp_path):
     rows = []
     for _, t in truth[truth.time_s < 3].iterrows():
         k = int(round(t.time_s))
-        for i, cam in enumerate(true_rig.cameras):
+        for _i, cam in enumerate(true_rig.cameras):
             p = world_to_pixel(cam, tp[k], [[t.lat_deg, t.lon_deg, 0.0]])[0]
             if np.all(np.isfinite(p)) and 0 <= p[0] < cam.width and 0 <= p[1] < cam.height:
                 rows.append({"frame": k, "camera": cam.name, "col": p[0], "row": p[1], "time": t.time_s})
