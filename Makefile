@@ -5,6 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.tan_gis-installed
 
 .PHONY: demo test bench lint clean
+.PHONY: test-qgis plugin-zip
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -19,6 +20,7 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+	@$(MAKE) --no-print-directory test-qgis-if-available
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
@@ -29,3 +31,23 @@ lint: $(STAMP)
 
 clean:
 	rm -rf $(VENV) tan_demo_output .pytest_cache .mypy_cache .ruff_cache
+
+# QGIS provider tests: the system Python has PyQGIS (Debian: apt-get install qgis python3-qgis
+# qgis-providers python3-pytest); `tan` comes from $(VENV) as a separate process. `make test` runs
+# them after the venv suite when QGIS is installed, and says so when it is not.
+QGIS_PYTHON ?= /usr/bin/python3
+test-qgis: $(STAMP)
+	QT_QPA_PLATFORM=offscreen TAN_EXECUTABLE=$(abspath $(BIN))/tan $(QGIS_PYTHON) -m pytest -c tests/qgis/pytest.ini tests/qgis
+
+.PHONY: test-qgis-if-available
+test-qgis-if-available:
+	@if $(QGIS_PYTHON) -c "import qgis.core, pytest" 2>/dev/null; then $(MAKE) --no-print-directory test-qgis; \
+	else echo "QGIS tests skipped: $(QGIS_PYTHON) cannot import qgis.core and pytest (apt-get install qgis python3-qgis qgis-providers python3-pytest)"; fi
+
+# A zip for QGIS's Plugins → Manage and Install Plugins → Install from ZIP.
+PLUGIN_ZIP ?= dist/tan_gis_processing.zip
+plugin-zip:
+	@mkdir -p $(dir $(PLUGIN_ZIP))
+	rm -f $(PLUGIN_ZIP)
+	cd qgis_plugin && $(PYTHON) -c "import sys, zipfile, pathlib; z = zipfile.ZipFile(sys.argv[1], 'w', zipfile.ZIP_DEFLATED); [z.write(p) for p in sorted(pathlib.Path('tan_gis_processing').rglob('*')) if '__pycache__' not in p.parts and p.suffix != '.pyc']; z.close()" $(abspath $(PLUGIN_ZIP))
+	@echo "wrote $(PLUGIN_ZIP)"
