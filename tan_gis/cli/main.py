@@ -101,12 +101,15 @@ def _register() -> None:
         roads,
         simulate,
         simulate_flight,
+        simulate_wami,
+        wami,
     )
 
     cli.add_command(demo.demo)
     cli.add_command(camera.camera)
     cli.add_command(simulate.simulate)
     simulate.simulate.add_command(simulate_flight.flight)
+    simulate.simulate.add_command(simulate_wami.wami)
     cli.add_command(extract.extract)
     cli.add_command(roads.roads)
     cli.add_command(classify.classify)
@@ -114,6 +117,7 @@ def _register() -> None:
     cli.add_command(motion.motion)
     cli.add_command(navigate.navigate)
     cli.add_command(register.register)
+    cli.add_command(wami.wami)
 
 
 _register()

@@ -20,16 +20,25 @@ from tan_gis.cli._progress import progress_renderer
 )
 @click.option(
     "--fixes",
-    type=click.Choice(["simulated", "none"]),
-    default="simulated",
-    show_default=True,
-    help="Absolute fixes: 'simulated' = SIMULATED fixes drawn from the flight's truth (noise, dropouts, "
-    "optional false fixes), NOT image registration; 'none' = no fixes.",
+    type=click.Choice(["registration", "simulated", "none"]),
+    default=None,
+    help="Absolute fixes: 'registration' = each frame registered to --db (the default when --db is "
+    "given); 'simulated' = SIMULATED fixes drawn from the flight's truth (noise, dropouts, optional false "
+    "fixes), NOT image registration (the default without --db); 'none' = no fixes.",
 )
 @click.option(
     "--db",
     type=click.Path(exists=True, dir_okay=False, path_type=Path),
-    help="Reference GeoPackage for registration fixes: not wired yet (the registration stage is in progress).",
+    help="Reference GeoPackage (tan db build): registration fixes.",
+)
+@click.option(
+    "--camera",
+    "camera_path",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    help="Camera model for registration (default: the one in flight.json).",
+)
+@click.option(
+    "--ground-alt-m", type=float, default=0.0, show_default=True, help="Flat ground height for registration."
 )
 @click.option(
     "--flow",
@@ -58,8 +67,10 @@ from tan_gis.cli._progress import progress_renderer
 def navigate(
     ctx: click.Context,
     flight_dir: Path,
-    fixes: str,
+    fixes: str | None,
     db: Path | None,
+    camera_path: Path | None,
+    ground_alt_m: float,
     flow: str,
     no_baro: bool,
     fix_sigma_m: float,
@@ -71,15 +82,27 @@ def navigate(
     out_path: Path,
 ) -> None:
     """Fuse IMU, optical flow and fixes; write layers trajectory, trajectory_line and fixes."""
-    if db is not None:
-        raise click.UsageError("--db (registration fixes) is not wired yet; use --fixes simulated or none")
-    from tan_gis.navigation.io import navigate_flight
+    from tan_gis.navigation.io import navigate_flight, read_flight
+
+    fixes = fixes or ("registration" if db is not None else "simulated")
+    fix_source: object = None if fixes == "none" else fixes
+    if fixes == "registration":
+        if db is None:
+            raise click.UsageError("--fixes registration needs --db ref.gpkg")
+        from tan_gis.camera import read_camera
+        from tan_gis.matching.io import RegistrationFixSource
+        from tan_gis.refdb.io import ReferenceDB
+
+        cam = read_camera(camera_path) if camera_path else read_flight(flight_dir).camera
+        if cam is None:
+            raise click.UsageError(f"{flight_dir}/flight.json has no camera: pass --camera")
+        fix_source = RegistrationFixSource(ReferenceDB.open(db), cam, height_m=ground_alt_m, seed=seed)
 
     with progress_renderer(ctx.obj["progress"] if ctx.obj else "none") as progress:
         out = navigate_flight(
             flight_dir,
             out_path,
-            fixes=None if fixes == "none" else fixes,
+            fixes=fix_source,  # type: ignore[arg-type]
             flow=None if flow == "none" else flow,
             baro=not no_baro,
             fix_sigma_m=fix_sigma_m,

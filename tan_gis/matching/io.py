@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import geopandas as gpd
+import numpy as np
 import shapely
 
 from tan_gis._atomic import atomic_write_text
@@ -28,6 +29,7 @@ from tan_gis.vector_io import write_layers
 __all__ = [
     "FIX_COLUMNS",
     "FRAMES_CSV_COLUMNS",
+    "RegistrationFixSource",
     "load_search_region",
     "read_frames_csv",
     "register_file",
@@ -209,3 +211,69 @@ def write_fixes(rows: list[dict[str, Any]], path: str | Path) -> Path:
         )
     atomic_write_text(path, buf.getvalue())
     return path
+
+
+class RegistrationFixSource:
+    """Absolute fixes for the navigator from registering each frame to a reference DB.
+
+    Implements :class:`tan_gis.navigation.sources.FixSource`: the prior pose and its horizontal
+    uncertainty (the navigator's) set the DB search region; a failed registration is a
+    :class:`~tan_gis.navigation.sources.Failure` carrying the reason.
+
+    Parameters
+    ----------
+    db : ReferenceDB
+    camera : CameraModel
+        The flight camera.
+    height_m : float
+        Ellipsoidal height of the (flat) ground, metres.
+    sigma_yaw_deg : float
+        Heading 1-σ given to the search (the navigator's attitude is not in its prior).
+    min_sigma_m, max_sigma_m : float
+        The search σ is the prior's horizontal σ clipped to this range; ``min_sigma_m`` is also
+        the floor of the fix's own 1-σ per axis (the fit's covariance ignores systematic
+        errors of the extraction and of the DB).
+    """
+
+    def __init__(
+        self,
+        db: ReferenceDB,
+        camera: CameraModel,
+        *,
+        height_m: float = 0.0,
+        sigma_yaw_deg: float = 3.0,
+        min_sigma_m: float = 10.0,
+        max_sigma_m: float = 150.0,
+        fix_sigma_floor_m: float = 0.5,
+        seed: int = 0,
+    ) -> None:
+        self.db, self.camera, self.height_m = db, camera, height_m
+        self.sigma_yaw_deg, self.min_sigma_m, self.max_sigma_m = sigma_yaw_deg, min_sigma_m, max_sigma_m
+        self.fix_sigma_floor_m, self.seed = fix_sigma_floor_m, seed
+        self.results: list[Registration | FailedRegistration] = []
+
+    def fix(self, frame: Any, time_s: float, prior: Any) -> Any:
+        from tan_gis.navigation.sources import Failure, Fix
+
+        if frame.path is None:
+            return Failure("the frame has no image file to register")
+        cov = np.asarray(prior.covariance_ned_m2, dtype=float)[:2, :2]
+        sigma = float(np.clip(np.sqrt(np.max(np.linalg.eigvalsh(cov))), self.min_sigma_m, self.max_sigma_m))
+        res = register_file(
+            frame.path,
+            self.db,
+            self.camera,
+            prior.pose,
+            sigma_h_m=sigma,
+            sigma_yaw_deg=self.sigma_yaw_deg,
+            height_m=self.height_m,
+            seed=self.seed,
+        )
+        self.results.append(res)
+        if isinstance(res, FailedRegistration):
+            return Failure(f"registration: {res.reason}")
+        enu = res.covariance_enu_m2[:2, :2]
+        ne = (
+            np.array([[enu[1, 1], enu[1, 0]], [enu[0, 1], enu[0, 0]]]) + np.eye(2) * self.fix_sigma_floor_m**2
+        )
+        return Fix(res.lat_deg, res.lon_deg, None, ne, source="registration")
