@@ -26,9 +26,16 @@ from tan_gis.wami.calibrate import Correspondences, Solution, solve_rig
 from tan_gis.wami.correspond import MapFeatures, MatchParams, frame_correspondences
 from tan_gis.wami.gcps import GcpSet, check_location
 from tan_gis.wami.model import RigCorrection, apply_to_pose, apply_to_rig, geocode
-from tan_gis.wami.movers import TrackParams, merge_duplicates, track_movers
+from tan_gis.wami.movers import DetectParams, TrackParams, merge_duplicates, track_movers
 
-__all__ = ["AutoResult", "auto_calibrate", "gcp_correspondences", "geocode_sigma_m", "geocode_tracks"]
+__all__ = [
+    "AutoResult",
+    "auto_calibrate",
+    "detect_all",
+    "gcp_correspondences",
+    "geocode_sigma_m",
+    "geocode_tracks",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -297,6 +304,7 @@ def detect_all(
     times_s: Sequence[float],
     *,
     read: Any = None,
+    params: DetectParams | None = None,
     progress: ProgressCallback | None = None,
 ) -> pd.DataFrame:
     """Run :func:`tan_gis.wami.movers.detect_movers` on every camera's frame sequence.
@@ -313,7 +321,7 @@ def detect_all(
         f = frames[frames.camera_index == ci].sort_values("frame")
         imgs = [read(p) for p in f.path]
         idx = f.frame.to_numpy(int)
-        d = detect_movers(imgs, rig.cameras[int(ci)], [poses[int(k)] for k in idx])
+        d = detect_movers(imgs, rig.cameras[int(ci)], [poses[int(k)] for k in idx], params=params)
         if len(d):
             fr = idx[d.frame.to_numpy(int)]
             out.append(
