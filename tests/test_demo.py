@@ -32,6 +32,7 @@ def demo_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
         "terrain",
         "camera",
         "rig",
+        "register",
         "write",
     } <= stages
     assert "outputs" in result.stdout
@@ -128,6 +129,43 @@ def test_deterministic(demo_dir: Path, tmp_path: Path) -> None:
             s["flight"].pop("ms_per_frame"),
             s["features"].pop("seconds"),
         )
+        for db in s["reference_db"].values():
+            db.pop("seconds")
+        for reg in s["registration"].values():
+            reg.pop("ms_per_frame")
+        s["navigation"].pop("seconds_simulate"), s["navigation"].pop("seconds_navigate")
     assert a == b
     for name in ("world/ortho_epoch2.tif", "world/movers_truth.csv", "flight/truth.csv"):
         assert (demo_dir / name).read_bytes() == (tmp_path / name).read_bytes(), name
+
+
+def test_reference_db_stage(demo_dir: Path) -> None:
+    from tan_gis.refdb.io import ReferenceDB
+
+    s = json.loads((demo_dir / "summary.json").read_text())["reference_db"]
+    for name in ("vectors", "imagery"):
+        db = ReferenceDB.open(demo_dir / f"reference_{name}.gpkg")
+        assert db.counts() == s[name]["counts"]
+        assert all(db.spatial_indexes().values())
+        assert db.counts()["intersections"] > 20 and db.counts()["road_centrelines"] > 50
+
+
+def test_registration_stage(demo_dir: Path) -> None:
+    s = json.loads((demo_dir / "summary.json").read_text())["registration"]["vector"]
+    assert s["registered"] >= 3 and s["false_fixes_over_5m"] == 0  # of 4 frames, priors 30-60 m off
+    assert s["median_error_m"] < 3.0
+    fixes = gpd.read_file(demo_dir / "fixes_vector_db.gpkg", layer="fixes")
+    assert len(fixes) == s["frames"] and fixes.crs.to_epsg() == 4326
+
+
+def test_navigation_stage(demo_dir: Path) -> None:
+    import cv2
+
+    s = json.loads((demo_dir / "summary.json").read_text())["navigation"]
+    assert s["fixes_simulated"] is False  # fixes come from registering the frames to the DB
+    assert s["fixes_accepted"] >= 3 and s["flow_accepted"] >= 3
+    assert s["rmse_h_m"] < 5.0 and s["rmse_h_m"] < s["ins_only_rmse_h_m"]
+    for layer in ("trajectory", "trajectory_line", "fixes"):
+        assert len(gpd.read_file(demo_dir / "trajectory.gpkg", layer=layer)) > 0, layer
+    png = cv2.imread(str(demo_dir / "navigation_error.png"))
+    assert png is not None and png.std() > 5

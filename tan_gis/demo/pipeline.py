@@ -41,6 +41,7 @@ from tan_gis.camera import (
     write_pose,
     write_rig,
 )
+from tan_gis.demo.stages import navigation_stage, reference_db_stage, registration_stage
 from tan_gis.features.extract import extract_features
 from tan_gis.frames import Pose
 from tan_gis.imagery import GeoImage, open_raster, read_image, write_dem
@@ -139,6 +140,31 @@ def run_demo(
     world_roads = gpd.read_file(world_files["vectors_epoch1"], layer="roads").clip(ortho_img.bounds_box())
     road_scores = score_roads(features.layers["road_centrelines"], world_roads, buffer_m=2.0)
 
+    # --- reference DBs, registration of the flight's frames, navigation without GNSS
+    refdb = reference_db_stage(
+        out,
+        world_files["vectors_epoch1"],
+        world_files["ortho_epoch1"],
+        quick=quick,
+        seed=seed,
+        progress=progress,
+    )
+    dbs = {"vector": refdb["paths"]["reference_vectors"]}
+    if not quick:
+        dbs["imagery"] = refdb["paths"]["reference_imagery"]
+    registration = registration_stage(out, flight["truth"], flight_cam, dbs, seed=seed, progress=progress)
+    roads_all = gpd.read_file(world_files["vectors_epoch1"], layer="roads")
+    navigation = navigation_stage(
+        out,
+        world_files["ortho_epoch2"],
+        refdb["paths"]["reference_vectors"],
+        tuple(roads_all.total_bounds),
+        roads_all.crs,
+        quick=quick,
+        seed=seed,
+        progress=progress,
+    )
+
     report(progress, "terrain", 0.0, "generating fractal terrain")
     dem = fractal_terrain(
         lat0,
@@ -178,6 +204,9 @@ def run_demo(
         "features": write_layers(out / "features.gpkg", dict(features.layers)),
         "footprints": write_layers(out / "footprints.gpkg", {"footprints": layer}),
         "terrain": write_dem(dem, out / "terrain.tif"),
+        **refdb["paths"],
+        **registration["paths"],
+        **navigation["paths"],
     }
     write_camera(dji, out / "camera_dji_fc350.json")
     write_camera(to_cahvor.camera, out / "camera_dji_fc350.cahvor")
@@ -213,6 +242,9 @@ def run_demo(
             "seconds": t_extract,
             "roads_vs_world_vectors": {k: round(v, 4) for k, v in road_scores.as_dict().items()},
         },
+        "reference_db": refdb["summary"],
+        "registration": registration["summary"],
+        "navigation": navigation["summary"],
         "terrain": {
             "cells": list(dem.shape),
             "cell_m": dem.cell_size_m,

@@ -328,3 +328,26 @@ def read_mask(path: str | Path, shape: tuple[int, int] | None = None) -> np.ndar
             f"mask {path} is {mask.shape[1]} × {mask.shape[0]} px, the image is {shape[1]} × {shape[0]}"
         )
     return mask
+
+
+def write_raster_window(src_path: str | Path, dst_path: str | Path, *, size_m: float) -> Path:
+    """Copy the central ``size_m`` × ``size_m`` metres of a projected raster (all bands, same
+    pixels and profile) to a new GeoTIFF, atomically — e.g. to build a DB over part of a mosaic."""
+    from rasterio.windows import Window
+
+    src_path = Path(src_path)
+    src = _open(src_path, "raster")
+    with src:
+        if src.crs is None or src.crs.is_geographic:
+            raise RasterError(f"raster {src_path}: a projected CRS is needed to cut a window in metres")
+        res = abs(src.transform.a)
+        n = min(int(round(size_m / res)), src.width, src.height)
+        win = Window((src.width - n) // 2, (src.height - n) // 2, n, n)
+        profile = src.profile.copy()
+        profile.update(width=n, height=n, transform=src.window_transform(win))
+        if profile.get("tiled"):
+            profile.update(blockxsize=min(256, n // 16 * 16 or 16), blockysize=min(256, n // 16 * 16 or 16))
+        data = src.read(window=win)
+        with atomic_path(dst_path) as tmp, rasterio.open(tmp, "w", **profile) as dst:
+            dst.write(data)  # nodata and alpha travel with the profile and the bands
+    return Path(dst_path)
