@@ -177,7 +177,7 @@ def main() -> None:
         "tracks",
         "LineString",
         _graduated(
-            "mean_speed_m_s",
+            "mean_speed_mps",
             speed,
             lambda i, n: QgsLineSymbol.createSimple({"line_color": _ramp(n - 1 - i, n), "line_width": "0.7"}),
         ),

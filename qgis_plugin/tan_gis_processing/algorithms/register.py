@@ -44,6 +44,7 @@ class Register(TanAlgorithm):
         self.addParameter(
             QgsProcessingParameterRasterLayer("DEM", "DEM instead of flat ground", optional=True)
         )
+        self.addParameter(num("SEED", "Seed", num.Integer, 0))
         self.addParameter(QgsProcessingParameterFileDestination("OUTPUT", "Fixes", "GeoPackage (*.gpkg)"))
         self.addOutput(QgsProcessingOutputVectorLayer("FIXES", "Fixes"))
 
@@ -54,7 +55,7 @@ class Register(TanAlgorithm):
         return [
             "--frames", run.file("INPUT"), "--db", run.file("DB"), "--camera", run.file("CAMERA"),
             "--sigma-h-m", repr(run.number("SIGMA_H_M")), "--sigma-yaw-deg", repr(run.number("SIGMA_YAW_DEG")),
-            *opt("--ground-alt-m", ground), *opt("--dem", dem), "-o", run.output_file("OUTPUT"),
+            *opt("--ground-alt-m", ground), *opt("--dem", dem), "--seed", str(run.integer("SEED")), "-o", run.output_file("OUTPUT"),
         ]  # fmt: skip
 
     def results(self, run, tan):  # type: ignore[no-untyped-def]

@@ -10,6 +10,7 @@ from qgis.core import (
     QgsProcessingOutputString,
     QgsProcessingParameterFile,
     QgsProcessingParameterFileDestination,
+    QgsProcessingParameterNumber,
 )
 
 from .base import TanAlgorithm, opt
@@ -31,13 +32,23 @@ class WamiCalibrate(TanAlgorithm):
         self.addParameter(QgsProcessingParameterFile("DB", "Reference DB", extension="gpkg"))
         self.addParameter(QgsProcessingParameterFile("GCPS", "Ground control points", optional=True))
         self.addParameter(
+            QgsProcessingParameterNumber(
+                "FRAMES",
+                "Use only the first N frame sets",
+                QgsProcessingParameterNumber.Integer,
+                optional=True,
+                minValue=1,
+            )
+        )
+        self.addParameter(
             QgsProcessingParameterFileDestination("OUTPUT", "Corrected rig", "Rig JSON (*.json)")
         )
         self.addOutput(QgsProcessingOutputString("REPORT", "Residual report"))
 
     def arguments(self, run):  # type: ignore[no-untyped-def]
         return [run.file("INPUT"), "--db", run.file("DB"), *opt("--gcps", run.file("GCPS")),
-                "-o", run.output_file("OUTPUT")]  # fmt: skip
+                *(["--frames", str(run.integer("FRAMES"))] if run.is_set("FRAMES") else []),
+            "-o", run.output_file("OUTPUT")]  # fmt: skip
 
     def results(self, run, tan):  # type: ignore[no-untyped-def]
         return {"OUTPUT": run.final("OUTPUT"), "REPORT": tan.stdout}

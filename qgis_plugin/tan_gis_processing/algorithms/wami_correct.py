@@ -10,6 +10,7 @@ from qgis.core import (
     QgsProcessingOutputVectorLayer,
     QgsProcessingParameterFile,
     QgsProcessingParameterFileDestination,
+    QgsProcessingParameterNumber,
 )
 
 from .base import TanAlgorithm, opt
@@ -33,13 +34,23 @@ class WamiCorrect(TanAlgorithm):
         )
         self.addParameter(QgsProcessingParameterFile("RIG", "Rig JSON (corrected)", extension="json"))
         self.addParameter(QgsProcessingParameterFile("DETECTIONS", "Detections CSV", optional=True))
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "FRAMES",
+                "Use only the first N frame sets",
+                QgsProcessingParameterNumber.Integer,
+                optional=True,
+                minValue=1,
+            )
+        )
         self.addParameter(QgsProcessingParameterFileDestination("OUTPUT", "Movers", "GeoPackage (*.gpkg)"))
         for key, name in LAYERS.items():
             self.addOutput(QgsProcessingOutputVectorLayer(key, name))
 
     def arguments(self, run):  # type: ignore[no-untyped-def]
         return [run.file("INPUT"), "--rig", run.file("RIG"), *opt("--detections", run.file("DETECTIONS")),
-                "-o", run.output_file("OUTPUT")]  # fmt: skip
+                *(["--frames", str(run.integer("FRAMES"))] if run.is_set("FRAMES") else []),
+            "-o", run.output_file("OUTPUT")]  # fmt: skip
 
     def results(self, run, tan):  # type: ignore[no-untyped-def]
         out = run.final("OUTPUT")
