@@ -2,9 +2,14 @@
 
 Detection (per camera, frame k): frames k−1 and k+1 of the same camera are warped onto frame k
 by the ground-plane homography of the model (pixels of k → ground → pixels of k±1), and a
-pixel moves when it differs from *both* (``min(|I_k − W I_{k−1}|, |I_k − W I_{k+1}|)``): a
-vehicle shows at its position at time k only, not where it was or will be. Blobs are kept when
-their ground area is within ``area_m2``.
+pixel moves when it differs from *both*: a vehicle shows at its position at time k only, not
+where it was or will be. The model homography is off by up to a pixel or so (mount and
+attitude errors turn with the aircraft's heading), which turns every building edge and forest
+texture into a difference; so a pixel of ``I_k`` is compared with the *range* of the warped
+neighbour over a ``(2 tolerance_px + 1)²`` window (grey-level erosion/dilation) and only a
+value outside it counts (``max(I_k − max W, min W − I_k, 0)``). On the 1 m GSD scenario this
+cut the clutter from ~80 to ~5 blobs per frame set. Blobs are kept when their ground area is
+within ``area_m2``.
 
 Tracking is done on the ground (metres in a projected CRS), so a vehicle crossing from one
 camera into the next keeps its track: detections of one frame closer than ``merge_m`` (the
@@ -56,13 +61,25 @@ class DetectParams:
     Attributes
     ----------
     threshold : float
-        Grey-level difference (0–255) of a moving pixel.
+        Grey-level difference (0–255) of a moving pixel beyond the neighbour's local range.
     area_m2 : (float, float)
-        Ground area range of a vehicle blob.
+        Ground area range of a vehicle blob, m² (a car is 4.6 × 1.9 m plus its shadow).
+    tolerance_px : int
+        Registration tolerance: half-size of the window over which the warped neighbour's
+        grey-level range is taken, pixels (0: plain absolute difference).
     """
 
-    threshold: float = 30.0
-    area_m2: tuple[float, float] = (3.0, 40.0)
+    threshold: float = 25.0
+    area_m2: tuple[float, float] = (2.0, 40.0)
+    tolerance_px: int = 1
+
+    def __post_init__(self) -> None:
+        lo, hi = self.area_m2
+        if not (0 <= lo < hi) or self.threshold <= 0 or not (0 <= self.tolerance_px <= 5):
+            raise ValidationError(
+                f"DetectParams: need threshold > 0, 0 ≤ area_m2[0] < area_m2[1], 0 ≤ tolerance_px ≤ 5; "
+                f"got {self.threshold}, {self.area_m2}, {self.tolerance_px}"
+            )
 
 
 def _homography(cam: CameraModel, pose_to: Pose, pose_from: Pose, height_m: float) -> Array | None:
@@ -112,6 +129,7 @@ def detect_movers(
         raise ValidationError(f"detect_movers: {len(frames)} frames but {len(poses)} poses")
     rows = []
     kernel = np.ones((3, 3), np.uint8)
+    tol = np.ones((2 * p.tolerance_px + 1,) * 2, np.uint8)
     for k in range(1, len(frames) - 1):
         cur = frames[k].astype(np.int16)
         gsd = gsd_at_pixel(camera, poses[k], height_m=height_m)
@@ -123,8 +141,11 @@ def detect_movers(
             warped = cv2.warpPerspective(
                 frames[j], H, (camera.width, camera.height), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
             )
-            d = np.abs(cur - warped.astype(np.int16))
-            d[(warped == 0) | (frames[k] == 0)] = 0
+            lo = cv2.erode(warped, tol).astype(np.int16)
+            hi = cv2.dilate(warped, tol).astype(np.int16)
+            d = np.maximum(np.maximum(cur - hi, lo - cur), 0)
+            # No data (0) in either frame, or next to it in the warped one: no difference.
+            d[(lo == 0) | (frames[k] == 0)] = 0
             diffs.append(d)
         if len(diffs) != 2:
             continue
