@@ -19,13 +19,12 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any
 
 import cv2
 import numpy as np
 import shapely
 from numpy.typing import NDArray
-from scipy.ndimage import map_coordinates
+from scipy.ndimage import map_coordinates, maximum_filter
 from scipy.optimize import least_squares
 
 from tan_gis._errors import ValidationError
@@ -114,9 +113,11 @@ def distance_map(
 class LineHypothesis:
     """Best coarse alignment of the frame's lines.
 
-    ``score`` is the mean DB-line proximity at the moved frame samples (0–1); ``second`` the best
-    score at least ``exclusion_m`` away from it; ``background`` the median over the search;
-    ``distinctiveness`` = (score − background) / (second − background).
+    ``score`` is the mean DB-line proximity at the moved frame samples (0–1); ``second`` the
+    score of the best other peak (a separate local maximum at least ``exclusion_m`` away);
+    ``background`` the median over the search; ``distinctiveness`` =
+    (score − background) / (second − background); ``candidates`` the ``top_k`` peaks, best first,
+    as (score, correction) — for the fine stage to arbitrate.
     """
 
     correction: Rigid2D
@@ -124,6 +125,7 @@ class LineHypothesis:
     second: float
     background: float
     n_samples: int
+    candidates: tuple[tuple[float, Rigid2D], ...] = ()
 
     @property
     def distinctiveness(self) -> float:
@@ -141,6 +143,7 @@ def search_lines(
     res: float = 2.0,
     sigma_m: float = 3.0,
     exclusion_m: float = 15.0,
+    top_k: int = 5,
 ) -> LineHypothesis | None:
     """Coarse search of rotation (± ``yaw_range_deg`` about ``centre``) and translation
     (within ``radius_m``) aligning frame line samples ``(N, 2)`` to DB lines.
@@ -159,8 +162,9 @@ def search_lines(
     dm = distance_map(db, bounds, res, max_m=6 * sigma_m)
     prox = np.exp(-(dm.dist**2) / (2 * sigma_m**2)).astype(np.float32)
     n_yaw = max(int(np.floor(yaw_range_deg / yaw_step_deg)), 0)
-    best: tuple[float, Rigid2D] | None = None
-    scores: list[tuple[Any, float, float, float]] = []
+    peaks: list[tuple[float, Rigid2D]] = []
+    background: list[float] = []
+    win = max(3, int(round(exclusion_m / res)) | 1)
     for k in range(-n_yaw, n_yaw + 1):
         rot = Rigid2D(np.radians(k * yaw_step_deg), 0.0, 0.0, cx, cy)
         q = rot.apply(pts)
@@ -180,27 +184,32 @@ def search_lines(
         inside = sx**2 + sy**2 <= radius_m**2
         if not inside.any():
             continue
-        resp = np.asarray(np.where(inside, resp, np.nan), dtype=np.float32)
-        i = int(np.nanargmax(resp))
-        r, c = divmod(i, resp.shape[1])
-        s = float(resp[r, c])
-        scores.append((resp, float(u0), float(v0), float(k * yaw_step_deg)))
-        if best is None or s > best[0]:
-            best = (s, Rigid2D(np.radians(k * yaw_step_deg), float(sx[r, c]), float(sy[r, c]), cx, cy))
-    if best is None:
+        resp = np.where(inside, resp, 0.0).astype(np.float32)
+        background.append(float(np.median(resp[inside])))
+        # local maxima (separate peaks, not points on the flanks of one) of this heading
+        is_peak = (resp == maximum_filter(resp, size=win)) & inside & (resp > 0)
+        rr, cc = np.nonzero(is_peak)
+        top = np.argsort(resp[rr, cc])[::-1][: top_k * 2]
+        for i in top:
+            r, c = rr[i], cc[i]
+            peaks.append(
+                (
+                    float(resp[r, c]),
+                    Rigid2D(np.radians(k * yaw_step_deg), float(sx[r, c]), float(sy[r, c]), cx, cy),
+                )
+            )
+    if not peaks:
         return None
-    s_best, corr = best
-    second, background = 0.0, []
-    for r_map, u0, v0, _ in scores:
-        resp = r_map
-        vv, uu = np.mgrid[0 : resp.shape[0], 0 : resp.shape[1]]
-        sx, sy = (uu - u0) * res, -(vv - v0) * res
-        far = np.hypot(sx - corr.tx, sy - corr.ty) > exclusion_m
-        vals = resp[far & np.isfinite(resp)]
-        if vals.size:
-            second = max(second, float(vals.max()))
-        background.append(np.nanmedian(resp))
-    return LineHypothesis(corr, s_best, second, float(np.median(background)), len(pts))
+    # one hypothesis per place: non-maximum suppression across headings by translation
+    peaks.sort(key=lambda p: -p[0])
+    kept: list[tuple[float, Rigid2D]] = []
+    for s, rig in peaks:
+        if all(np.hypot(rig.tx - o.tx, rig.ty - o.ty) > exclusion_m for _, o in kept):
+            kept.append((s, rig))
+            if len(kept) == top_k:
+                break
+    second = kept[1][0] if len(kept) > 1 else float(np.median(background))
+    return LineHypothesis(kept[0][1], kept[0][0], second, float(np.median(background)), len(pts), tuple(kept))
 
 
 @dataclass(frozen=True)
@@ -229,6 +238,8 @@ def refine_lines(
     inlier_m: float = 2.0,
     correlation_m: float = 6.0,
     step_m: float = 2.0,
+    clip_m: float = 3.0,
+    loss: str = "cauchy",
 ) -> LineFit | None:
     """Robust chamfer alignment of frame samples to DB lines from ``start``.
 
@@ -243,7 +254,7 @@ def refine_lines(
     moved = start.apply(pts)
     x0, y0 = moved.min(axis=0) - margin_m
     x1, y1 = moved.max(axis=0) + margin_m
-    dm = distance_map(db, (x0, y0, x1, y1), res, max_m=margin_m)
+    dm = distance_map(db, (x0, y0, x1, y1), res, max_m=clip_m)
     cx, cy = start.cx, start.cy
 
     # Gradient of the distance (per metre, east and north) for an analytic Jacobian: finite
@@ -254,7 +265,7 @@ def refine_lines(
     d = pts - (cx, cy)
 
     def resid(p: NDArray[np.float64]) -> NDArray[np.float64]:
-        return dm.sample(Rigid2D(p[0], p[1], p[2], cx, cy).apply(pts), outside_m=margin_m)
+        return dm.sample(Rigid2D(p[0], p[1], p[2], cx, cy).apply(pts), outside_m=clip_m)
 
     def jac(p: NDArray[np.float64]) -> NDArray[np.float64]:
         q = Rigid2D(p[0], p[1], p[2], cx, cy).apply(pts)
@@ -265,7 +276,7 @@ def refine_lines(
 
     p0 = np.array([start.theta_rad, start.tx, start.ty])
     sol = least_squares(
-        resid, p0, jac=jac, loss="soft_l1", f_scale=f_scale_m, x_scale=[1e-3, 1.0, 1.0], max_nfev=60
+        resid, p0, jac=jac, loss=loss, f_scale=f_scale_m, x_scale=[1e-3, 1.0, 1.0], max_nfev=60
     )
     r = sol.fun
     inl = r < inlier_m

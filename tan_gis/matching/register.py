@@ -41,12 +41,12 @@ from tan_gis.matching.lines import refine_lines, sample_lines, search_lines
 from tan_gis.matching.result import FailedRegistration, Registration, Rigid2D
 from tan_gis.progress import ProgressCallback, report
 from tan_gis.refdb.query import Region
-from tan_gis.refdb.schema import INTERSECTIONS, ROAD_CENTRELINES, SHORELINES, VEGETATION_EDGES, WATER_BODIES
+from tan_gis.refdb.schema import INTERSECTIONS, ROAD_CENTRELINES, SHORELINES, WATER_BODIES
 from tan_gis.refdb.topology import grid_north_offset_deg
 
 __all__ = ["RegistrationParams", "register_features", "register_frame"]
 
-LINE_LAYERS = (ROAD_CENTRELINES, SHORELINES, VEGETATION_EDGES)
+LINE_LAYERS = (ROAD_CENTRELINES, SHORELINES)
 
 
 @dataclass(frozen=True)
@@ -70,17 +70,21 @@ class RegistrationParams:
         Refuse fixes whose horizontal 1-σ exceeds this (a degenerate, one-direction alignment).
     min_inlier_fraction : float
         Fraction of the frame's line samples within 2 m of a DB line after the fine stage.
+    max_rival_fraction : float
+        Refuse when another hypothesis (more than 5 m away) fits this fraction of the best's
+        inlier samples after the fine stage.
     sample_step_m : float
         Spacing of the line samples.
     """
 
     search_sigmas: float = 3.0
     min_distinct_polygon: int = 2
-    min_line_distinctiveness: float = 1.25
+    min_line_distinctiveness: float = 1.0
     min_line_score: float = 0.25
     max_refine_shift_m: float = 8.0
     max_sigma_h_m: float = 5.0
     min_inlier_fraction: float = 0.3
+    max_rival_fraction: float = 0.9
     sample_step_m: float = 2.0
 
 
@@ -147,7 +151,7 @@ def register_features(
     else:
         d_int = IntersectionSet(np.empty((0, 2)), ())
 
-    def run_intersections() -> tuple[Rigid2D | None, str]:
+    def run_intersections() -> tuple[list[Rigid2D] | None, str]:
         if len(f_int) < 3:
             return None, f"{len(f_int)} intersections in the frame (3 needed)"
         best, second = match_intersections(
@@ -167,9 +171,9 @@ def register_features(
                 f"ambiguous intersections: {best.size} vs {second.size} matched at two places (self-similar grid?)",
             )
         details["intersections"]["rms_m"] = best.rms_m
-        return best.correction, ""
+        return [best.correction] + ([second.correction] if second is not None else []), ""
 
-    def run_lines() -> tuple[Rigid2D | None, str]:
+    def run_lines() -> tuple[list[Rigid2D] | None, str]:
         if len(samples) < 20:
             return None, f"{len(samples)} line samples in the frame"
         hyp = search_lines(samples, db_lines, centre, radius_m=radius, yaw_range_deg=yaw_range)
@@ -188,13 +192,15 @@ def register_features(
                 None,
                 f"ambiguous line match (distinctiveness {hyp.distinctiveness:.2f} < {p.min_line_distinctiveness})",
             )
-        return hyp.correction, ""
+        # the peaks nearly as good as the best go to the fine stage, which arbitrates
+        floor = hyp.background + (hyp.score - hyp.background) / 1.3
+        return [rig for s, rig in hyp.candidates if s >= floor] or [hyp.correction], ""
 
     plan = [("intersections", run_intersections), ("lines", run_lines)]
     if len(f_int) < 3:  # the logic layer: no module without evidence
         plan = plan[1:]
     reasons: list[str] = []
-    hypothesis: Rigid2D | None = None
+    hypothesis: list[Rigid2D] | None = None
     if parallel and len(plan) > 1:
         with ThreadPoolExecutor(max_workers=len(plan)) as pool:
             futures = {name: pool.submit(fn) for name, fn in plan}
@@ -226,12 +232,28 @@ def register_features(
             reasons.append(f"{name}: {why}")
     if hypothesis is None:
         return FailedRegistration("; ".join(reasons) or "no usable features", tuple(modules), details=details)
-    # Fine stage on all line evidence.
-    fit = refine_lines(samples, db_lines, hypothesis, step_m=p.sample_step_m)
+    # Fine stage on all line evidence, for each hypothesis; the fine fit arbitrates between
+    # hypotheses the coarse stage could not tell apart.
     modules.append("refine")
-    if fit is None:
+    fits = []
+    for start in hypothesis:
+        wide = refine_lines(samples, db_lines, start, step_m=p.sample_step_m, clip_m=8.0)  # wide basin
+        f = refine_lines(samples, db_lines, wide.correction, step_m=p.sample_step_m) if wide else None
+        if f is not None:
+            fits.append((f, float(np.hypot(f.correction.tx - start.tx, f.correction.ty - start.ty))))
+    if not fits:
         return FailedRegistration("too few line samples to refine the fix", tuple(modules), details=details)
-    moved = float(np.hypot(fit.correction.tx - hypothesis.tx, fit.correction.ty - hypothesis.ty))
+    fits.sort(key=lambda fm: (fm[1] > p.max_refine_shift_m, -fm[0].inliers))
+    fit, moved = fits[0]
+    rival = next(
+        (
+            f
+            for f, m in fits[1:]
+            if m <= p.max_refine_shift_m
+            and np.hypot(f.correction.tx - fit.correction.tx, f.correction.ty - fit.correction.ty) > 5.0
+        ),
+        None,
+    )
     sigma_h = (
         float(np.sqrt(np.max(np.linalg.eigvalsh(fit.covariance[1:, 1:]))))
         if np.isfinite(fit.covariance).all()
@@ -243,7 +265,15 @@ def register_features(
         "inliers": fit.inliers,
         "samples": fit.n_samples,
         "sigma_h_m": sigma_h,
+        "hypotheses": len(hypothesis),
+        "rival_inliers": rival.inliers if rival is not None else 0,
     }
+    if rival is not None and rival.inliers >= p.max_rival_fraction * fit.inliers:
+        return FailedRegistration(
+            f"ambiguous: two places fit the DB almost equally ({fit.inliers} vs {rival.inliers} line samples)",
+            tuple(modules),
+            details=details,
+        )
     if moved > p.max_refine_shift_m:
         return FailedRegistration(
             f"the fine alignment moved the hypothesis {moved:.1f} m: inconsistent",
