@@ -31,6 +31,7 @@ __all__ = [
     "CorrectionSummary",
     "calibrate_dir",
     "correct_dir",
+    "detect_dir",
     "write_calibration",
     "write_correction",
 ]
@@ -221,7 +222,7 @@ class CorrectionSummary:
     Attributes
     ----------
     source : str
-        ``"image"`` (frame differencing) or ``"csv"`` (``detections`` given).
+        ``"image"`` (frame differencing), ``"csv"`` (a detections file) or ``"table"``.
     corrected : bool
         The rig file carried a correction (False: the uncorrected baseline).
     detections : int
@@ -252,11 +253,45 @@ class CorrectionSummary:
         }
 
 
+DETECTION_TABLE_COLUMNS = ("frame", "camera_index", "col", "row", "time_s")
+
+
+def _detect(
+    data: Any, max_frames: int | None, params: DetectParams | None, progress: ProgressCallback | None
+) -> pd.DataFrame:
+    from tan_gis.wami.pipeline import detect_all
+
+    frames = data.frames if max_frames is None else data.frames[data.frames.frame < max_frames]
+    if len(frames) == 0:
+        raise ValidationError(f"WAMI folder {data.root}: no frames to detect movers in")
+    return detect_all(frames, data.rig, data.poses, data.times_s, params=params, progress=progress)
+
+
+def detect_dir(
+    wami_dir: str | Path,
+    *,
+    max_frames: int | None = None,
+    params: DetectParams | None = None,
+    progress: ProgressCallback | None = None,
+) -> pd.DataFrame:
+    """Movers detected in the frames of a WAMI folder (registered three-frame differencing).
+
+    Returns
+    -------
+    DataFrame
+        ``frame, camera_index, col, row, time_s`` (pixels: (0, 0) the centre of the top-left
+        pixel); pass it to :func:`correct_dir` to geo-code one detection run through several rigs.
+    """
+    from tan_gis.wami.io import read_wami
+
+    return _detect(read_wami(wami_dir), max_frames, params, progress)
+
+
 def correct_dir(
     wami_dir: str | Path,
     rig_path: str | Path,
     *,
-    detections: str | Path | None = None,
+    detections: str | Path | pd.DataFrame | None = None,
     max_frames: int | None = None,
     detect_params: DetectParams | None = None,
     track_params: TrackParams | None = None,
@@ -271,8 +306,9 @@ def correct_dir(
     rig_path : path
         Corrected rig JSON (:func:`write_calibration`) or a plain rig JSON (the nominal
         ``rig.json`` gives the uncorrected baseline).
-    detections : path, optional
-        CSV ``frame,camera,col,row,time`` from another detector; default: registered
+    detections : path or DataFrame, optional
+        CSV ``frame,camera,col,row,time`` from another detector, or a table of
+        :func:`detect_dir` (``frame, camera_index, col, row, time_s``); default: registered
         three-frame differencing of the frames (:func:`tan_gis.wami.movers.detect_movers`).
     max_frames : int, optional
         Use only frame sets ``0 .. max_frames - 1`` (image detection).
@@ -293,7 +329,7 @@ def correct_dir(
     """
     from tan_gis.wami.io import read_corrected_rig, read_detections, read_wami
     from tan_gis.wami.movers import mover_layers
-    from tan_gis.wami.pipeline import detect_all, geocode_tracks
+    from tan_gis.wami.pipeline import geocode_tracks
 
     data = read_wami(wami_dir)
     rig, corr = read_corrected_rig(rig_path)
@@ -302,14 +338,19 @@ def correct_dir(
             f"{rig_path}: cameras {[c.name for c in rig.cameras]} are not those of {wami_dir}/rig.json "
             f"({[c.name for c in data.rig.cameras]})"
         )
-    if detections is not None:
+    if isinstance(detections, pd.DataFrame):
+        missing = [c for c in DETECTION_TABLE_COLUMNS if c not in detections.columns]
+        if missing:
+            raise ValidationError(
+                f"detections table: columns {missing} missing, expected {DETECTION_TABLE_COLUMNS}"
+            )
+        det = detections
+        source = "table"
+    elif detections is not None:
         det = read_detections(detections, data.rig, len(data.poses))
         source = "csv"
     else:
-        frames = data.frames if max_frames is None else data.frames[data.frames.frame < max_frames]
-        if len(frames) == 0:
-            raise ValidationError(f"WAMI folder {wami_dir}: no frames to detect movers in")
-        det = detect_all(frames, data.rig, data.poses, data.times_s, params=detect_params, progress=progress)
+        det = _detect(data, max_frames, detect_params, progress)
         source = "image"
     if len(det) == 0:
         raise ValidationError(
