@@ -94,6 +94,27 @@ def run() -> list[dict[str, object]]:
                     )
 
         measure("uncorrected", None)
+        # Image detector (three-frame differencing) scored against truth movers faster than
+        # 3 m/s, its detections geo-coded through the true model (detector on its own).
+        from tan_gis.wami.evaluate import detection_metrics, mover_sightings
+        from tan_gis.wami.run import detect_dir
+
+        nd = min(n, 12)
+        t1 = time.perf_counter()
+        det = detect_dir(d, max_frames=nd)
+        rows.append(row("detection time per frame set", (time.perf_counter() - t1) / nd, "s", data))
+        moving = mover_sightings(
+            sc.true_rig, sc.true_poses, sc.times_s, truth, noise_px=0.0, min_speed_mps=3.0
+        )
+        lla = geocode(
+            sc.true_rig, None, sc.true_poses, det.camera_index, det.frame, det[["col", "row"]].to_numpy(float)
+        )
+        dm = detection_metrics(lla, det.frame.to_numpy(), moving, frames=range(1, nd - 1))
+        ddata = f"{data}, {nd} frame sets, {dm.truth_visible} moving truth sightings"
+        rows.append(row("detection rate (moving movers)", dm.rate, "", ddata))
+        rows.append(row("detection clutter per frame set", dm.clutter_per_frame, "", ddata))
+        rows.append(row("detection clutter fraction", dm.clutter_fraction, "", ddata))
+        rows.append(row("detection median position error", dm.median_error_m, "m", ddata))
         # Manual: 8 points per camera clicked by an expert (1 px noise) in 4 frames at different headings.
         rng = np.random.default_rng(1)
         ci, fi, px, g = [], [], [], []
