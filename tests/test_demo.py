@@ -134,6 +134,7 @@ def test_deterministic(demo_dir: Path, tmp_path: Path) -> None:
         for reg in s["registration"].values():
             reg.pop("ms_per_frame")
         s["navigation"].pop("seconds_simulate"), s["navigation"].pop("seconds_navigate")
+        s["wami"].pop("seconds")
     assert a == b
     for name in ("world/ortho_epoch2.tif", "world/movers_truth.csv", "flight/truth.csv"):
         assert (demo_dir / name).read_bytes() == (tmp_path / name).read_bytes(), name
@@ -169,3 +170,14 @@ def test_navigation_stage(demo_dir: Path) -> None:
         assert len(gpd.read_file(demo_dir / "trajectory.gpkg", layer=layer)) > 0, layer
     png = cv2.imread(str(demo_dir / "navigation_error.png"))
     assert png is not None and png.std() > 5
+
+
+def test_wami_stage(demo_dir: Path) -> None:
+    s = json.loads((demo_dir / "summary.json").read_text())["wami"]
+    assert s["mover_error_mean_m_after"] < 0.5 * s["mover_error_mean_m_before"]
+    assert s["mover_error_mean_m_before"] > 10.0  # the uncalibrated rig is tens of metres off
+    assert s["tracks"] > 0
+    for name in ("movers.gpkg", "movers_uncorrected.gpkg"):
+        for layer in ("movers", "tracks"):
+            assert len(gpd.read_file(demo_dir / "wami" / name, layer=layer)) > 0, (name, layer)
+    assert (demo_dir / "wami" / "rig_corrected.json").stat().st_size > 0

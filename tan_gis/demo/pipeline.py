@@ -164,6 +164,9 @@ def run_demo(
         seed=seed,
         progress=progress,
     )
+    from tan_gis.wami.demo import run_wami_demo
+
+    wami_demo = run_wami_demo(out / "wami", quick=quick, seed=seed, progress=progress)
 
     report(progress, "terrain", 0.0, "generating fractal terrain")
     dem = fractal_terrain(
@@ -207,6 +210,7 @@ def run_demo(
         **refdb["paths"],
         **registration["paths"],
         **navigation["paths"],
+        "wami": out / "wami",
     }
     write_camera(dji, out / "camera_dji_fc350.json")
     write_camera(to_cahvor.camera, out / "camera_dji_fc350.cahvor")
@@ -245,6 +249,7 @@ def run_demo(
         "reference_db": refdb["summary"],
         "registration": registration["summary"],
         "navigation": navigation["summary"],
+        "wami": {k: v for k, v in wami_demo.items() if k != "paths"},
         "terrain": {
             "cells": list(dem.shape),
             "cell_m": dem.cell_size_m,
