@@ -168,8 +168,20 @@ def test_navigation_stage(demo_dir: Path) -> None:
     assert s["rmse_h_m"] < 5.0 and s["rmse_h_m"] < s["ins_only_rmse_h_m"]
     for layer in ("trajectory", "trajectory_line", "fixes"):
         assert len(gpd.read_file(demo_dir / "trajectory.gpkg", layer=layer)) > 0, layer
-    png = cv2.imread(str(demo_dir / "navigation_error.png"))
-    assert png is not None and png.std() > 5
+    for name in ("navigation_error.png", "trajectory_map.png"):
+        png = cv2.imread(str(demo_dir / name))
+        assert png is not None and png.std() > 5, name
+
+
+def test_report(demo_dir: Path) -> None:
+    md = (demo_dir / "report.md").read_text()
+    page = (demo_dir / "report.html").read_text()
+    s = json.loads((demo_dir / "summary.json").read_text())
+    for text in (md, page):
+        assert "Registration" in text and "Navigation" in text and "WAMI" in text
+        assert f"{s['wami']['mover_error_mean_m_after']:.2f} m" in text  # the numbers of this run
+    for img in ("trajectory_map.png", "navigation_error.png", "wami/mover_errors.png", "world_epoch1.png"):
+        assert f'src="{img}"' in page and (demo_dir / img).exists()
 
 
 def test_wami_stage(demo_dir: Path) -> None:

@@ -41,6 +41,7 @@ from tan_gis.camera import (
     write_pose,
     write_rig,
 )
+from tan_gis.demo.report import trajectory_map, write_report
 from tan_gis.demo.stages import navigation_stage, reference_db_stage, registration_stage
 from tan_gis.features.extract import extract_features
 from tan_gis.frames import Pose
@@ -281,5 +282,14 @@ def run_demo(
     }
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     outputs["summary"] = out / "summary.json"
+    report(progress, "report", 0.0, "figures and report")
+    outputs["trajectory_map"] = trajectory_map(
+        out / "trajectory_map.png",
+        world_files["ortho_epoch2"],
+        navigation["paths"]["trajectory"],
+        navigation["paths"]["nav_flight"] / "truth.csv",
+    )
+    outputs.update(write_report(out, summary))
+    report(progress, "report", 1.0, f"{out / 'report.html'}")
     report(progress, "write", 1.0, f"outputs in {out}")
     return DemoResult(out, outputs, summary)
