@@ -19,14 +19,26 @@ from tan_gis.cli._progress import progress_renderer
     help="Output folder.",
 )
 @click.option("--quick", is_flag=True, help="Coarser, faster run of the same stages (used by the tests).")
+@click.option(
+    "--world-size-km",
+    type=click.FloatRange(0.6, 10.0),
+    help="Side of the procedural world (default 3 km, 1 km with --quick).",
+)
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of every random generator.")
 @click.pass_context
-def demo(ctx: click.Context, out_dir: Path, quick: bool, seed: int) -> None:
-    """Run every stage on the embedded default world and write the outputs."""
+def demo(ctx: click.Context, out_dir: Path, quick: bool, world_size_km: float | None, seed: int) -> None:
+    """Run every stage on the embedded default world and write the outputs.
+
+    The world, a flight over it with its frames, feature extraction, reference DBs from the
+    world's vectors and from its imagery, registration of the frames, navigation without GNSS
+    (INS + optical flow + registration fixes), a WAMI rig calibrated from the DB with movers
+    geo-corrected, terrain and camera footprints; then report.md/report.html, figures and a QGIS
+    project.
+    """
     from tan_gis.demo import run_demo
 
     with progress_renderer(ctx.obj["progress"]) as progress:
-        result = run_demo(out_dir, quick=quick, seed=seed, progress=progress)
+        result = run_demo(out_dir, quick=quick, world_size_km=world_size_km, seed=seed, progress=progress)
     s = result.summary
     rig = s["wami_rig"]
     w, fl = s["world"], s["flight"]
@@ -43,6 +55,28 @@ def demo(ctx: click.Context, out_dir: Path, quick: bool, seed: int) -> None:
     )
     click.echo(
         f"flight       {fl['frames']} frames over epoch 2 at {fl['alt_agl_m']:.0f} m AGL, {fl['ms_per_frame']:.0f} ms per frame"
+    )
+    for name, d in s["reference_db"].items():
+        c = d["counts"]
+        click.echo(
+            f"ref DB       from {name}: {c['intersections']} intersections, {c['road_centrelines']} centrelines, "
+            f"{c['water_bodies']} water bodies; {d['size_mb']:.2f} MB in {d['seconds']:.1f} s"
+        )
+    for name, d in s["registration"].items():
+        med = "–" if d["median_error_m"] is None else f"{d['median_error_m']:.2f} m"
+        click.echo(
+            f"register     {d['registered']}/{d['frames']} frames to the {name} DB from priors {d['prior_error_m']} m off: "
+            f"median error {med}, {d['false_fixes_over_5m']} false fixes, {d['ms_per_frame']:.0f} ms per frame"
+        )
+    nav = s["navigation"]
+    click.echo(
+        f"navigate     {nav['duration_s']:.0f} s without GNSS: RMSE {nav['rmse_h_m']:.2f} m with flow + "
+        f"{nav['fixes_accepted']} registration fixes ({nav['fixes_rejected']} rejected) vs {nav['ins_only_rmse_h_m']:.2f} m INS only"
+    )
+    wm = s["wami"]
+    click.echo(
+        f"wami         movers {wm['mover_error_mean_m_before']:.1f} m → {wm['mover_error_mean_m_after']:.2f} m mean after "
+        f"calibrating the rig from {wm['correspondences']} DB correspondences; {wm['tracks']} tracks"
     )
     click.echo(
         f"terrain      {s['terrain']['cells'][1]}×{s['terrain']['cells'][0]} cells of {s['terrain']['cell_m']:.0f} m, "

@@ -79,7 +79,7 @@ class _TanGroup(click.Group):
     type=click.Choice(MODES),
     default="bar",
     show_default=True,
-    help="How long commands report progress: a bar, JSON lines on stderr (for tools), or not at all.",
+    help="How commands report progress: a bar, JSON lines on stderr (for tools), or not at all.",
 )
 @click.pass_context
 def cli(ctx: click.Context, progress: str) -> None:

@@ -73,6 +73,7 @@ def run_demo(
     out_dir: str | Path = "tan_demo_output",
     *,
     quick: bool = False,
+    world_size_km: float | None = None,
     seed: int = 0,
     progress: ProgressCallback | None = None,
 ) -> DemoResult:
@@ -84,6 +85,8 @@ def run_demo(
         Output folder, created if needed; existing outputs are replaced atomically.
     quick : bool
         Coarser terrain (for tests): the same stages, faster.
+    world_size_km : float, optional
+        Side of the procedural world (default 3 km, or 1 km with ``quick``).
     seed : int
         Seed of every random generator of the demo.
     progress : callable, optional
@@ -95,7 +98,8 @@ def run_demo(
     lat0, lon0 = DEFAULT_ORIGIN
 
     # --- the procedural world and a short flight over its second epoch
-    spec = WorldSpec(size_m=1000.0 if quick else 3000.0, gsd_m=1.0 if quick else 0.5, seed=seed)
+    size_m = 1000.0 * world_size_km if world_size_km else (1000.0 if quick else 3000.0)
+    spec = WorldSpec(size_m=size_m, gsd_m=1.0 if quick else 0.5, seed=seed)
     t_world = time.perf_counter()
     world_files = write_world(spec, out / "world", n_movers=10 if quick else 40, progress=progress)
     t_world = time.perf_counter() - t_world
