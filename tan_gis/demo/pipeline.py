@@ -284,6 +284,10 @@ def run_demo(
         ],
         "seconds": time.perf_counter() - t0,
     }
+    from tan_gis.demo.qgs import write_demo_project
+
+    outputs["qgis_project"] = write_demo_project(out)  # every layer above, styled, for QGIS
+    summary["qgis_project"] = outputs["qgis_project"].name
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     outputs["summary"] = out / "summary.json"
     report(progress, "report", 0.0, "figures and report")
