@@ -58,6 +58,7 @@ _GEOMETRY = {  # OGR geometry type name -> (QGIS maplayer "geometry", QGIS wkbTy
     "Polygon": ("Polygon", "Polygon"),
     "MultiPolygon": ("Polygon", "MultiPolygon"),
 }
+_GEOMETRY.update({f"{k} Z": (g, f"{w}Z") for k, (g, w) in list(_GEOMETRY.items())})  # OGR "Point Z"
 
 
 @dataclass(frozen=True)
@@ -79,11 +80,13 @@ class LayerSpec:
     layer : str, optional
         Layer name inside a GeoPackage (vector layers).
     geometry : str, optional
-        OGR geometry type of a vector layer: Point, LineString, Polygon or their Multi variants.
+        OGR geometry type of a vector layer: Point, LineString, Polygon, their Multi variants,
+        each optionally with `` Z`` (as :func:`pyogrio.read_info` names them).
     style : str, optional
         Name of a shipped QML style (one of :data:`STYLE_NAMES`) for a vector layer.
     bands : int
-        Number of bands of a raster: 3 or more are drawn as RGB (bands 1, 2, 3).
+        Number of bands of a raster: 3 or more are drawn as RGB (bands 1, 2, 3; band 4 of four
+        as alpha).
     value_range : (float, float), optional
         Stretch of a single-band raster (data units, e.g. metres of a DEM).
     visible : bool
@@ -131,7 +134,8 @@ class LayerSpec:
         >>> LayerSpec("world/ortho.tif", "ortho", "Map", "raster", "EPSG:32754").datasource
         './world/ortho.tif'
         """
-        path = "./" + self.source.removeprefix("./")
+        src = self.source.removeprefix("./")
+        path = src if src.startswith("../") else f"./{src}"
         return f"{path}|layername={self.layer}" if self.layer else path
 
 
@@ -188,7 +192,8 @@ def _embed_qml(maplayer: ET.Element, name: str) -> None:
 def _raster_pipe(maplayer: ET.Element, spec: LayerSpec) -> None:
     pipe = ET.SubElement(maplayer, "pipe")
     if spec.bands >= 3:
-        r = ET.SubElement(pipe, "rasterrenderer", type="multibandcolor", opacity="1", alphaBand="-1",
+        alpha = "4" if spec.bands == 4 else "-1"  # RGBA: the 4th band is transparency
+        r = ET.SubElement(pipe, "rasterrenderer", type="multibandcolor", opacity="1", alphaBand=alpha,
                           redBand="1", greenBand="2", blueBand="3", nodataColor="")  # fmt: skip
         ET.SubElement(r, "rasterTransparency")
         for colour in ("red", "green", "blue"):  # 8-bit orthophotos: drawn as they are
