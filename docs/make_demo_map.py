@@ -78,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--demo-dir", type=Path, help="an existing 'tan demo' output (default: run it)")
     parser.add_argument("--out", type=Path, default=DEFAULT_PNG)
-    parser.add_argument("--width", type=int, default=1200)
+    parser.add_argument("--width", type=int, default=800)
     args = parser.parse_args(argv)
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
     from qgis.core import QgsApplication
