@@ -215,11 +215,14 @@ def register_features(
                 except FutureTimeout:
                     h, why = None, "time budget exceeded"
                 modules.append(name)
-                if h is not None and hypothesis is None:
-                    hypothesis = h
-                elif h is None:
+                if h is not None:
+                    hypothesis = (hypothesis or []) + h
+                else:
                     reasons.append(f"{name}: {why}")
     else:
+        # Every module with evidence proposes; all proposals are then verified together by the
+        # fine stage (an intersection polygon alone can match one block over in a town grid,
+        # which the line evidence exposes as a rival).
         for name, fn in plan:
             if time_budget_s is not None and time.perf_counter() - t0 > time_budget_s:
                 reasons.append(f"{name}: time budget exceeded")
@@ -227,9 +230,9 @@ def register_features(
             h, why = fn()
             modules.append(name)
             if h is not None:
-                hypothesis = h
-                break
-            reasons.append(f"{name}: {why}")
+                hypothesis = (hypothesis or []) + h
+            else:
+                reasons.append(f"{name}: {why}")
     if hypothesis is None:
         return FailedRegistration("; ".join(reasons) or "no usable features", tuple(modules), details=details)
     # Fine stage on all line evidence, for each hypothesis; the fine fit arbitrates between
