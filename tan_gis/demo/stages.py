@@ -159,7 +159,7 @@ def navigation_stage(
     with open_raster(ortho_epoch2) as ortho:
         write_flight(
             flight, wps, ortho=ortho, camera=cam, ground_alt_m=0.0,
-            frame_interval_s=3.0 if quick else 2.0, effects="blur=0.6,noise=2", seed=seed, progress=progress,
+            frame_interval_s=3.0 if quick else 4.0, effects="blur=0.6,noise=2", seed=seed, progress=progress,
         )  # fmt: skip
     write_camera(cam, flight / "camera.json")
     t_sim = time.perf_counter() - t
