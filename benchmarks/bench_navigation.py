@@ -114,6 +114,7 @@ def run() -> list[dict[str, object]]:
         )
     )
     rows += _toledo()
+    rows += _end_to_end()
     return rows
 
 
@@ -150,4 +151,94 @@ def _toledo() -> list[dict[str, object]]:
         row("motion", "mean displacement error (bias) vs GPS", float(np.mean(errs)), "m", data),
         row("motion", "median |rotation| within a pass", float(np.median(rots)), "deg", data),
         row("motion", "failed pairs", float(fails), "pairs", data),
+    ]
+
+
+def _end_to_end() -> list[dict[str, object]]:
+    """The whole chain, nothing from truth but the IMU's errors: frames rendered over the
+    procedural world's epoch-2 orthophoto, optical flow from the frames, fixes from registering
+    every frame to a reference DB built from the world's epoch-1 road vectors."""
+    import os
+    import tempfile
+
+    from tan_gis.camera import PinholeCamera
+    from tan_gis.frames.crs import from_projected
+    from tan_gis.imagery import open_raster
+    from tan_gis.matching.io import RegistrationFixSource
+    from tan_gis.navigation.io import navigate_flight, write_flight
+    from tan_gis.refdb import ReferenceDB, build_reference_db
+    from tan_gis.sim.io import write_world
+    from tan_gis.sim.world import WorldSpec
+
+    minutes = float(os.environ.get("TAN_BENCH_NAV_E2E_MIN", "5"))
+    with tempfile.TemporaryDirectory() as tmp:
+        t = Path(tmp)
+        world = write_world(WorldSpec(size_m=3000.0, gsd_m=0.5, seed=3), t / "world", n_movers=0)
+        db = ReferenceDB.open(build_reference_db(t / "ref.gpkg", vectors=[world["vectors_epoch1"]]).path)
+        x0, y0, x1, y1 = db.info()["extent"]
+        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+        # a lawnmower of 2 km legs, 300 m apart, until the duration is flown (25 m/s)
+        legs = max(2, int(minutes * 60 * 25 / 2300))
+        xs, ys = [], []
+        for k in range(legs):
+            y = cy - 0.4 * (y1 - y0) + k * 300.0
+            xs += [cx - 1000, cx + 1000] if k % 2 == 0 else [cx + 1000, cx - 1000]
+            ys += [y, y]
+        lat, lon = from_projected(xs, ys, db.crs)
+        wps = [Waypoint(float(a), float(o), 300.0, 25.0) for a, o in zip(lat, lon, strict=True)]
+        cam = PinholeCamera(480, 360, 480.0, 480.0, 239.5, 179.5, name="uav_480")
+        with open_raster(world["ortho_epoch2"]) as ortho:
+            write_flight(
+                t / "flight",
+                wps,
+                ortho=ortho,
+                camera=cam,
+                frame_interval_s=4.0,
+                effects="blur=0.6,noise=2",
+                seed=3,
+            )
+        fixes = RegistrationFixSource(db, cam, height_m=0.0)
+        nav = navigate_flight(t / "flight", t / "traj.gpkg", fixes=fixes, flow="frames", seed=3)
+        free = navigate_flight(t / "flight", t / "free.gpkg", fixes=None, flow=None, seed=3)
+    s, f = nav["summary"], free["summary"]
+    label = (
+        f"procedural 3 km world (seed 3, 0.5 m), {s['duration_s'] / 60:.1f} min lawnmower at 300 m AGL, 25 m/s; "
+        "480 × 360 frames every 4 s over epoch 2; flow from the frames, fixes from registration to the epoch-1 "
+        "vector DB; baro from truth (σ 1.5 m)"
+    )
+    ok = sum(1 for r in fixes.results if r)
+    return [
+        row("navigation, end to end", "INS only (+ baro): horizontal RMSE", f["rmse_h_m"], "m", label),
+        row("navigation, end to end", "INS only (+ baro): max horizontal error", f["max_h_m"], "m", label),
+        row(
+            "navigation, end to end",
+            "INS + frame flow + registration fixes: horizontal RMSE",
+            s["rmse_h_m"],
+            "m",
+            label,
+        ),
+        row(
+            "navigation, end to end",
+            "INS + frame flow + registration fixes: max horizontal error",
+            s["max_h_m"],
+            "m",
+            label,
+        ),
+        row(
+            "navigation, end to end", "frames registered", 100.0 * ok / max(len(fixes.results), 1), "%", label
+        ),
+        row(
+            "navigation, end to end",
+            "registration fixes rejected by the NIS gate",
+            s["fixes_rejected"],
+            "fixes",
+            label,
+        ),
+        row(
+            "navigation, end to end",
+            "mean horizontal NEES (2 expected)",
+            s.get("mean_nees_h", float("nan")),
+            "",
+            label,
+        ),
     ]

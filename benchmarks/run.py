@@ -35,7 +35,21 @@ def main() -> int:
         spec.loader.exec_module(module)
         t0 = time.perf_counter()
         print(f"running {path.name} ...", flush=True)
-        got = module.run()
+        try:
+            got = module.run()
+        except Exception as e:  # noqa: BLE001 - one broken benchmark must not hide the others
+            import traceback
+
+            traceback.print_exc()
+            got = [
+                {
+                    "benchmark": path.stem,
+                    "metric": "FAILED",
+                    "value": float("nan"),
+                    "unit": "",
+                    "data": f"{type(e).__name__}: {e}",
+                }
+            ]
         print(f"  {len(got)} rows in {time.perf_counter() - t0:.1f} s", flush=True)
         rows.extend(got)
     lines = [
