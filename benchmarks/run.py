@@ -37,7 +37,7 @@ def main() -> int:
         print(f"running {path.name} ...", flush=True)
         try:
             got = module.run()
-        except Exception as e:  # noqa: BLE001 - one broken benchmark must not hide the others
+        except Exception as e:  # one broken benchmark must not hide the others
             import traceback
 
             traceback.print_exc()
