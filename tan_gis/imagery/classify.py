@@ -290,9 +290,9 @@ def classify_unsupervised(
         if ROAD in classes:
             break
     U = fcm.memberships(X)  # (N, k)
-    M = np.zeros((X.shape[0], len(CLASSES)), dtype=np.float32)
-    for k, cls in enumerate(classes):
-        M[:, cls] += U[:, k]
+    to_class = np.zeros((len(classes), len(CLASSES)), dtype=np.float32)
+    to_class[np.arange(len(classes)), classes] = 1.0
+    M = U @ to_class  # cluster memberships summed per class, one BLAS product
     M[~valid] = 0.0
     labels = np.where(valid, M.argmax(axis=1), -1).astype(np.int8)
     return Classification(M.reshape(rows, cols, -1), labels.reshape(rows, cols), classes)
