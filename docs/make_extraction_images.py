@@ -18,8 +18,8 @@ OUT = Path(__file__).resolve().parent / "images"
 
 
 def draw(name: str, path: Path) -> None:
-    img = read_image(path)
-    fs = extract_features(img)
+    fs = extract_features(read_image(path))
+    img = fs.image  # the image the chain worked on (at the working resolution)
     rgb = img.data if img.data.shape[2] == 3 else np.repeat(img.data, 3, axis=2)
     vis = (rgb[..., ::-1] * 255).astype(np.uint8).copy()
     tint = vis.copy()
