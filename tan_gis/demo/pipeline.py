@@ -1,19 +1,23 @@
 """``tan demo``: every capability that exists, run on an embedded default world.
 
-Stages so far (each later issue adds its own):
+Stages, in order (each reports progress under its name):
 
-0. ``features`` — the extraction chain on the epoch-1 orthophoto (a central 1 km window of the
-   full world), scored against the world's own road vectors, in ``features.gpkg``;
-   ``world`` — the procedural world (vectors, orthophotos of two epochs, movers) in ``world/``,
-   with PNG previews; ``frames`` — a short UAV flight line rendered over the epoch-2 ortho
-   (autumn, low sun) with the movers drawn, in ``flight/`` with ``truth.csv``;
-1. ``terrain`` — a seeded fractal DEM around the default origin (no download);
-2. ``camera`` — the DJI Phantom 3 camera of the Toledo survey, converted pinhole → CAHVOR →
-   pinhole (residual reported), its footprint from 120 m above the terrain;
-3. ``rig`` — the 6-camera WAMI rig at 5 km above the terrain, footprints on the DEM and their
-   union;
-4. ``write`` — ``footprints.gpkg`` (layer ``footprints``), ``terrain.tif``, the camera, rig and
-   pose JSON files, and ``summary.json``.
+1. ``layout``/``ortho_epoch*``/``movers`` — the procedural world (vectors, orthophotos of two
+   epochs, movers) in ``world/``, with PNG previews;
+2. ``frames`` — a UAV flight line rendered over the epoch-2 ortho, in ``flight/``;
+3. ``extract`` — the extraction chain on the epoch-1 orthophoto (a central 1 km window of the
+   full world), scored against the world's road vectors, in ``features.gpkg``;
+4. ``refdb`` — reference DBs from the world's vectors and from its epoch-1 imagery
+   (``reference_vectors.gpkg``, ``reference_imagery.gpkg``);
+5. ``register`` — the flight's frames registered to the DBs from priors 30–60 m off
+   (``fixes_*_db.gpkg``);
+6. ``navigate`` — a UAV loop without GNSS: INS + optical flow + registration fixes, and the INS
+   alone (``trajectory.gpkg``, ``navigation_error.png``);
+7. ``wami`` — a 6-camera WAMI scenario calibrated from its DB, movers before/after (``wami/``);
+8. ``terrain``, ``camera``, ``rig`` — a fractal DEM, the DJI FC350 camera and its CAHVOR
+   conversion, the WAMI rig's footprints (``footprints.gpkg``, ``terrain.tif``, JSON files);
+9. ``write``/``report`` — ``summary.json``, ``trajectory_map.png``, ``report.md``,
+   ``report.html`` and the QGIS project ``tan_demo.qgs``.
 """
 
 from __future__ import annotations
