@@ -1,6 +1,6 @@
 """Write docs/cli.md from the CLI's own help texts (tests/test_docs.py checks it is current).
 
-    python docs/make_cli_reference.py
+python docs/make_cli_reference.py
 """
 
 from __future__ import annotations
@@ -15,11 +15,18 @@ from tan_gis.cli.main import cli
 HERE = Path(__file__).resolve().parent
 
 
-def _walk(cmd: click.Command, path: list[str]) -> list[tuple[list[str], click.Command]]:
-    out = [(path, cmd)]
+def _walk(
+    cmd: click.Command, name: str, parent: click.Context | None
+) -> list[tuple[click.Context, click.Command]]:
+    # make_context applies each command's context_settings (e.g. -h) and inherits the parent's,
+    # as a real invocation does; a fixed width makes the text independent of the terminal
+    ctx = cmd.make_context(
+        name, [], parent=parent, resilient_parsing=True, terminal_width=100, max_content_width=100
+    )
+    out = [(ctx, cmd)]
     if isinstance(cmd, click.Group):
-        for name in sorted(cmd.commands):
-            out += _walk(cmd.commands[name], [*path, name])
+        for sub in sorted(cmd.commands):
+            out += _walk(cmd.commands[sub], sub, ctx)
     return out
 
 
@@ -30,9 +37,8 @@ def render() -> str:
         "Generated from the commands' own `--help` by `docs/make_cli_reference.py`; do not edit by hand.",
         "",
     ]
-    for path, cmd in _walk(cli, ["tan"]):
-        ctx = click.Context(cmd, info_name=" ".join(path), terminal_width=100, max_content_width=100)
-        parts += [f"## `{' '.join(path)}`", "", "```text", cmd.get_help(ctx).rstrip(), "```", ""]
+    for ctx, cmd in _walk(cli, "tan", None):
+        parts += [f"## `{ctx.command_path}`", "", "```text", cmd.get_help(ctx).rstrip(), "```", ""]
     return "\n".join(parts)
 
 

@@ -12,6 +12,7 @@ import rasterio
 from click.testing import CliRunner
 from rasterio.transform import from_origin
 
+from tan_gis._errors import ReferenceDBError
 from tan_gis.camera import PinholeCamera, write_camera
 from tan_gis.cli.navigate import navigate
 from tan_gis.cli.simulate_flight import flight
@@ -77,10 +78,17 @@ def test_navigate_writes_layers_and_plot(flight_dir: Path, tmp_path: Path) -> No
     assert (tmp_path / "err.png").stat().st_size > 1000
 
 
-def test_db_is_not_wired_yet(flight_dir: Path, tmp_path: Path) -> None:
+def test_registration_fixes_need_a_real_db(flight_dir: Path, tmp_path: Path) -> None:
+    # --db selects registration fixes (tests/test_demo.py runs them end to end); a file that is
+    # not a reference DB is refused with its name, before anything is written
     db = tmp_path / "ref.gpkg"
     db.write_bytes(b"")
     r = CliRunner().invoke(
         navigate, ["--flight", str(flight_dir), "--db", str(db), "-o", str(tmp_path / "t.gpkg")]
     )
-    assert r.exit_code == 2 and "not wired" in r.output
+    assert r.exit_code == 1 and isinstance(r.exception, ReferenceDBError) and "ref.gpkg" in str(r.exception)
+    assert not (tmp_path / "t.gpkg").exists()
+    r = CliRunner().invoke(
+        navigate, ["--flight", str(flight_dir), "--fixes", "registration", "-o", str(tmp_path / "t.gpkg")]
+    )
+    assert r.exit_code == 2 and "--db" in r.output
