@@ -8,7 +8,6 @@ import cv2
 import geopandas as gpd
 import numpy as np
 import rasterio
-from affine import Affine
 from click.testing import CliRunner
 
 from tan_gis.camera import PinholeCamera, write_camera, write_pose
