@@ -48,7 +48,9 @@ def _write(path: Path, bands: np.ndarray, dtype: str, nodata: float | None = Non
 def test_extract_a_georeferenced_raster(tmp_path: Path) -> None:
     rgb = (_synthetic_scene().data * 255).transpose(2, 0, 1)
     src = _write(tmp_path / "scene.tif", rgb, "uint8")
-    code, out = run("extract", str(src), "-o", str(tmp_path / "f.gpkg"), "--road-mask", str(tmp_path / "m.tif"))
+    code, out = run(
+        "extract", str(src), "-o", str(tmp_path / "f.gpkg"), "--road-mask", str(tmp_path / "m.tif")
+    )
     assert code == 0, out
     inter = gpd.read_file(tmp_path / "f.gpkg", layer="intersections")
     assert len(inter) >= 1
@@ -92,7 +94,13 @@ def test_extract_an_onboard_frame_with_camera_and_pose(tmp_path: Path) -> None:
     code, out = run(*args, "--camera", str(tmp_path / "cam.json"), "--pose", str(tmp_path / "pose.json"))
     assert code == 1 and "--ground-alt-m" in out
     code, out = run(
-        *args, "--camera", str(tmp_path / "cam.json"), "--pose", str(tmp_path / "pose.json"), "--ground-alt-m", "0"
+        *args,
+        "--camera",
+        str(tmp_path / "cam.json"),
+        "--pose",
+        str(tmp_path / "pose.json"),
+        "--ground-alt-m",
+        "0",
     )
     assert code == 0 and "rectified frame" in out, out
     inter = gpd.read_file(tmp_path / "f.gpkg", layer="intersections").to_crs(scene.crs)

@@ -13,4 +13,6 @@ def test_cli_reference_is_current() -> None:
     assert spec and spec.loader
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    assert (DOCS / "cli.md").read_text() == mod.render(), "docs/cli.md is stale: run python docs/make_cli_reference.py"
+    assert (DOCS / "cli.md").read_text() == mod.render(), (
+        "docs/cli.md is stale: run python docs/make_cli_reference.py"
+    )
