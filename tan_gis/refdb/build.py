@@ -46,12 +46,14 @@ from tan_gis.refdb.topology import (
 )
 
 __all__ = [
+    "SIMPLIFY_M",
     "Layers",
     "Tile",
     "combine",
     "conform",
     "layers_from_vectors",
     "merge_tiles",
+    "simplify_layers",
     "tile_grid",
     "tile_layers",
 ]
@@ -513,3 +515,32 @@ def _nearest_ids(inter: gpd.GeoDataFrame, xy: NDArray[np.float64], max_m: float)
     d, k = tree.query(xy, distance_upper_bound=max_m)
     ids = inter["intersection_id"].to_numpy()
     return np.where(np.isfinite(d), ids[np.minimum(k, len(ids) - 1)], NO_INTERSECTION).astype(np.int64)
+
+
+#: Geometry simplification before writing (metres, Douglas-Peucker with topology kept): line
+#: samples of the splines are ~1 m apart, and a straight road needs two. Registration samples
+#: the DB lines itself, so only vertices that change the geometry by less than this are dropped.
+SIMPLIFY_M: dict[str, float] = {
+    ROAD_CENTRELINES: 0.05,
+    SHORELINES: 0.25,
+    VEGETATION_EDGES: 0.5,
+    WATER_BODIES: 0.25,
+}
+
+
+def simplify_layers(
+    layers: Mapping[str, gpd.GeoDataFrame], tolerances: Mapping[str, float] | None = None
+) -> Layers:
+    """Copies of the layers with line and polygon geometries simplified by ``tolerances``
+    (metres per layer; default :data:`SIMPLIFY_M`); other layers unchanged."""
+    tol = SIMPLIFY_M if tolerances is None else tolerances
+    out: Layers = {}
+    for name, gdf in layers.items():
+        t = tol.get(name, 0.0)
+        if t > 0 and len(gdf):
+            gdf = gdf.copy()
+            gdf["geometry"] = shapely.simplify(
+                np.asarray(gdf.geometry.array, dtype=object), t, preserve_topology=True
+            )
+        out[name] = gdf
+    return out

@@ -33,11 +33,13 @@ from tan_gis._errors import RasterError, ValidationError
 from tan_gis.frames.crs import transformer, utm_crs_for_bounds
 from tan_gis.progress import ProgressCallback, report
 from tan_gis.refdb.build import (
+    SIMPLIFY_M,
     Layers,
     Tile,
     combine,
     layers_from_vectors,
     merge_tiles,
+    simplify_layers,
     tile_grid,
     tile_layers,
 )
@@ -414,7 +416,7 @@ def build_reference_db(
         parts.append(layers)
         imagery_info[p.name] = info
     t_img = time.perf_counter() - t2
-    layers = combine(parts, crs)
+    layers = simplify_layers(combine(parts, crs))
     report(progress, "write", 0.0, f"writing {output.name}")
     bounds = np.array([g.total_bounds for g in layers.values() if len(g)])
     extent = (
@@ -441,6 +443,7 @@ def build_reference_db(
             "epoch": epoch,
             "field_map": dict(field_map or {}),
             "imagery_tiles": imagery_info,
+            "simplify_m": dict(SIMPLIFY_M),
         },
         "tool_version": f"tan_gis {__version__}",
         "built_utc": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
