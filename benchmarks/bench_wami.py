@@ -1,14 +1,21 @@
 """WAMI: mover geo-coding error for uncorrected / manual 8-point / automatic rigs; time per frame set.
 
-Scenario (simulated, see docs/wami.md): 6-camera rig orbiting at ``ALT`` m over a procedural
-world, frames at ``GSD`` m/px (full size 0.5 m from 5 km is too slow for this machine's run;
-the geometry is the same scaled down, and the errors are angular, so they scale with altitude).
+Scenario (simulated, see docs/wami.md): 6-camera rig orbiting over a procedural world. Three runs:
+
+1. the main scenario at ``ALT`` m and ``GSD`` m/px (scaled down from the issue's 5 km / 0.5 m:
+   the geometry is the same and the errors are angular, so they scale with altitude), with the
+   uncorrected, manual 8-point, automatic 50-frame and automatic N-frame rows (N =
+   ``WAMI_BENCH_FRAMES``, default 300) and the detector's rows;
+2. a run at the issue's geometry, 5 km altitude and 0.5 m GSD (3600 × 2700 px per camera), on
+   ``WAMI_BENCH_HI_FRAMES`` frame sets (default 12; 0 skips it): rows prefixed ``[5000 m, 0.5 m]``;
+3. the time of one 6-camera frame set at ``WAMI_BENCH_TIMING_PX`` × same px per camera (default
+   2048; 0 skips it), from 5 km (~0.89 m GSD across): correspondence search (the coarse pass
+   from the nominal model and the fine pass from a corrected one) and three-frame detection.
+
 Mover error is measured the same way for every row: every truth mover at every frame time is
 projected through the *true* model into each camera that sees it (+0.3 px detector noise) and
 geo-coded back through the model under test with the recorded navigation; the error is the
-horizontal distance to the truth.
-
-Environment: WAMI_BENCH_FRAMES (default 50; 300 gives the 300-frame row).
+horizontal distance to the truth (:func:`tan_gis.wami.evaluate.mover_sightings`).
 """
 
 from __future__ import annotations
@@ -16,132 +23,235 @@ from __future__ import annotations
 import os
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from tan_gis.camera.ground import pixel_to_ground, world_to_pixel
+from tan_gis.camera.ground import pixel_to_ground
 from tan_gis.refdb.build_io import build_reference_db
 from tan_gis.wami.calibrate import Correspondences, solve_rig
+from tan_gis.wami.correspond import MatchParams, frame_correspondences
+from tan_gis.wami.evaluate import detection_metrics, mover_errors, mover_sightings
 from tan_gis.wami.io import load_map_features, read_frame_gray, read_wami, write_wami_scenario
-from tan_gis.wami.model import geocode, ground_distance_m
+from tan_gis.wami.model import apply_to_pose, apply_to_rig, geocode
+from tan_gis.wami.movers import detect_movers
 from tan_gis.wami.pipeline import auto_calibrate
-from tan_gis.wami.scenario import WamiSpec
+from tan_gis.wami.run import detect_dir
+from tan_gis.wami.scenario import Scenario, WamiSpec
 
 ALT, GSD = 2000.0, 1.0
+HI_ALT, HI_GSD = 5000.0, 0.5
 
 
 def row(metric: str, value: float, unit: str, data: str) -> dict[str, object]:
     return {"benchmark": "wami", "metric": metric, "value": float(value), "unit": unit, "data": data}
 
 
-def _mover_obs(sc, truth: pd.DataFrame, rng: np.random.Generator) -> Correspondences:
+def _describe(sc: Scenario) -> str:
+    cam = sc.nominal_rig.cameras[0]
+    s = sc.spec
+    return f"sim orbit {s.altitude_m:.0f} m, {s.gsd_m} m GSD, {cam.width}×{cam.height} px ×6"
+
+
+def _manual(sc: Scenario, w, rng: np.random.Generator):
+    """8 points per camera clicked by an expert (1 px noise), 2 in each of 4 frames at different headings."""
+    n = len(w.poses)
     ci, fi, px, g = [], [], [], []
-    for k, t in enumerate(sc.times_s):
-        tt = truth[np.isclose(truth.time_s, t)]
-        lla = np.column_stack([tt.lat_deg, tt.lon_deg, np.zeros(len(tt))])
+    for k in np.linspace(0, n - 1, 4).astype(int):
         for i, cam in enumerate(sc.true_rig.cameras):
-            p = world_to_pixel(cam, sc.true_poses[k], lla)
-            ok = (
-                np.all(np.isfinite(p), axis=1)
-                & (p[:, 0] >= 0)
-                & (p[:, 1] >= 0)
-                & (p[:, 0] < cam.width)
-                & (p[:, 1] < cam.height)
-            )
-            ci += [i] * int(ok.sum())
-            fi += [k] * int(ok.sum())
-            px.append(p[ok] + rng.normal(0, 0.3, (int(ok.sum()), 2)))
-            g.append(lla[ok])
-    return Correspondences(np.array(ci), np.array(fi), np.vstack(px), np.vstack(g))
+            p = rng.uniform([0, 0], [cam.width - 1, cam.height - 1], (2, 2))
+            g.append(pixel_to_ground(cam, sc.true_poses[k], p, height_m=0.0))
+            px.append(p + rng.normal(0, 1.0, p.shape))
+            ci += [i] * 2
+            fi += [int(k)] * 2
+    obs = Correspondences(np.array(ci), np.array(fi), np.vstack(px), np.vstack(g))
+    return solve_rig(w.rig, w.poses, obs, loss="linear")
 
 
-def run() -> list[dict[str, object]]:
-    n = int(os.environ.get("WAMI_BENCH_FRAMES", "50"))
-    rows = []
+def _scenario_rows(
+    spec: WamiSpec, auto_frames: list[int], *, prefix: str = "", detection: bool = True
+) -> list[dict[str, object]]:
+    rows: list[dict[str, object]] = []
+    n = spec.n_frames
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp) / "w"
         t0 = time.perf_counter()
-        sc = write_wami_scenario(d, WamiSpec(n_frames=n, altitude_m=ALT, gsd_m=GSD, seed=0), workers=2)
-        data = f"sim orbit {ALT:.0f} m, {GSD} m GSD, {sc.nominal_rig.cameras[0].width}×{sc.nominal_rig.cameras[0].height} px ×6"
+        sc = write_wami_scenario(d, spec, workers=2)
+        data = _describe(sc)
         rows.append(
-            row("scenario write (world + frames)", time.perf_counter() - t0, "s", f"{data}, {n} frame sets")
+            row(
+                f"{prefix}scenario write (world + frames)",
+                time.perf_counter() - t0,
+                "s",
+                f"{data}, {n} frame sets",
+            )
         )
         build_reference_db(d / "ref.gpkg", vectors=[d / "world" / "vectors.gpkg"])
         w = read_wami(d)
         feats = load_map_features(d / "ref.gpkg")
         truth = pd.read_csv(d / "movers_truth.csv")
-        test = _mover_obs(sc, truth, np.random.default_rng(0))
+        test = mover_sightings(sc.true_rig, sc.true_poses, sc.times_s, truth, rng=np.random.default_rng(0))
+        tdata = f"{data}, {len(test)} mover sightings over {n} frame sets"
 
         def measure(label: str, corr) -> None:
-            gc = geocode(w.rig, corr, w.poses, test.camera_index, test.frame_index, test.pixels)
-            e = ground_distance_m(gc, test.lla)
-            rows.append(
-                row(
-                    f"{label}: mover error mean",
-                    float(np.nanmean(e)),
-                    "m",
-                    f"{data}, {len(e)} mover sightings",
-                )
-            )
-            rows.append(row(f"{label}: mover error max", float(np.nanmax(e)), "m", data))
+            e = mover_errors(w.rig, corr, w.poses, test)
+            rows.append(row(f"{prefix}{label}: mover error mean", float(np.nanmean(e)), "m", tdata))
+            rows.append(row(f"{prefix}{label}: mover error max", float(np.nanmax(e)), "m", data))
             for i, cam in enumerate(w.rig.cameras):
                 s = test.camera_index == i
                 if s.any():
                     rows.append(
-                        row(f"{label}: mover error mean {cam.name}", float(np.nanmean(e[s])), "m", data)
+                        row(
+                            f"{prefix}{label}: mover error mean {cam.name}",
+                            float(np.nanmean(e[s])),
+                            "m",
+                            data,
+                        )
                     )
 
         measure("uncorrected", None)
-        # Image detector (three-frame differencing) scored against truth movers faster than
-        # 3 m/s, its detections geo-coded through the true model (detector on its own).
-        from tan_gis.wami.evaluate import detection_metrics, mover_sightings
-        from tan_gis.wami.run import detect_dir
-
-        nd = min(n, 12)
-        t1 = time.perf_counter()
-        det = detect_dir(d, max_frames=nd)
-        rows.append(row("detection time per frame set", (time.perf_counter() - t1) / nd, "s", data))
-        moving = mover_sightings(
-            sc.true_rig, sc.true_poses, sc.times_s, truth, noise_px=0.0, min_speed_mps=3.0
-        )
-        lla = geocode(
-            sc.true_rig, None, sc.true_poses, det.camera_index, det.frame, det[["col", "row"]].to_numpy(float)
-        )
-        dm = detection_metrics(lla, det.frame.to_numpy(), moving, frames=range(1, nd - 1))
-        ddata = f"{data}, {nd} frame sets, {dm.truth_visible} moving truth sightings"
-        rows.append(row("detection rate (moving movers)", dm.rate, "", ddata))
-        rows.append(row("detection clutter per frame set", dm.clutter_per_frame, "", ddata))
-        rows.append(row("detection clutter fraction", dm.clutter_fraction, "", ddata))
-        rows.append(row("detection median position error", dm.median_error_m, "m", ddata))
-        # Manual: 8 points per camera clicked by an expert (1 px noise) in 4 frames at different headings.
-        rng = np.random.default_rng(1)
-        ci, fi, px, g = [], [], [], []
-        for k in np.linspace(0, n - 1, 4).astype(int):
-            for i, cam in enumerate(sc.true_rig.cameras):
-                p = rng.uniform([0, 0], [cam.width - 1, cam.height - 1], (2, 2))
-                g.append(pixel_to_ground(cam, sc.true_poses[k], p, height_m=0.0))
-                px.append(p + rng.normal(0, 1.0, p.shape))
-                ci += [i] * 2
-                fi += [int(k)] * 2
-        man = solve_rig(
-            w.rig,
-            w.poses,
-            Correspondences(np.array(ci), np.array(fi), np.vstack(px), np.vstack(g)),
-            loss="linear",
-        )
+        if detection:
+            # Image detector (three-frame differencing) scored against truth movers faster than
+            # 3 m/s, its detections geo-coded through the true model (detector on its own).
+            nd = min(n, 12)
+            t1 = time.perf_counter()
+            det = detect_dir(d, max_frames=nd)
+            rows.append(
+                row(f"{prefix}detection time per frame set", (time.perf_counter() - t1) / nd, "s", data)
+            )
+            moving = mover_sightings(
+                sc.true_rig, sc.true_poses, sc.times_s, truth, noise_px=0.0, min_speed_mps=3.0
+            )
+            lla = geocode(
+                sc.true_rig,
+                None,
+                sc.true_poses,
+                det.camera_index,
+                det.frame,
+                det[["col", "row"]].to_numpy(float),
+            )
+            dm = detection_metrics(lla, det.frame.to_numpy(), moving, frames=range(1, nd - 1))
+            ddata = f"{data}, {nd} frame sets, {dm.truth_visible} moving truth sightings"
+            rows.append(row(f"{prefix}detection rate (moving movers)", dm.rate, "", ddata))
+            rows.append(row(f"{prefix}detection clutter per frame set", dm.clutter_per_frame, "", ddata))
+            rows.append(row(f"{prefix}detection clutter fraction", dm.clutter_fraction, "", ddata))
+            rows.append(row(f"{prefix}detection median position error", dm.median_error_m, "m", ddata))
+        man = _manual(sc, w, np.random.default_rng(1))
         measure("manual 8-point/camera OLS", man.correction)
-        for nf in sorted({min(50, n), n}):
+        for nf in auto_frames:
             frames = w.frames[w.frames.frame < nf]
             t1 = time.perf_counter()
             res = auto_calibrate(frames, read_frame_gray, w.rig, w.poses, feats)
             dt = time.perf_counter() - t1
-            rows.append(row(f"automatic {nf} frames: calibration time per frame set", dt / nf, "s", data))
             rows.append(
-                row(f"automatic {nf} frames: correspondences", int(res.solution.inliers.sum()), "", data)
+                row(f"{prefix}automatic {nf} frames: calibration time per frame set", dt / nf, "s", data)
+            )
+            rows.append(
+                row(
+                    f"{prefix}automatic {nf} frames: correspondences",
+                    int(res.solution.inliers.sum()),
+                    "",
+                    data,
+                )
             )
             measure(f"automatic {nf} frames", res.solution.correction)
+    return rows
+
+
+def _timing_rows(px: int) -> list[dict[str, object]]:
+    """Time one 6-camera frame set at ``px`` × ``px`` per camera (5 km; 3 frame sets rendered)."""
+    rows: list[dict[str, object]] = []
+    spec = WamiSpec(n_frames=3, altitude_m=HI_ALT, gsd_m=0.9, frame_px=(px, px), seed=0)
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Path(tmp) / "w"
+        sc = write_wami_scenario(d, spec, workers=2)
+        build_reference_db(d / "ref.gpkg", vectors=[d / "world" / "vectors.gpkg"])
+        w = read_wami(d)
+        feats = load_map_features(d / "ref.gpkg")
+        cams = w.rig.cameras
+        data = f"sim orbit {HI_ALT:.0f} m, {px}×{px} px ×6 (~0.9 m GSD), frame set 1 of 3, 1 thread of a shared 2-core machine"
+        t0 = time.perf_counter()
+        imgs = {(int(r.frame), int(r.camera_index)): read_frame_gray(r.path) for r in w.frames.itertuples()}
+        rows.append(row(f"{px}² frame set: PNG decode", (time.perf_counter() - t0) / 3, "s", data))
+        k = 1
+        p = MatchParams()
+        t0 = time.perf_counter()
+        coarse = Correspondences.concat(
+            [frame_correspondences(imgs[k, i], c, i, k, w.poses[k], feats, p) for i, c in enumerate(cams)]
+        )
+        t_coarse = time.perf_counter() - t0
+        sol = solve_rig(w.rig, w.poses, coarse)
+        fixed = apply_to_rig(w.rig, sol.correction)
+        pose = apply_to_pose(w.poses[k], sol.correction.position_ned_m)
+        fine = replace(p, search_m=15.0)
+        t0 = time.perf_counter()
+        obs = [
+            frame_correspondences(imgs[k, i], c, i, k, pose, feats, fine) for i, c in enumerate(fixed.cameras)
+        ]
+        t_fine = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        n_det = 0
+        for i, c in enumerate(cams):
+            det = detect_movers([imgs[j, i] for j in range(3)], c, w.poses[:3])
+            n_det += len(det)
+        t_det = time.perf_counter() - t0
+        n_fine = sum(len(o) for o in obs)
+        rows.append(
+            row(
+                f"{px}² frame set: correspondence search, coarse pass (nominal model, 120 m)",
+                t_coarse,
+                "s",
+                f"{data}, {len(coarse)} correspondences",
+            )
+        )
+        rows.append(
+            row(
+                f"{px}² frame set: correspondence search, fine pass (corrected model, 15 m)",
+                t_fine,
+                "s",
+                f"{data}, {n_fine} correspondences",
+            )
+        )
+        rows.append(
+            row(
+                f"{px}² frame set: detection (three-frame differencing)", t_det, "s", f"{data}, {n_det} blobs"
+            )
+        )
+        rows.append(row(f"{px}² frame set: fine correspondences + detection", t_fine + t_det, "s", data))
+        rows.append(row(f"{px}² frame set: coarse correspondences + detection", t_coarse + t_det, "s", data))
+        del sc
+    return rows
+
+
+def _part(name: str, fn, *args, **kw) -> list[dict[str, object]]:
+    """Rows of one part; a failure becomes a FAILED row so the other parts' rows are kept."""
+    t0 = time.perf_counter()
+    try:
+        got: list[dict[str, object]] = fn(*args, **kw)
+    except Exception as e:  # reported as a row, as run.py does for a whole module
+        import traceback
+
+        traceback.print_exc()
+        got = [row(f"FAILED: {name}", float("nan"), "", f"{type(e).__name__}: {e}")]
+    print(f"  wami part {name}: {len(got)} rows in {time.perf_counter() - t0:.0f} s", flush=True)
+    return got
+
+
+def run() -> list[dict[str, object]]:
+    n = int(os.environ.get("WAMI_BENCH_FRAMES", "300"))
+    n_hi = int(os.environ.get("WAMI_BENCH_HI_FRAMES", "12"))
+    px = int(os.environ.get("WAMI_BENCH_TIMING_PX", "2048"))
+    spec = WamiSpec(n_frames=n, altitude_m=ALT, gsd_m=GSD, seed=0)
+    rows = _part("main", _scenario_rows, spec, sorted({min(50, n), n}))
+    if px > 0:
+        rows += _part("timing", _timing_rows, px)
+    if n_hi > 0:
+        hi = WamiSpec(n_frames=n_hi, altitude_m=HI_ALT, gsd_m=HI_GSD, seed=0)
+        rows += _part(
+            "5 km", _scenario_rows, hi, [n_hi], prefix=f"[{HI_ALT:.0f} m, {HI_GSD} m] ", detection=False
+        )
     return rows
 
 

@@ -69,6 +69,11 @@ class WamiSpec:
         Per-frame white noise of the recorded navigation (1 sigma).
     n_movers : int
         Vehicles driving on the roads.
+    frame_px : (int, int) or None
+        Camera size (width, height) in pixels, overriding the size derived from ``gsd_m``; the
+        field of view is kept, so the GSD follows from it (2048 × 2048 from 5 km: ~0.89 m
+        across, the along-track coverage grows). ``gsd_m`` then only sets the world's GSD.
+        Used to time the pipeline at a given frame size.
     """
 
     seed: int = 0
@@ -85,6 +90,7 @@ class WamiSpec:
     attitude_noise_deg: float = 0.002
     position_noise_m: float = 0.3
     n_movers: int = 60
+    frame_px: tuple[int, int] | None = None
 
     def __post_init__(self) -> None:
         if self.n_frames < 1 or self.frame_interval_s <= 0:
@@ -98,6 +104,12 @@ class WamiSpec:
         lo, hi = self.mount_error_deg
         if not (0 <= lo <= hi <= 5):
             raise ValidationError(f"mount_error_deg must be 0 ≤ lo ≤ hi ≤ 5, got {self.mount_error_deg}")
+        if self.frame_px is not None and not (
+            len(self.frame_px) == 2 and all(16 <= int(v) <= 20_000 for v in self.frame_px)
+        ):
+            raise ValidationError(
+                f"frame_px must be (width, height) within 16 and 20000 px, got {self.frame_px}"
+            )
 
     @property
     def scale(self) -> float:
@@ -115,9 +127,12 @@ class WamiSpec:
     def nominal_rig(self) -> CameraRig:
         """The 6-camera tiled rig for this altitude and GSD (what the user believes)."""
         k = self.scale * 0.5 / self.gsd_m
+        w, h = (
+            (max(32, round(3600 * k)), max(24, round(2700 * k))) if self.frame_px is None else self.frame_px
+        )
         return tiled_rig(
-            width=max(32, round(3600 * k)),
-            height=max(24, round(2700 * k)),
+            width=int(w),
+            height=int(h),
             altitude_m=self.altitude_m,
             extent_m=(3500.0 * self.scale, 4000.0 * self.scale),
         )
