@@ -21,7 +21,13 @@ def _walk(
     # make_context applies each command's context_settings (e.g. -h) and inherits the parent's,
     # as a real invocation does; a fixed width makes the text independent of the terminal
     ctx = cmd.make_context(
-        name, [], parent=parent, resilient_parsing=True, terminal_width=100, max_content_width=100
+        name,
+        [],
+        parent=parent,
+        resilient_parsing=True,
+        terminal_width=100,
+        max_content_width=100,
+        help_option_names=["-h", "--help"],  # as cli/main.py sets for every command
     )
     out = [(ctx, cmd)]
     if isinstance(cmd, click.Group):
