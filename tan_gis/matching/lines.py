@@ -10,6 +10,9 @@ chamfer match, robust to missing and extra lines on either side.
   (``cv2.matchTemplate``, FFT-based) of the frame's line samples against the DB's proximity map
   ``exp(-d² / 2s²)``; returns the best hypothesis and how distinct it is from the best one
   elsewhere (a self-similar grid gives several equal peaks and is refused upstream).
+- :func:`line_evidence` (arbitration): how well a fitted motion explains the evidence in both
+  directions — frame samples → DB lines *and* DB lines inside the moved footprint → frame lines,
+  so that a shift which leaves DB roads in view without frame evidence is penalised.
 - :func:`refine_lines` (fine): ``scipy.optimize.least_squares`` with a soft-L1 loss on the
   distance-map values at the moved samples, over (rotation, translation); the covariance comes
   from the Jacobian, and a degenerate geometry (all lines parallel) shows as one large axis.
@@ -23,6 +26,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import shapely
+import shapely.affinity
 from numpy.typing import NDArray
 from scipy.ndimage import map_coordinates, maximum_filter
 from scipy.optimize import least_squares
@@ -32,9 +36,11 @@ from tan_gis.matching.result import Rigid2D
 
 __all__ = [
     "DistanceMap",
+    "LineEvidence",
     "LineFit",
     "LineHypothesis",
     "distance_map",
+    "line_evidence",
     "refine_lines",
     "sample_lines",
     "search_lines",
@@ -217,7 +223,9 @@ class LineFit:
     """Fine alignment: the correction, its covariance and the residuals.
 
     ``covariance`` is over (theta_rad, tx_m, ty_m); ``inliers`` counts samples within
-    ``inlier_m`` of a DB line after the fit.
+    ``inlier_m`` of a DB line after the fit; ``cost_m2`` is the sum over all samples of their
+    squared distance to the DB lines truncated at ``clip_m`` (metres²: a robust negative
+    log-likelihood, comparable between fits of the same samples).
     """
 
     correction: Rigid2D
@@ -225,6 +233,7 @@ class LineFit:
     rms_m: float
     inliers: int
     n_samples: int
+    cost_m2: float = float("nan")
 
 
 def refine_lines(
@@ -287,4 +296,128 @@ def refine_lines(
     except np.linalg.LinAlgError:
         cov = np.full((3, 3), np.inf)
     fit = Rigid2D(float(sol.x[0]), float(sol.x[1]), float(sol.x[2]), cx, cy)
-    return LineFit(fit, cov, float(np.sqrt(s2)), int(inl.sum()), len(pts))
+    cost = float(np.sum(np.minimum(r, clip_m) ** 2))
+    return LineFit(fit, cov, float(np.sqrt(s2)), int(inl.sum()), len(pts), cost)
+
+
+@dataclass(frozen=True)
+class LineEvidence:
+    """Two-way support of a motion by the line evidence (metres², truncated at ``clip_m``).
+
+    Attributes
+    ----------
+    forward_m2 : float
+        Sum over the frame's samples of ``min(d, clip)²``, ``d`` the distance of the moved sample
+        to the nearest DB line.
+    backward_m2 : float
+        The same over DB line samples inside the moved footprint (shrunk by an edge margin), ``d``
+        their distance to the nearest frame line.
+    n_forward, n_backward : int
+        Sample counts of the two directions.
+    forward_inliers, backward_inliers : int
+        Samples within ``inlier_m`` in each direction.
+    clip_m : float
+    """
+
+    forward_m2: float
+    backward_m2: float
+    n_forward: int
+    n_backward: int
+    forward_inliers: int
+    backward_inliers: int
+    clip_m: float
+
+    @property
+    def cost(self) -> float:
+        """Total truncated squared distance of both directions, metres²."""
+        return self.forward_m2 + self.backward_m2
+
+    @property
+    def backward_fraction(self) -> float:
+        """Fraction of the DB samples in view that the frame explains (1 when none in view)."""
+        return self.backward_inliers / self.n_backward if self.n_backward else 1.0
+
+
+def _dist_at(
+    targets: list[shapely.Geometry], xy: NDArray[np.float64], res: float, clip_m: float
+) -> NDArray[np.float64]:
+    """Distance (clipped) of points ``(N, 2)`` to the nearest of ``targets``, via a distance map
+    over the points' bounds."""
+    if len(xy) == 0:
+        return np.empty(0)
+    x0, y0 = xy.min(axis=0) - clip_m - res
+    x1, y1 = xy.max(axis=0) + clip_m + res
+    dm = distance_map(targets, (x0, y0, x1, y1), res, max_m=clip_m)
+    return np.minimum(dm.sample(xy, outside_m=clip_m), clip_m)
+
+
+def line_evidence(
+    frame_xy: NDArray[np.float64],
+    frame_lines: Iterable[shapely.Geometry],
+    db_lines: Iterable[shapely.Geometry],
+    motion: Rigid2D,
+    footprint: shapely.Geometry,
+    *,
+    clip_m: float = 3.0,
+    inlier_m: float = 2.0,
+    step_m: float = 2.0,
+    edge_m: float = 10.0,
+    res: float = 0.5,
+) -> LineEvidence:
+    """Two-way truncated chamfer cost of ``motion`` (prior placement → DB).
+
+    Parameters
+    ----------
+    frame_xy : (N, 2) ndarray
+        Frame line samples under the prior, metres in the DB's projected CRS.
+    frame_lines : iterable of shapely geometries
+        The frame's lines under the prior (the targets of the backward direction).
+    db_lines : iterable of shapely geometries
+        DB lines around the prior.
+    motion : Rigid2D
+        The hypothesis, prior placement → DB.
+    footprint : shapely Polygon
+        The frame's ground footprint under the prior; DB lines inside its moved copy, shrunk by
+        ``edge_m`` (the extraction loses lines at the image border), should be seen.
+    clip_m, inlier_m, step_m, res : float
+        Truncation of the distances, inlier distance, DB sample spacing and distance-map cell,
+        metres.
+
+    Returns
+    -------
+    LineEvidence
+    """
+    pts = np.asarray(frame_xy, dtype=float).reshape(-1, 2)
+    db = [g for g in db_lines if g is not None and not g.is_empty]
+    fr = [g for g in frame_lines if g is not None and not g.is_empty]
+    fwd = _dist_at(db, motion.apply(pts), res, clip_m) if db else np.full(len(pts), clip_m)
+    # DB samples in view: sample the DB lines clipped to the moved, shrunk footprint, then take
+    # them back to the prior placement, where the frame lines are.
+    view = shapely.buffer(footprint, -edge_m)
+    if view.is_empty or not db:
+        bwd = np.empty(0)
+    else:
+        c, s = np.cos(motion.theta_rad), np.sin(motion.theta_rad)
+        m = shapely.affinity.affine_transform(
+            view, [c, -s, s, c, motion.cx + motion.tx - c * motion.cx + s * motion.cy,
+                   motion.cy + motion.ty - s * motion.cx - c * motion.cy]
+        )  # fmt: skip
+        clipped = shapely.intersection(np.asarray(db, dtype=object), m)
+        dbs = sample_lines([g for g in clipped if not g.is_empty], step_m)
+        back = _inverse(motion).apply(dbs) if len(dbs) else dbs
+        bwd = _dist_at(fr, back, res, clip_m) if fr else np.full(len(back), clip_m)
+    return LineEvidence(
+        float(np.sum(fwd**2)),
+        float(np.sum(bwd**2)),
+        len(fwd),
+        len(bwd),
+        int(np.count_nonzero(fwd < inlier_m)),
+        int(np.count_nonzero(bwd < inlier_m)),
+        clip_m,
+    )
+
+
+def _inverse(r: Rigid2D) -> Rigid2D:
+    """The motion that undoes ``r`` (same centre): ``p = R⁻¹ (p' − c − t) + c``."""
+    c, s = np.cos(-r.theta_rad), np.sin(-r.theta_rad)
+    return Rigid2D(-r.theta_rad, -(c * r.tx - s * r.ty), -(s * r.tx + c * r.ty), r.cx, r.cy)

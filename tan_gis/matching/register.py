@@ -9,7 +9,8 @@
    line samples) and stops at the first confident hypothesis. With ``parallel=True`` both run
    at once in threads (OpenCV and numpy release the GIL), within ``time_budget_s``.
 3. **Consistency**: a hypothesis is refused when it is ambiguous (a second, different
-   hypothesis almost as good: a self-similar grid), when the line evidence does not support it,
+   hypothesis — a coarse peak, or a basin probe restarted 15 m off the winner — with nearly as
+   many inliers and a robust cost less than 1.5 times the winner's: a self-similar grid), when the line evidence does not support it,
    or when the fine alignment moves it far or leaves large residuals.
 4. **Fine stage**: robust chamfer alignment of all the frame's line samples to the DB lines
    (:func:`~tan_gis.matching.lines.refine_lines`); its Jacobian gives the covariance. An
@@ -29,6 +30,7 @@ import numpy as np
 import shapely
 
 from tan_gis.camera.ground import CameraModel
+from tan_gis.camera.ground import footprint as ground_footprint
 from tan_gis.features.extract import FeatureSet, extract_features
 from tan_gis.frames.crs import from_projected, to_projected
 from tan_gis.frames.pose import Pose
@@ -37,7 +39,7 @@ from tan_gis.imagery.dem import DEM
 from tan_gis.imagery.onboard import rectify_frame
 from tan_gis.imagery.raster import GeoImage
 from tan_gis.matching.intersections import IntersectionSet, match_intersections
-from tan_gis.matching.lines import refine_lines, sample_lines, search_lines
+from tan_gis.matching.lines import LineFit, line_evidence, refine_lines, sample_lines, search_lines
 from tan_gis.matching.result import FailedRegistration, Registration, Rigid2D
 from tan_gis.progress import ProgressCallback, report
 from tan_gis.refdb.query import Region
@@ -71,8 +73,16 @@ class RegistrationParams:
     min_inlier_fraction : float
         Fraction of the frame's line samples within 2 m of a DB line after the fine stage.
     max_rival_fraction : float
-        Refuse when another hypothesis (more than 5 m away) fits this fraction of the best's
-        inlier samples after the fine stage.
+        Refuse when another hypothesis (more than ``distinct_m`` away) fits this fraction of the
+        best's inlier samples after the fine stage ...
+    min_rival_cost_ratio : float
+        ... unless its robust cost (sum of squared distances truncated at 3 m) is at least this
+        many times the best's.
+    distinct_m : float
+        Fits further apart than this are different places, metres.
+    probe_m : float
+        The best fit is restarted this far off along east and north (both ways) to find a
+        rival basin the coarse stage missed, metres (0: no probes).
     sample_step_m : float
         Spacing of the line samples.
     """
@@ -85,6 +95,9 @@ class RegistrationParams:
     max_sigma_h_m: float = 5.0
     min_inlier_fraction: float = 0.3
     max_rival_fraction: float = 0.9
+    min_rival_cost_ratio: float = 1.5
+    distinct_m: float = 5.0
+    probe_m: float = 15.0
     sample_step_m: float = 2.0
 
 
@@ -102,6 +115,14 @@ def _line_geoms(layers: dict[str, Any]) -> list[shapely.Geometry]:
     return out
 
 
+def _refine(
+    samples: np.ndarray, db_lines: list[shapely.Geometry], start: Rigid2D, step_m: float
+) -> LineFit | None:
+    """Wide basin (distances truncated at 8 m), then tight (3 m), from ``start``."""
+    wide = refine_lines(samples, db_lines, start, step_m=step_m, clip_m=8.0)
+    return refine_lines(samples, db_lines, wide.correction, step_m=step_m) if wide else None
+
+
 def register_features(
     features: dict[str, Any],
     region: Region,
@@ -112,6 +133,7 @@ def register_features(
     params: RegistrationParams | None = None,
     parallel: bool = False,
     time_budget_s: float | None = None,
+    footprint: shapely.Geometry | None = None,
 ) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
     """Associate frame features (layers in the region's CRS, placed by the prior) with the DB.
 
@@ -125,6 +147,10 @@ def register_features(
         Centre of rotation, metres (the prior's nadir point).
     sigma_h_m, sigma_yaw_deg : float
         Prior horizontal and heading 1-σ.
+    footprint : shapely Polygon, optional
+        The frame's ground footprint under the prior (metres, the region's CRS), for the
+        DB → frame diagnostic ``details["refine"]["db_in_view_explained"]``; default the convex
+        hull of the frame's line samples.
 
     Returns
     -------
@@ -238,25 +264,52 @@ def register_features(
     # Fine stage on all line evidence, for each hypothesis; the fine fit arbitrates between
     # hypotheses the coarse stage could not tell apart.
     modules.append("refine")
-    fits = []
+    fits: list[tuple[LineFit, float]] = []
     for start in hypothesis:
-        wide = refine_lines(samples, db_lines, start, step_m=p.sample_step_m, clip_m=8.0)  # wide basin
-        f = refine_lines(samples, db_lines, wide.correction, step_m=p.sample_step_m) if wide else None
+        f = _refine(samples, db_lines, start, p.sample_step_m)
         if f is not None:
             fits.append((f, float(np.hypot(f.correction.tx - start.tx, f.correction.ty - start.ty))))
     if not fits:
         return FailedRegistration("too few line samples to refine the fix", tuple(modules), details=details)
-    fits.sort(key=lambda fm: (fm[1] > p.max_refine_shift_m, -fm[0].inliers))
+    fits.sort(key=lambda fm: (fm[1] > p.max_refine_shift_m, -fm[0].inliers, fm[0].cost_m2))
     fit, moved = fits[0]
-    rival = next(
-        (
-            f
-            for f, m in fits[1:]
-            if m <= p.max_refine_shift_m
-            and np.hypot(f.correction.tx - fit.correction.tx, f.correction.ty - fit.correction.ty) > 5.0
-        ),
-        None,
-    )
+    rivals = [f for f, m in fits[1:] if m <= p.max_refine_shift_m]
+    if moved <= p.max_refine_shift_m and p.probe_m > 0:
+        # Probe the basin: restart from the fit moved by ±probe_m along both axes. Another local
+        # minimum there (a road slid along itself onto a cross-road pattern that fits as well)
+        # is a rival the coarse peaks may have missed: the frame cannot tell the two apart.
+        for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            c0 = fit.correction
+            start = Rigid2D(c0.theta_rad, c0.tx + dx * p.probe_m, c0.ty + dy * p.probe_m, c0.cx, c0.cy)
+            f = _refine(samples, db_lines, start, p.sample_step_m)
+            if f is not None:
+                rivals.append(f)
+    distinct = [
+        f
+        for f in rivals
+        if np.hypot(f.correction.tx - fit.correction.tx, f.correction.ty - fit.correction.ty) > p.distinct_m
+    ]
+    # A rival is one that keeps nearly as many inliers *and* whose robust cost (sum of truncated
+    # squared distances) is not clearly higher: equal inlier counts at two places with one fit
+    # three times tighter is not an ambiguity.
+    close = [
+        f
+        for f in distinct
+        if f.inliers >= p.max_rival_fraction * fit.inliers
+        and f.cost_m2 < p.min_rival_cost_ratio * fit.cost_m2
+    ]
+    rival = max(close, key=lambda f: f.inliers) if close else None
+    details["fits"] = [
+        {
+            "x": float(f.correction.apply(np.array([centre]))[0, 0]),
+            "y": float(f.correction.apply(np.array([centre]))[0, 1]),
+            "inliers": f.inliers,
+            "cost_m2": f.cost_m2,
+        }
+        for f in [fit, *rivals]
+    ]
+    view = footprint if footprint is not None else shapely.MultiPoint(samples).convex_hull
+    ev = line_evidence(samples, frame_lines, db_lines, fit.correction, view, step_m=p.sample_step_m)
     sigma_h = (
         float(np.sqrt(np.max(np.linalg.eigvalsh(fit.covariance[1:, 1:]))))
         if np.isfinite(fit.covariance).all()
@@ -269,9 +322,13 @@ def register_features(
         "samples": fit.n_samples,
         "sigma_h_m": sigma_h,
         "hypotheses": len(hypothesis),
+        "cost_m2": fit.cost_m2,
         "rival_inliers": rival.inliers if rival is not None else 0,
+        "rival_cost_m2": rival.cost_m2 if rival is not None else float("nan"),
+        "db_in_view_explained": ev.backward_fraction,
+        "probes": len(rivals) - (len(fits) - 1),
     }
-    if rival is not None and rival.inliers >= p.max_rival_fraction * fit.inliers:
+    if rival is not None:
         return FailedRegistration(
             f"ambiguous: two places fit the DB almost equally ({fit.inliers} vs {rival.inliers} line samples)",
             tuple(modules),
@@ -350,6 +407,12 @@ def register_frame(
     fs: FeatureSet = extract_features(rect, classification=classification, seed=seed)
     cx, cy = to_projected(prior.lat_deg, prior.lon_deg, region.crs)
     centre = (float(cx), float(cy))
+    try:  # the ground the frame covers under the prior, for the DB → frame direction
+        view: shapely.Geometry | None = ground_footprint(
+            camera, prior, height_m=height_m, dem=dem, crs=region.crs
+        )
+    except ValueError:
+        view = None
     report(progress, "register", 0.6, "associating with the DB")
     out = register_features(
         dict(fs.layers),
@@ -360,6 +423,7 @@ def register_frame(
         params=params,
         parallel=parallel,
         time_budget_s=time_budget_s,
+        footprint=view,
     )
     ms = 1000.0 * (time.perf_counter() - t0)
     if isinstance(out, FailedRegistration):

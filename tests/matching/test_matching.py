@@ -11,7 +11,7 @@ from pyproj import CRS
 from shapely.geometry import LineString, Point
 
 from tan_gis.matching.intersections import IntersectionSet, match_intersections
-from tan_gis.matching.lines import refine_lines, sample_lines, search_lines
+from tan_gis.matching.lines import line_evidence, refine_lines, sample_lines, search_lines
 from tan_gis.matching.register import register_features
 from tan_gis.matching.result import FailedRegistration, Rigid2D
 from tan_gis.refdb.build import layers_from_vectors
@@ -144,3 +144,38 @@ def test_register_features_on_curvy_roads(rng: np.random.Generator) -> None:
     assert np.hypot(corr.tx - TRUE.tx, corr.ty - TRUE.ty) < 0.5
     assert "lines" in details["modules"] and "refine" in details["modules"]
     json.dumps({k: v for k, v in details.items() if k != "covariance"}, default=str)
+
+
+def test_line_evidence_penalises_db_roads_left_unseen() -> None:
+    # DB: a road along x and a cross-road at x = +60; the frame (placed by the prior at the
+    # truth) sees both. Moved 40 m along the road, the frame's road still fits forwards, but the
+    # DB's cross-road is in view with no frame evidence there: the backward cost rises.
+    db = [
+        LineString([(C[0] - 500, C[1]), (C[0] + 500, C[1])]),
+        LineString([(C[0] + 60, C[1] - 300), (C[0] + 60, C[1] + 300)]),
+    ]
+    frame = [
+        LineString([(C[0] - 140, C[1]), (C[0] + 140, C[1])]),
+        LineString([(C[0] + 60, C[1] - 100), (C[0] + 60, C[1] + 100)]),
+    ]
+    fp = Point(C).buffer(130.0)
+    pts = sample_lines(frame, 2.0)
+    at_truth = line_evidence(pts, frame, db, Rigid2D(0.0, 0.0, 0.0, *C), fp)
+    slid = line_evidence(pts, frame, db, Rigid2D(0.0, 40.0, 0.0, *C), fp)
+    assert at_truth.backward_fraction > 0.95 and at_truth.forward_inliers == at_truth.n_forward
+    assert at_truth.n_backward > 100
+    assert slid.backward_fraction < 0.9 and slid.backward_m2 > 10 * max(at_truth.backward_m2, 1.0)
+    assert slid.cost > at_truth.cost
+
+
+def test_refine_cost_is_lower_at_the_truth(rng: np.random.Generator) -> None:
+    db = _curvy_roads()
+    pts = sample_lines(db, 2.0)
+    pts = pts[np.hypot(*(pts - C).T) < 150]
+    frame = _inverse(TRUE).apply(pts) + rng.normal(0, 0.3, pts.shape)
+    good = refine_lines(frame, db, TRUE)
+    # a start 30 m off the truth along x converges elsewhere or back; either way its cost is not lower
+    off = refine_lines(frame, db, Rigid2D(TRUE.theta_rad, TRUE.tx + 30.0, TRUE.ty, *C))
+    assert good is not None and off is not None
+    assert good.cost_m2 < 0.1 * 9.0 * len(frame)  # 0.3 m noise: well below the 3 m truncation
+    assert off.cost_m2 >= good.cost_m2 - 1e-6
