@@ -1,10 +1,15 @@
 """Write docs/cli.md from the CLI's own help texts (tests/test_docs.py checks it is current).
 
-python docs/make_cli_reference.py
+Each page is the output of ``tan … --help`` in a fresh process (80 columns), so it is exactly what
+a user sees, whatever ran before in the calling process.
+
+    python docs/make_cli_reference.py
 """
 
 from __future__ import annotations
 
+import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -13,27 +18,21 @@ import click
 from tan_gis.cli.main import cli
 
 HERE = Path(__file__).resolve().parent
+TAN = Path(sys.executable).with_name("tan")
 
 
-def _walk(
-    cmd: click.Command, name: str, parent: click.Context | None
-) -> list[tuple[click.Context, click.Command]]:
-    # make_context applies each command's context_settings (e.g. -h) and inherits the parent's,
-    # as a real invocation does; a fixed width makes the text independent of the terminal
-    ctx = cmd.make_context(
-        name,
-        [],
-        parent=parent,
-        resilient_parsing=True,
-        terminal_width=100,
-        max_content_width=100,
-        help_option_names=["-h", "--help"],  # as cli/main.py sets for every command
-    )
-    out = [(ctx, cmd)]
+def _paths(cmd: click.Command, path: list[str]) -> list[list[str]]:
+    out = [path]
     if isinstance(cmd, click.Group):
-        for sub in sorted(cmd.commands):
-            out += _walk(cmd.commands[sub], sub, ctx)
+        for name in sorted(cmd.commands):
+            out += _paths(cmd.commands[name], [*path, name])
     return out
+
+
+def _help(args: list[str]) -> str:
+    env = {**os.environ, "COLUMNS": "80", "TERM": "dumb"}
+    proc = subprocess.run([str(TAN), *args, "--help"], capture_output=True, text=True, env=env, check=True)
+    return proc.stdout.rstrip()
 
 
 def render() -> str:
@@ -43,8 +42,8 @@ def render() -> str:
         "Generated from the commands' own `--help` by `docs/make_cli_reference.py`; do not edit by hand.",
         "",
     ]
-    for ctx, cmd in _walk(cli, "tan", None):
-        parts += [f"## `{ctx.command_path}`", "", "```text", cmd.get_help(ctx).rstrip(), "```", ""]
+    for path in _paths(cli, ["tan"]):
+        parts += [f"## `{' '.join(path)}`", "", "```text", _help(path[1:]), "```", ""]
     return "\n".join(parts)
 
 
