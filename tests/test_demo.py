@@ -48,6 +48,8 @@ def test_outputs_exist_and_open(demo_dir: Path) -> None:
         "rig_wami.json",
         "pose_wami.json",
         "summary.json",
+        "tan_demo.qgs",
+        "report.html",
     ):
         assert (demo_dir / name).stat().st_size > 0, name
     assert len(read_rig(demo_dir / "rig_wami.json")) == 6
