@@ -10,7 +10,8 @@
    at once in threads (OpenCV and numpy release the GIL), within ``time_budget_s``.
 3. **Consistency**: a hypothesis is refused when it is ambiguous (a second, different
    hypothesis — a coarse peak, or a basin probe restarted 15 m off the winner — with nearly as
-   many inliers and a robust cost less than 1.5 times the winner's: a self-similar grid), when the line evidence does not support it,
+   many inliers and a robust cost less than 1.5 times the winner's, or any cost within 15 %: a
+   self-similar grid), when the line evidence does not support it,
    or when the fine alignment moves it far or leaves large residuals.
 4. **Fine stage**: robust chamfer alignment of all the frame's line samples to the DB lines
    (:func:`~tan_gis.matching.lines.refine_lines`); its Jacobian gives the covariance. An
@@ -78,6 +79,9 @@ class RegistrationParams:
     min_rival_cost_ratio : float
         ... unless its robust cost (sum of squared distances truncated at 3 m) is at least this
         many times the best's.
+    min_cost_margin : float
+        Refuse also when another place's robust cost is less than this many times the best's,
+        whatever its inlier count.
     distinct_m : float
         Fits further apart than this are different places, metres.
     probe_m : float
@@ -96,6 +100,7 @@ class RegistrationParams:
     min_inlier_fraction: float = 0.3
     max_rival_fraction: float = 0.9
     min_rival_cost_ratio: float = 1.5
+    min_cost_margin: float = 1.15
     distinct_m: float = 5.0
     probe_m: float = 15.0
     sample_step_m: float = 2.0
@@ -292,11 +297,16 @@ def register_features(
     # A rival is one that keeps nearly as many inliers *and* whose robust cost (sum of truncated
     # squared distances) is not clearly higher: equal inlier counts at two places with one fit
     # three times tighter is not an ambiguity.
+    # And one whose robust cost is within ``min_cost_margin`` of the winner's is as good an
+    # explanation, whatever the inlier counts (counts at a 2 m threshold differ by chance).
     close = [
         f
         for f in distinct
-        if f.inliers >= p.max_rival_fraction * fit.inliers
-        and f.cost_m2 < p.min_rival_cost_ratio * fit.cost_m2
+        if (
+            f.inliers >= p.max_rival_fraction * fit.inliers
+            and f.cost_m2 < p.min_rival_cost_ratio * fit.cost_m2
+        )
+        or f.cost_m2 < p.min_cost_margin * fit.cost_m2
     ]
     rival = max(close, key=lambda f: f.inliers) if close else None
     details["fits"] = [
@@ -330,7 +340,8 @@ def register_features(
     }
     if rival is not None:
         return FailedRegistration(
-            f"ambiguous: two places fit the DB almost equally ({fit.inliers} vs {rival.inliers} line samples)",
+            f"ambiguous: two places fit the DB almost equally ({fit.inliers} vs {rival.inliers} line samples, "
+            f"robust cost {fit.cost_m2:.0f} vs {rival.cost_m2:.0f} m²)",
             tuple(modules),
             details=details,
         )
