@@ -7,12 +7,13 @@ import json
 import geopandas as gpd
 import numpy as np
 import pytest
+import shapely
 from pyproj import CRS
 from shapely.geometry import LineString, Point
 
 from tan_gis.matching.intersections import IntersectionSet, match_intersections
 from tan_gis.matching.lines import line_evidence, refine_lines, sample_lines, search_lines
-from tan_gis.matching.register import register_features
+from tan_gis.matching.register import RegistrationParams, register_features
 from tan_gis.matching.result import FailedRegistration, Rigid2D
 from tan_gis.refdb.build import layers_from_vectors
 from tan_gis.refdb.query import Region
@@ -179,3 +180,40 @@ def test_refine_cost_is_lower_at_the_truth(rng: np.random.Generator) -> None:
     assert good is not None and off is not None
     assert good.cost_m2 < 0.1 * 9.0 * len(frame)  # 0.3 m noise: well below the 3 m truncation
     assert off.cost_m2 >= good.cost_m2 - 1e-6
+
+
+def _two_places(wiggle_m: float) -> tuple[list[LineString], list[LineString]]:
+    """The curvy roads within 100 m of the truth, and a copy 250 m east whose vertices are
+    displaced by up to ``wiggle_m`` (a shorter-wavelength wiggle than a rigid motion can
+    absorb): every frame sample still lies within 2 m of both, but the copy fits looser."""
+    window = Point(C).buffer(100.0)
+    near = [g.intersection(window) for g in _curvy_roads() if g.intersects(window)]
+    parts = [p for g in near for p in shapely.get_parts(g) if p.length > 20]
+    copy = []
+    for p in parts:
+        xy = np.asarray(shapely.segmentize(p, 1.0).coords)
+        d = wiggle_m * np.column_stack([np.sin(2 * np.pi * xy[:, 1] / 30), np.sin(2 * np.pi * xy[:, 0] / 30)])
+        copy.append(LineString(xy + d + np.array([250.0, 0.0])))
+    frame = [LineString(_inverse(TRUE).apply(np.asarray(p.coords))) for p in parts]
+    return parts + copy, frame
+
+
+def test_equal_inliers_but_a_looser_fit_is_not_a_rival() -> None:
+    db, frame = _two_places(1.0)
+    out = register_features(_frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0)
+    assert not isinstance(out, FailedRegistration), out
+    corr, details = out
+    assert np.hypot(corr.tx - TRUE.tx, corr.ty - TRUE.ty) < 0.5
+    assert max(f["cost_m2"] for f in details["fits"]) > 3 * details["refine"]["cost_m2"]
+    # counting inliers alone (the rule before the robust cost) calls it ambiguous
+    inliers_only = RegistrationParams(min_rival_cost_ratio=float("inf"), min_cost_margin=0.0)
+    out = register_features(
+        _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=inliers_only
+    )
+    assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason
+
+
+def test_an_exact_copy_elsewhere_is_ambiguous() -> None:
+    db, frame = _two_places(0.0)
+    out = register_features(_frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0)
+    assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason
