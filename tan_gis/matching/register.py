@@ -313,6 +313,7 @@ def register_features(
         {
             "x": float(f.correction.apply(np.array([centre]))[0, 0]),
             "y": float(f.correction.apply(np.array([centre]))[0, 1]),
+            "theta_rad": f.correction.theta_rad,
             "inliers": f.inliers,
             "cost_m2": f.cost_m2,
         }
