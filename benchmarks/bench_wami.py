@@ -7,10 +7,11 @@ Scenario (simulated, see docs/wami.md): 6-camera rig orbiting over a procedural 
    uncorrected, manual 8-point, automatic 50-frame and automatic N-frame rows (N =
    ``WAMI_BENCH_FRAMES``, default 300) and the detector's rows;
 2. a run at the issue's geometry, 5 km altitude and 0.5 m GSD (3600 × 2700 px per camera), on
-   ``WAMI_BENCH_HI_FRAMES`` frame sets (default 12; 0 skips it): rows prefixed ``[5000 m, 0.5 m]``;
+   ``WAMI_BENCH_HI_FRAMES`` frame sets (default 6: rendering a 3600 × 2700 frame takes ~10 s here; 0 skips it): rows prefixed ``[5000 m, 0.5 m]``;
 3. the time of one 6-camera frame set at ``WAMI_BENCH_TIMING_PX`` × same px per camera (default
    2048; 0 skips it), from 5 km (~0.89 m GSD across): correspondence search (the coarse pass
-   from the nominal model and the fine pass from a corrected one) and three-frame detection.
+   from the nominal model and the fine pass from a corrected one, both with black top-hat
+   matching, ``MatchParams.tophat_m``) and three-frame detection.
 
 Mover error is measured the same way for every row: every truth mover at every frame time is
 projected through the *true* model into each camera that sees it (+0.3 px detector noise) and
@@ -29,13 +30,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from tan_gis.camera.ground import pixel_to_ground
+from tan_gis.camera.ground import gsd_at_pixel, pixel_to_ground
 from tan_gis.refdb.build_io import build_reference_db
 from tan_gis.wami.calibrate import Correspondences, solve_rig
 from tan_gis.wami.correspond import MatchParams, frame_correspondences
 from tan_gis.wami.evaluate import detection_metrics, mover_errors, mover_sightings
 from tan_gis.wami.io import load_map_features, read_frame_gray, read_wami, write_wami_scenario
-from tan_gis.wami.model import apply_to_pose, apply_to_rig, geocode
+from tan_gis.wami.model import RigCorrection, apply_to_pose, apply_to_rig, geocode
 from tan_gis.wami.movers import detect_movers
 from tan_gis.wami.pipeline import auto_calibrate
 from tan_gis.wami.run import detect_dir
@@ -43,6 +44,10 @@ from tan_gis.wami.scenario import Scenario, WamiSpec
 
 ALT, GSD = 2000.0, 1.0
 HI_ALT, HI_GSD = 5000.0, 0.5
+#: Black top-hat matching at 5 km (MatchParams.tophat_m): with plain grey levels the coarse
+#: whole-frame correlation failed in 4 of 6 cameras even through the *true* model (scores ~0.05:
+#: forest/field contrast swamps the few roads of the 1.8 × 1.3 km footprints).
+TOPHAT_M = 20.0
 
 
 def row(metric: str, value: float, unit: str, data: str) -> dict[str, object]:
@@ -71,7 +76,12 @@ def _manual(sc: Scenario, w, rng: np.random.Generator):
 
 
 def _scenario_rows(
-    spec: WamiSpec, auto_frames: list[int], *, prefix: str = "", detection: bool = True
+    spec: WamiSpec,
+    auto_frames: list[int],
+    *,
+    prefix: str = "",
+    detection: bool = True,
+    params: MatchParams | None = None,
 ) -> list[dict[str, object]]:
     rows: list[dict[str, object]] = []
     n = spec.n_frames
@@ -143,7 +153,7 @@ def _scenario_rows(
         for nf in auto_frames:
             frames = w.frames[w.frames.frame < nf]
             t1 = time.perf_counter()
-            res = auto_calibrate(frames, read_frame_gray, w.rig, w.poses, feats)
+            res = auto_calibrate(frames, read_frame_gray, w.rig, w.poses, feats, params=params)
             dt = time.perf_counter() - t1
             rows.append(
                 row(f"{prefix}automatic {nf} frames: calibration time per frame set", dt / nf, "s", data)
@@ -171,20 +181,26 @@ def _timing_rows(px: int) -> list[dict[str, object]]:
         w = read_wami(d)
         feats = load_map_features(d / "ref.gpkg")
         cams = w.rig.cameras
-        data = f"sim orbit {HI_ALT:.0f} m, {px}×{px} px ×6 (~0.9 m GSD), frame set 1 of 3, 1 thread of a shared 2-core machine"
+        g = [gsd_at_pixel(c, w.poses[1], height_m=0.0) for c in cams]
+        data = (
+            f"sim orbit {HI_ALT:.0f} m, {px}×{px} px ×6 ({min(g):.2f}–{max(g):.2f} m GSD at the centres), "
+            "frame set 1 of 3, one process on a shared 2-core machine"
+        )
         t0 = time.perf_counter()
         imgs = {(int(r.frame), int(r.camera_index)): read_frame_gray(r.path) for r in w.frames.itertuples()}
         rows.append(row(f"{px}² frame set: PNG decode", (time.perf_counter() - t0) / 3, "s", data))
         k = 1
-        p = MatchParams()
+        p = MatchParams(tophat_m=TOPHAT_M)
         t0 = time.perf_counter()
         coarse = Correspondences.concat(
             [frame_correspondences(imgs[k, i], c, i, k, w.poses[k], feats, p) for i, c in enumerate(cams)]
         )
         t_coarse = time.perf_counter() - t0
-        sol = solve_rig(w.rig, w.poses, coarse)
-        fixed = apply_to_rig(w.rig, sol.correction)
-        pose = apply_to_pose(w.poses[k], sol.correction.position_ned_m)
+        # The fine pass runs from the model corrected by this frame set's coarse matches (nominal
+        # if there are too few: the timing is what is measured here, not the accuracy).
+        corr = solve_rig(w.rig, w.poses, coarse).correction if len(coarse) >= 6 else RigCorrection.zero(w.rig)
+        fixed = apply_to_rig(w.rig, corr)
+        pose = apply_to_pose(w.poses[k], corr.position_ned_m)
         fine = replace(p, search_m=15.0)
         t0 = time.perf_counter()
         obs = [
@@ -235,24 +251,32 @@ def _part(name: str, fn, *args, **kw) -> list[dict[str, object]]:
 
         traceback.print_exc()
         got = [row(f"FAILED: {name}", float("nan"), "", f"{type(e).__name__}: {e}")]
+    for r in got:
+        print("   ", r, flush=True)
     print(f"  wami part {name}: {len(got)} rows in {time.perf_counter() - t0:.0f} s", flush=True)
     return got
 
 
 def run() -> list[dict[str, object]]:
     n = int(os.environ.get("WAMI_BENCH_FRAMES", "300"))
-    n_hi = int(os.environ.get("WAMI_BENCH_HI_FRAMES", "12"))
+    n_hi = int(os.environ.get("WAMI_BENCH_HI_FRAMES", "6"))
     px = int(os.environ.get("WAMI_BENCH_TIMING_PX", "2048"))
-    spec = WamiSpec(n_frames=n, altitude_m=ALT, gsd_m=GSD, seed=0)
-    rows = _part("main", _scenario_rows, spec, sorted({min(50, n), n}))
-    if px > 0:
-        rows += _part("timing", _timing_rows, px)
+    # The parts run shortest-first; the rows come out in table order.
+    timing = _part("timing", _timing_rows, px) if px > 0 else []
+    hi: list[dict[str, object]] = []
     if n_hi > 0:
-        hi = WamiSpec(n_frames=n_hi, altitude_m=HI_ALT, gsd_m=HI_GSD, seed=0)
-        rows += _part(
-            "5 km", _scenario_rows, hi, [n_hi], prefix=f"[{HI_ALT:.0f} m, {HI_GSD} m] ", detection=False
+        spec_hi = WamiSpec(n_frames=n_hi, altitude_m=HI_ALT, gsd_m=HI_GSD, seed=0)
+        hi = _part(
+            "5 km",
+            _scenario_rows,
+            spec_hi,
+            [n_hi],
+            prefix=f"[{HI_ALT:.0f} m, {HI_GSD} m, top-hat matching] ",
+            detection=False,
+            params=MatchParams(tophat_m=TOPHAT_M),
         )
-    return rows
+    spec = WamiSpec(n_frames=n, altitude_m=ALT, gsd_m=GSD, seed=0)
+    return _part("main", _scenario_rows, spec, sorted({min(50, n), n})) + timing + hi
 
 
 if __name__ == "__main__":

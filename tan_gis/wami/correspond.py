@@ -69,6 +69,12 @@ class MatchParams:
         GSD of the coarse search.
     default_width_m : float
         Road width where the class is unknown.
+    tophat_m : float
+        When > 0, match against the grey-level black top-hat of the frame (closing minus frame,
+        structuring element ``tophat_m`` across: thin dark structures, i.e. roads) instead of the
+        grey levels, with the road mask as template. Removes the large-scale contrast of land
+        cover (forest, water, fields) that dilutes the correlation of frames with few roads
+        (the 5 km footprints); 0 keeps plain grey levels.
     """
 
     search_m: float = 120.0
@@ -80,6 +86,7 @@ class MatchParams:
     ransac_px: float = 1.5
     coarse_gsd_m: float = 2.0
     default_width_m: float = 7.0
+    tophat_m: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,7 +224,16 @@ def frame_correspondences(
     )
     if not np.isfinite(gsd) or len(feats.intersections_lla) == 0:
         return empty
-    img = gray.astype(np.float32)
+    if p.tophat_m > 0:
+        # Roads as bright thin structures (closing − image); the templates are then the mask
+        # itself. A square element: separable in OpenCV (~0.2 s on 10 Mpx), an ellipse is 20× slower.
+        k = max(3, 2 * round(p.tophat_m / gsd / 2) + 1)
+        img = cv2.morphologyEx(gray, cv2.MORPH_BLACKHAT, cv2.getStructuringElement(cv2.MORPH_RECT, (k, k)))
+        img = img.astype(np.float32)
+        img[gray == 0] = 0
+    else:
+        img = gray.astype(np.float32)
+    polarity = 0.0 if p.tophat_m > 0 else 255.0
     # 1. coarse shift of the whole frame
     scale = min(1.0, gsd / p.coarse_gsd_m)
     m_small = road_mask(camera, pose, feats, gsd, scale).astype(np.float32)
@@ -225,7 +241,7 @@ def frame_correspondences(
     s = int(np.ceil(p.search_m / (gsd / scale)))
     if m_small.shape[0] <= 2 * s + 8 or m_small.shape[1] <= 2 * s + 8:
         return empty
-    tmpl = 255.0 - m_small[s:-s, s:-s]
+    tmpl = np.abs(polarity - m_small[s:-s, s:-s])
     if float(tmpl.std()) < 1.0:
         return empty
     sc = cv2.matchTemplate(small, tmpl, cv2.TM_CCOEFF_NORMED)
@@ -256,12 +272,13 @@ def frame_correspondences(
     found, used = [], []
     for j in idx:
         pc, pr = np.round(pred[j]).astype(int)
-        t = 255.0 - mask[pr - half : pr + half + 1, pc - half : pc + half + 1]
+        t = np.abs(polarity - mask[pr - half : pr + half + 1, pc - half : pc + half + 1])
         if t.shape != (2 * half + 1, 2 * half + 1) or float(t.std()) < 1.0:
             continue
         ac, ar = int(round(pc + shift[0])), int(round(pr + shift[1]))
         win = img[ar - half - fs : ar + half + fs + 1, ac - half - fs : ac + half + fs + 1]
-        if win.shape != (2 * (half + fs) + 1, 2 * (half + fs) + 1) or float(np.mean(win == 0)) > 0.05:
+        nodata = gray[ar - half - fs : ar + half + fs + 1, ac - half - fs : ac + half + fs + 1] == 0
+        if win.shape != (2 * (half + fs) + 1, 2 * (half + fs) + 1) or float(np.mean(nodata)) > 0.05:
             continue
         score = cv2.matchTemplate(win, t, cv2.TM_CCOEFF_NORMED)
         c, r, best, second = _peak(score, max(2.0, half / 4))

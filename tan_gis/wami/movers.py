@@ -131,7 +131,7 @@ def detect_movers(
     kernel = np.ones((3, 3), np.uint8)
     tol = np.ones((2 * p.tolerance_px + 1,) * 2, np.uint8)
     for k in range(1, len(frames) - 1):
-        cur = frames[k].astype(np.int16)
+        cur = np.ascontiguousarray(frames[k], dtype=np.uint8)
         gsd = gsd_at_pixel(camera, poses[k], height_m=height_m)
         diffs = []
         for j in (k - 1, k + 1):
@@ -141,15 +141,17 @@ def detect_movers(
             warped = cv2.warpPerspective(
                 frames[j], H, (camera.width, camera.height), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
             )
-            lo = cv2.erode(warped, tol).astype(np.int16)
-            hi = cv2.dilate(warped, tol).astype(np.int16)
-            d = np.maximum(np.maximum(cur - hi, lo - cur), 0)
+            lo = cv2.erode(warped, tol)
+            hi = cv2.dilate(warped, tol)
+            # max(cur - hi, lo - cur, 0) with OpenCV's saturating uint8 arithmetic (lo ≤ hi, so at
+            # most one term is positive): the same values as in int16, several times faster.
+            d = cv2.max(cv2.subtract(cur, hi), cv2.subtract(lo, cur))
             # No data (0) in either frame, or next to it in the warped one: no difference.
-            d[(lo == 0) | (frames[k] == 0)] = 0
+            d[(lo == 0) | (cur == 0)] = 0
             diffs.append(d)
         if len(diffs) != 2:
             continue
-        moving = (np.minimum(diffs[0], diffs[1]) > p.threshold).astype(np.uint8)
+        moving = (cv2.min(diffs[0], diffs[1]) > p.threshold).astype(np.uint8)
         moving = np.asarray(cv2.morphologyEx(moving, cv2.MORPH_CLOSE, kernel), dtype=np.uint8)
         _, _, stats, cent = cv2.connectedComponentsWithStats(moving, connectivity=8)
         area = stats[1:, cv2.CC_STAT_AREA] * gsd * gsd
