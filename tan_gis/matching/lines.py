@@ -98,16 +98,20 @@ def distance_map(
         raise ValidationError(f"distance map {cols} × {rows} at {res} m is too large; search a smaller area")
     canvas = np.full((rows, cols), 255, np.uint8)
     dm = DistanceMap(np.zeros((1, 1), np.float32), x0, y1, res)
-    for g in geoms:
-        if g is None or g.is_empty:
-            continue
-        for part in shapely.get_parts(g.boundary if g.geom_type.endswith("Polygon") else g):
-            xy = np.asarray(shapely.get_coordinates(part), dtype=float)
-            if len(xy) < 2:
-                continue
-            c, r = dm.to_px(xy)
-            pts = np.round(np.column_stack([c, r]) * 16).astype(np.int32)  # 4 fractional bits
-            cv2.polylines(canvas, [pts], False, 0, 1, cv2.LINE_8, shift=4)
+    arr = np.asarray([g for g in geoms if g is not None and not g.is_empty], dtype=object)
+    if len(arr):
+        # polygons by their outlines; only what reaches the grid (drawing clips the rest anyway)
+        poly = np.isin(shapely.get_type_id(arr), (3, 6))
+        arr[poly] = shapely.boundary(arr[poly])
+        arr = arr[shapely.intersects(arr, shapely.box(x0, y0, x1, y1))]
+        parts = shapely.get_parts(arr)
+        xy, idx = shapely.get_coordinates(parts, return_index=True)
+        c, r = dm.to_px(np.asarray(xy, dtype=float))
+        pts = np.round(np.column_stack([c, r]) * 16).astype(np.int32)  # 4 fractional bits
+        cuts = np.flatnonzero(np.diff(idx)) + 1
+        runs = [q for q in np.split(pts, cuts) if len(q) >= 2]
+        if runs:  # one call for all polylines
+            cv2.polylines(canvas, runs, False, 0, 1, cv2.LINE_8, shift=4)
     if canvas.min() == 255:
         dist = np.full((rows, cols), max_m, np.float32)
     else:
