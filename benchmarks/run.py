@@ -26,8 +26,17 @@ def main() -> int:
     parser.add_argument(
         "--docs-only", action="store_true", help="only rewrite docs/benchmarks.md from results.md"
     )
+    parser.add_argument(
+        "--merge",
+        metavar="TABLE",
+        help="replace the rows of the benchmarks in TABLE (the output of an --only run, saved to a file) in results.md",
+    )
     args = parser.parse_args()
     if args.docs_only:
+        print(f"wrote {write_docs_page()}")
+        return 0
+    if args.merge:
+        print(f"wrote {merge_rows(Path(args.merge))}")
         print(f"wrote {write_docs_page()}")
         return 0
     rows: list[dict[str, object]] = []
@@ -99,6 +108,31 @@ Rows marked *procedural* or *simulated* come from the seeded worlds and scenario
 and `tan_gis.wami` (see `docs/simulation.md`, `docs/wami.md`): the WAMI and most navigation figures
 are simulated, because no public WAMI data set fits here.
 """
+
+
+def merge_rows(table: Path) -> Path:
+    """Replace, in results.md, the rows of every benchmark present in ``table`` (the table an
+    ``--only`` run printed) by that table's rows, and say when they were measured."""
+    new = table.read_text(encoding="utf-8").splitlines()
+    stamp = next((line for line in new if line.startswith("Written by")), "")
+
+    def is_row(line: str) -> bool:
+        return line.startswith("| ") and not line.startswith("| benchmark ")
+
+    rows = [line for line in new if is_row(line)]
+    names = {line.split("|")[1].strip() for line in rows}
+    target = HERE / "results.md"
+    old = target.read_text(encoding="utf-8").splitlines()
+    body = [
+        line
+        for line in old
+        if line.startswith("|") and not (is_row(line) and line.split("|")[1].strip() in names)
+    ]
+    head = [line for line in old if not line.startswith("|") and line.strip()]
+    when = stamp.replace("Written by `make bench` on ", "").split(";")[0]
+    head.append(f"Rows of {', '.join(sorted(names))} re-measured by a separate run on {when}.")
+    target.write_text("\n\n".join(head) + "\n\n" + "\n".join([*body, *rows]) + "\n", encoding="utf-8")
+    return target
 
 
 def write_docs_page() -> Path:
