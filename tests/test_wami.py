@@ -262,3 +262,16 @@ def test_cli_simulate_calibrate_correct(tmp_path):
             e += list(dd.min(axis=1))
         errs[name] = float(np.mean(e))
     assert errs["fixed"] < 0.3 * errs["raw"], errs
+
+
+def test_frame_px_sets_the_camera_size_and_keeps_the_field_of_view() -> None:
+    from tan_gis.wami.scenario import WamiSpec
+
+    base = WamiSpec(altitude_m=5000.0, gsd_m=0.5).nominal_rig()
+    small = WamiSpec(altitude_m=5000.0, gsd_m=0.5, frame_px=(2048, 1536)).nominal_rig()
+    assert [(c.width, c.height) for c in small.cameras] == [(2048, 1536)] * 6
+    assert base.cameras[0].width == 3600
+    # the same field of view: the focal length scales with the width
+    assert small.cameras[0].fx / base.cameras[0].fx == pytest.approx(2048 / 3600, rel=1e-3)
+    with pytest.raises(ValidationError, match="frame_px"):
+        WamiSpec(frame_px=(8, 8))
