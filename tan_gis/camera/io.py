@@ -416,53 +416,18 @@ def read_poses_csv(path: str | Path) -> tuple[list[float], list[Pose]]:
     -------
     times_s, poses : list of float, list of Pose
     """
-    import csv
+    from tan_gis._csvio import raise_problems, read_table
 
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FileFormatError(f"poses file {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise FileFormatError(f"poses file {path} cannot be read: {e}") from e
-    rows = list(csv.reader(text.splitlines()))
-    if not rows:
-        raise FileFormatError(f"poses file {path} is empty; expected a header {','.join(POSES_CSV_COLUMNS)}")
-    header = [h.strip() for h in rows[0]]
-    missing = [c for c in POSES_CSV_COLUMNS if c not in header]
-    if missing:
-        raise FileFormatError(f"poses file {path}: column(s) {missing} missing from the header {header}")
-    idx = {c: header.index(c) for c in POSES_CSV_COLUMNS}
+    rows, problems = read_table(path, "poses", POSES_CSV_COLUMNS, POSES_CSV_COLUMNS)
     times: list[float] = []
     poses: list[Pose] = []
-    problems: list[str] = []
-    for lineno, row in enumerate(rows[1:], 2):
-        if not row or all(not c.strip() for c in row):
-            continue
-        if len(row) < len(header):
-            problems.append(f"line {lineno}: {len(row)} fields, expected {len(header)}")
-            continue
-        values: dict[str, float] = {}
-        for c, i in idx.items():
-            try:
-                values[c] = float(row[i])
-            except ValueError:
-                problems.append(f"line {lineno}: {c} = {row[i]!r} is not a number")
-                break
-            if not math.isfinite(values[c]):
-                problems.append(f"line {lineno}: {c} = {row[i]!r} is not finite")
-                break
-        else:
-            try:
-                poses.append(Pose(**{k: values[k] for k in _POSE_KEYS}))
-                times.append(values["time_s"])
-            except ValidationError as e:
-                problems.append(f"line {lineno}: {e}")
-    if problems:
-        shown = "; ".join(problems[:10]) + (f"; and {len(problems) - 10} more" if len(problems) > 10 else "")
-        raise FileFormatError(f"poses file {path}: {len(problems)} bad line(s): {shown}")
-    if not poses:
-        raise FileFormatError(f"poses file {path} has a header but no poses")
+    for lineno, _, values in rows:
+        try:
+            poses.append(Pose(**{k: values[k] for k in _POSE_KEYS}))
+            times.append(values["time_s"])
+        except ValidationError as e:
+            problems.append(f"line {lineno}: {e}")
+    raise_problems(path, "poses", problems, n_rows=len(poses))
     return times, poses
 
 

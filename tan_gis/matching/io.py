@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -14,7 +13,8 @@ import numpy as np
 import shapely
 
 from tan_gis._atomic import atomic_write_text
-from tan_gis._errors import FileFormatError, ValidationError
+from tan_gis._csvio import raise_problems, read_table
+from tan_gis._errors import ValidationError
 from tan_gis.camera.ground import CameraModel, footprint
 from tan_gis.frames.pose import Pose
 from tan_gis.imagery.dem import DEM
@@ -76,54 +76,18 @@ def read_frames_csv(path: str | Path) -> list[tuple[Path, Pose]]:
     """The batch input: header ``file,lat_deg,lon_deg,alt_m,roll_deg,pitch_deg,yaw_deg`` (the
     prior of each frame; ``file`` relative to the CSV). Every bad line is reported at once."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FileFormatError(f"frames file {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise FileFormatError(f"frames file {path} cannot be read: {e}") from e
-    rows = list(csv.reader(text.splitlines()))
-    if not rows:
-        raise FileFormatError(
-            f"frames file {path} is empty; expected a header {','.join(FRAMES_CSV_COLUMNS)}"
-        )
-    header = [h.strip() for h in rows[0]]
-    missing = [c for c in FRAMES_CSV_COLUMNS if c not in header]
-    if missing:
-        raise FileFormatError(f"frames file {path}: column(s) {missing} missing from the header {header}")
-    idx = {c: header.index(c) for c in FRAMES_CSV_COLUMNS}
+    rows, problems = read_table(path, "frames", FRAMES_CSV_COLUMNS, FRAMES_CSV_COLUMNS[1:])
     out: list[tuple[Path, Pose]] = []
-    problems: list[str] = []
-    for lineno, row in enumerate(rows[1:], 2):
-        if not row or all(not c.strip() for c in row):
+    for lineno, text, values in rows:
+        frame = (path.parent / text["file"]).resolve()
+        if not frame.is_file():
+            problems.append(f"line {lineno}: frame {text['file']!r} not found (looked at {frame})")
             continue
-        if len(row) < len(header):
-            problems.append(f"line {lineno}: {len(row)} fields, expected {len(header)}")
-            continue
-        values: dict[str, float] = {}
-        for c in FRAMES_CSV_COLUMNS[1:]:
-            try:
-                values[c] = float(row[idx[c]])
-            except ValueError:
-                problems.append(f"line {lineno}: {c} = {row[idx[c]]!r} is not a number")
-                break
-            if not math.isfinite(values[c]):
-                problems.append(f"line {lineno}: {c} = {row[idx[c]]!r} is not finite")
-                break
-        else:
-            frame = (path.parent / row[idx["file"]].strip()).resolve()
-            if not frame.is_file():
-                problems.append(f"line {lineno}: frame {row[idx['file']]!r} not found (looked at {frame})")
-                continue
-            try:
-                out.append((frame, Pose(**values)))
-            except ValidationError as e:
-                problems.append(f"line {lineno}: {e}")
-    if problems:
-        shown = "; ".join(problems[:10]) + (f"; and {len(problems) - 10} more" if len(problems) > 10 else "")
-        raise FileFormatError(f"frames file {path}: {len(problems)} bad line(s): {shown}")
-    if not out:
-        raise FileFormatError(f"frames file {path} has a header but no frames")
+        try:
+            out.append((frame, Pose(**values)))
+        except ValidationError as e:
+            problems.append(f"line {lineno}: {e}")
+    raise_problems(path, "frames", problems, n_rows=len(out))
     return out
 
 

@@ -88,28 +88,16 @@ IMU_COLUMNS = (
 
 def read_waypoints(path: str | Path) -> list[Waypoint]:
     """Read a waypoint CSV (see the module docstring); every bad line is reported at once."""
-    path = Path(path)
-    try:
-        df = pd.read_csv(path, comment="#", skipinitialspace=True)
-    except FileNotFoundError:
-        raise FileFormatError(f"waypoints file {path} does not exist") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
-        raise FileFormatError(f"waypoints file {path} is not a CSV: {e}") from e
-    missing = [c for c in WAYPOINT_COLUMNS if c not in df.columns]
-    if missing:
-        raise FileFormatError(
-            f"waypoints file {path}: missing column(s) {', '.join(missing)}; expected header {','.join(WAYPOINT_COLUMNS)}"
-        )
-    out, problems = [], []
-    for i, row in enumerate(df[list(WAYPOINT_COLUMNS)].itertuples(index=False), start=2):
+    from tan_gis._csvio import raise_problems, read_table
+
+    rows, problems = read_table(path, "waypoints", WAYPOINT_COLUMNS, WAYPOINT_COLUMNS, comment="#")
+    out = []
+    for lineno, _, values in rows:
         try:
-            out.append(Waypoint(*(float(v) for v in row)))
-        except (ValueError, ValidationError) as e:
-            problems.append(f"line {i}: {e}")
-    if problems:
-        raise FileFormatError(
-            f"waypoints file {path}: {len(problems)} bad line(s): {'; '.join(problems[:10])}"
-        )
+            out.append(Waypoint(*(values[c] for c in WAYPOINT_COLUMNS)))
+        except ValidationError as e:
+            problems.append(f"line {lineno}: {e}")
+    raise_problems(path, "waypoints", problems, n_rows=len(out))
     if len(out) < 2:
         raise FileFormatError(f"waypoints file {path}: need at least 2 waypoints, got {len(out)}")
     return out
