@@ -19,7 +19,7 @@ from scipy.optimize import least_squares
 from tan_gis.camera.cahvor import CAHVORCamera
 from tan_gis.camera.mount import Mount
 from tan_gis.camera.pinhole import PinholeCamera
-from tan_gis.frames.rotations import R_BODY_CAM_NADIR, dcm_to_euler_321, nearest_rotation
+from tan_gis.frames.rotations import nearest_rotation
 
 __all__ = [
     "Conversion",
@@ -66,14 +66,7 @@ def pixel_grid(width: int, height: int, n: int = 25) -> Array:
 
 def mount_from_rotation(R_body_ref: Array, lever_arm_m: Array) -> Mount:
     """The :class:`Mount` (angles on the nadir base) whose ``R_body_ref`` is the given rotation."""
-    yaw, pitch, roll = dcm_to_euler_321(np.asarray(R_body_ref) @ R_BODY_CAM_NADIR.T)
-    arm = np.asarray(lever_arm_m, dtype=float) + 0.0  # +0.0 turns -0.0 into 0.0
-    return Mount(
-        roll_deg=float(np.degrees(roll)),
-        pitch_deg=float(np.degrees(pitch)),
-        yaw_deg=float(np.degrees(yaw)),
-        lever_arm_m=(float(arm[0]), float(arm[1]), float(arm[2])),
-    )
+    return Mount().with_rotation(R_body_ref, lever_arm_m=lever_arm_m)
 
 
 def body_residual(

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tan_gis._errors import ValidationError
-from tan_gis.frames.rotations import mount_rotation
+from tan_gis.frames.rotations import dcm_to_euler_321, mount_rotation
 
 __all__ = ["NADIR", "Mount"]
 
@@ -59,6 +59,25 @@ class Mount:
         if self.base == "identity":
             R = R @ mount_rotation().T  # undo the nadir part
         return R
+
+    def with_rotation(
+        self, R_body_ref: NDArray[np.float64], *, lever_arm_m: NDArray[np.float64] | None = None
+    ) -> Mount:
+        """A mount on the same ``base`` whose :attr:`R_body_ref` is ``R_body_ref`` ``(3, 3)``,
+        with this lever arm or ``lever_arm_m`` (body metres)."""
+        R = np.asarray(R_body_ref, dtype=float)
+        extra = R @ mount_rotation().T if self.base == "nadir" else R
+        yaw, pitch, roll = dcm_to_euler_321(extra)
+        arm = (
+            self.lever_arm_m if lever_arm_m is None else np.asarray(lever_arm_m, dtype=float) + 0.0
+        )  # -0.0 → 0.0
+        return Mount(
+            roll_deg=math.degrees(roll),
+            pitch_deg=math.degrees(pitch),
+            yaw_deg=math.degrees(yaw),
+            base=self.base,
+            lever_arm_m=(float(arm[0]), float(arm[1]), float(arm[2])),
+        )
 
 
 #: The default mount: camera looking straight down, image top towards the body's nose.

@@ -33,7 +33,6 @@ from tan_gis.camera.mount import Mount
 from tan_gis.camera.rig import CameraRig
 from tan_gis.frames.geodetic import R_ecef_ned, ecef_to_geodetic, geodetic_to_ecef
 from tan_gis.frames.pose import Pose
-from tan_gis.frames.rotations import R_BODY_CAM_NADIR, dcm_to_euler_321
 
 __all__ = [
     "RigCorrection",
@@ -41,7 +40,6 @@ __all__ = [
     "apply_to_rig",
     "camera_rotations",
     "geocode",
-    "mount_from_rotation",
 ]
 
 Array = NDArray[np.float64]
@@ -126,19 +124,6 @@ class RigCorrection:
         return out
 
 
-def mount_from_rotation(R_body_ref: Array, old: Mount) -> Mount:
-    """A :class:`Mount` whose ``R_body_ref`` is ``R_body_ref`` (same base and lever arm as ``old``)."""
-    R = np.asarray(R_body_ref, dtype=float)
-    extra = R @ R_BODY_CAM_NADIR.T if old.base == "nadir" else R
-    yaw, pitch, roll = dcm_to_euler_321(extra)
-    return dataclasses.replace(
-        old,
-        roll_deg=float(np.degrees(roll)),
-        pitch_deg=float(np.degrees(pitch)),
-        yaw_deg=float(np.degrees(yaw)),
-    )
-
-
 def _with_mount(cam: CameraModel, mount: Mount) -> CameraModel:
     return dataclasses.replace(cam, mount=mount)  # type: ignore[type-var]
 
@@ -158,7 +143,7 @@ def apply_to_rig(rig: CameraRig, corr: RigCorrection, *, include_attitude: bool 
     cams = []
     for cam, w in zip(rig.cameras, corr.mount_rotvec_rad, strict=True):
         R = Rb @ Rotation.from_rotvec(w).as_matrix() @ cam.mount.R_body_ref
-        cams.append(_with_mount(cam, mount_from_rotation(R, cam.mount)))
+        cams.append(_with_mount(cam, cam.mount.with_rotation(R)))
     return CameraRig(tuple(cams), name=rig.name)
 
 
