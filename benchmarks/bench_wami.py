@@ -34,9 +34,9 @@ from tan_gis.camera.ground import gsd_at_pixel, pixel_to_ground
 from tan_gis.refdb.build_io import build_reference_db
 from tan_gis.wami.calibrate import Correspondences, solve_rig
 from tan_gis.wami.correspond import MatchParams, frame_correspondences
-from tan_gis.wami.evaluate import detection_metrics, mover_errors, mover_sightings
+from tan_gis.wami.evaluate import mover_errors, mover_sightings, score_detector
 from tan_gis.wami.io import load_map_features, read_frame_gray, read_wami, write_wami_scenario
-from tan_gis.wami.model import RigCorrection, apply_to_pose, apply_to_rig, geocode
+from tan_gis.wami.model import RigCorrection, apply_to_pose, apply_to_rig
 from tan_gis.wami.movers import detect_movers
 from tan_gis.wami.pipeline import auto_calibrate
 from tan_gis.wami.run import detect_dir
@@ -131,18 +131,7 @@ def _scenario_rows(
             rows.append(
                 row(f"{prefix}detection time per frame set", (time.perf_counter() - t1) / nd, "s", data)
             )
-            moving = mover_sightings(
-                sc.true_rig, sc.true_poses, sc.times_s, truth, noise_px=0.0, min_speed_mps=3.0
-            )
-            lla = geocode(
-                sc.true_rig,
-                None,
-                sc.true_poses,
-                det.camera_index,
-                det.frame,
-                det[["col", "row"]].to_numpy(float),
-            )
-            dm = detection_metrics(lla, det.frame.to_numpy(), moving, frames=range(1, nd - 1))
+            dm = score_detector(sc.true_rig, sc.true_poses, sc.times_s, truth, det, n_frames=nd)
             ddata = f"{data}, {nd} frame sets, {dm.truth_visible} moving truth sightings"
             rows.append(row(f"{prefix}detection rate (moving movers)", dm.rate, "", ddata))
             rows.append(row(f"{prefix}detection clutter per frame set", dm.clutter_per_frame, "", ddata))

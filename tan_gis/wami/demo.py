@@ -107,9 +107,8 @@ def run_wami_demo(
     import pandas as pd
 
     from tan_gis.refdb.build_io import build_reference_db
-    from tan_gis.wami.evaluate import detection_metrics, mover_errors, mover_sightings
+    from tan_gis.wami.evaluate import mover_errors, mover_sightings, score_detector
     from tan_gis.wami.io import write_wami_scenario
-    from tan_gis.wami.model import geocode
     from tan_gis.wami.run import calibrate_dir, correct_dir, detect_dir, write_calibration, write_correction
 
     out = Path(out_dir)
@@ -144,17 +143,7 @@ def run_wami_demo(
     sights = mover_sightings(sc.true_rig, sc.true_poses, sc.times_s, truth, rng=np.random.default_rng(seed))
     before = mover_errors(sc.nominal_rig, None, sc.recorded_poses, sights)
     after = mover_errors(sc.nominal_rig, cal.correction, sc.recorded_poses, sights)
-    moving = mover_sightings(sc.true_rig, sc.true_poses, sc.times_s, truth, noise_px=0.0, min_speed_mps=3.0)
-    # The detector is scored on its own: detections geo-coded through the *true* model.
-    lla = geocode(
-        sc.true_rig,
-        None,
-        sc.true_poses,
-        det.camera_index,
-        det.frame,
-        det[["col", "row"]].to_numpy(float),
-    )
-    dm = detection_metrics(lla, det.frame.to_numpy(), moving, frames=range(1, spec.n_frames - 1))
+    dm = score_detector(sc.true_rig, sc.true_poses, sc.times_s, truth, det, n_frames=spec.n_frames)
     names = [c.name for c in sc.nominal_rig.cameras]
     paths["plot"] = _plot(out / "mover_errors.png", names, before, after, sights.camera_index)
     lap("evaluate")

@@ -27,7 +27,14 @@ from tan_gis.frames.pose import Pose
 from tan_gis.wami.calibrate import Correspondences
 from tan_gis.wami.model import RigCorrection, geocode, ground_distance_m
 
-__all__ = ["DetectionMetrics", "detection_metrics", "mover_errors", "mover_sightings", "truth_at_frames"]
+__all__ = [
+    "DetectionMetrics",
+    "detection_metrics",
+    "mover_errors",
+    "mover_sightings",
+    "score_detector",
+    "truth_at_frames",
+]
 
 Array = NDArray[np.float64]
 
@@ -245,3 +252,29 @@ def detection_metrics(
         clutter_per_frame=clutter / fr.size if fr.size else float("nan"),
         median_error_m=float(np.median(errs)) if errs else float("nan"),
     )
+
+
+def score_detector(
+    true_rig: CameraRig,
+    true_poses: Sequence[Pose],
+    times_s: ArrayLike,
+    truth: pd.DataFrame,
+    detections: pd.DataFrame,
+    *,
+    n_frames: int,
+    min_speed_mps: float = 3.0,
+) -> DetectionMetrics:
+    """The image detector on its own: detections (``frame``, ``camera_index``, ``col``, ``row``)
+    geo-coded through the *true* rig and poses, against truth movers faster than
+    ``min_speed_mps`` (m/s), in the frames that have a neighbour on both sides (three-frame
+    differencing sees nothing in the first and last)."""
+    moving = mover_sightings(true_rig, true_poses, times_s, truth, noise_px=0.0, min_speed_mps=min_speed_mps)
+    lla = geocode(
+        true_rig,
+        None,
+        true_poses,
+        detections.camera_index,
+        detections.frame,
+        detections[["col", "row"]].to_numpy(float),
+    )
+    return detection_metrics(lla, detections.frame.to_numpy(), moving, frames=range(1, n_frames - 1))
