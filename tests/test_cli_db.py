@@ -15,6 +15,7 @@ import pytest
 from click.testing import CliRunner
 from shapely.geometry import LineString
 
+from tan_gis._errors import RasterError, ValidationError
 from tan_gis.cli.db import db
 from tan_gis.frames.crs import from_projected
 from tan_gis.refdb import ReferenceDB
@@ -65,7 +66,6 @@ def test_build_info_query(tmp_path: Path) -> None:
 
 def test_bad_inputs_are_clear(tmp_path: Path) -> None:
     assert _run("build", "-o", str(tmp_path / "x.gpkg"))[0] != 0
-    from tan_gis._errors import ValidationError
 
     r = CliRunner().invoke(db, ["build", "-o", str(tmp_path / "x.gpkg")], obj={"progress": "none"})
     assert isinstance(r.exception, ValidationError) and "no sources" in str(r.exception)
@@ -75,6 +75,22 @@ def test_bad_inputs_are_clear(tmp_path: Path) -> None:
         obj={"progress": "none"},
     )
     assert r.exit_code == 2 and "KEY=COLUMN" in r.output
+    junk = tmp_path / "junk.tif"
+    junk.write_text("not a raster")
+    r = CliRunner().invoke(
+        db, ["build", "-o", str(tmp_path / "x.gpkg"), "--imagery", str(junk)], obj={"progress": "none"}
+    )
+    assert (
+        isinstance(r.exception, RasterError)
+        and "imagery" in str(r.exception)
+        and "junk.tif" in str(r.exception)
+    )
+    out = tmp_path / "ref.gpkg"
+    assert _run("build", "-o", str(out), "--roads", str(_roads_file(tmp_path)))[0] == 0
+    r = CliRunner().invoke(db, ["query", str(out), "--lat", "95", "--lon", "0", "--radius-m", "10"], obj={})
+    assert r.exit_code == 2 and "--lat" in r.output
+    with pytest.raises(ValidationError, match="does not map into the DB's CRS"):
+        ReferenceDB.open(out).load_region(center=(0.0, 95.0), radius_m=10.0, crs="EPSG:4326")
 
 
 def test_killed_build_leaves_previous_db_intact(tmp_path: Path) -> None:

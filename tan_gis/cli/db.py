@@ -128,8 +128,8 @@ def info(path: Path, as_json: bool) -> None:
 
 @db.command()
 @click.argument("path", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--lat", type=float, required=True, help="Latitude, degrees (WGS84).")
-@click.option("--lon", type=float, required=True, help="Longitude, degrees (WGS84).")
+@click.option("--lat", type=click.FloatRange(-90, 90), required=True, help="Latitude, degrees (WGS84).")
+@click.option("--lon", type=click.FloatRange(-180, 180), required=True, help="Longitude, degrees (WGS84).")
 @click.option(
     "--radius-m", type=click.FloatRange(min=0, min_open=True), required=True, help="Search radius, metres."
 )

@@ -88,11 +88,12 @@ def extract(
             raise ValidationError("an onboard frame needs both --camera and --pose")
         if (ground_alt_m is None) == (dem_path is None):
             raise ValidationError("an onboard frame needs exactly one of --ground-alt-m and --dem")
+        cam, pose = read_camera(camera_path), read_pose(pose_path)  # small files first: fail fast
         frame = read_plain_image(image, gsd_m=1.0)
         img = rectify_frame(
             frame,
-            read_camera(camera_path),
-            read_pose(pose_path),
+            cam,
+            pose,
             height_m=ground_alt_m,
             dem=read_dem(dem_path) if dem_path else None,
             gsd_m=gsd_m,

@@ -93,6 +93,17 @@ class BuildResult:
 
 
 # ----------------------------------------------------------------------------- raster helpers
+def _open_imagery(path: str | Path) -> Any:
+    """``rasterio.open``, with an unreadable file reported by name."""
+    import rasterio
+    from rasterio.errors import RasterioIOError
+
+    try:
+        return rasterio.open(path)
+    except RasterioIOError as e:
+        raise RasterError(f"imagery {path}: not a readable raster ({e})") from e
+
+
 def _metric_grid(path: str) -> tuple[Any, Any]:
     """(dataset, grid): the raster, and itself or a WarpedVRT of it in UTM (square pixels)."""
     import rasterio
@@ -100,7 +111,7 @@ def _metric_grid(path: str) -> tuple[Any, Any]:
     from rasterio.vrt import WarpedVRT
     from rasterio.warp import calculate_default_transform
 
-    ds = rasterio.open(path)
+    ds = _open_imagery(path)
     if ds.crs is None or ds.transform.is_identity:
         ds.close()
         raise RasterError(f"imagery {path}: no CRS or geotransform; expected a georeferenced mosaic")
@@ -257,12 +268,11 @@ def _tile_key(t: Tile, checksum: str, params: ImageryParams, epoch: str) -> str:
 def _wgs84_bounds(
     paths: Sequence[Path], frames: Sequence[gpd.GeoDataFrame]
 ) -> tuple[float, float, float, float]:
-    import rasterio
     from rasterio.warp import transform_bounds
 
     boxes = []
     for p in paths:
-        with rasterio.open(p) as ds:
+        with _open_imagery(p) as ds:
             if ds.crs is None:
                 raise RasterError(f"imagery {p}: no CRS; expected a georeferenced mosaic")
             boxes.append(transform_bounds(ds.crs, "EPSG:4326", *ds.bounds))

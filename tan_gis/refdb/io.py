@@ -352,6 +352,11 @@ class ReferenceDB:
                 dense = shapely.segmentize(geom, max(shapely.length(geom) / 400, 1e-9))
                 geom = shapely.transform(dense, lambda c: np.column_stack(t.transform(c[:, 0], c[:, 1])))
             area = geom
+        if area is not None and not np.isfinite(shapely.bounds(area)).all():
+            raise ValidationError(
+                f"load_region: the area does not map into the DB's CRS {self.crs.name} "
+                f"(centre {center}, bbox {bbox}, CRS {crs}); give coordinates inside its domain"
+            )
         layers = {}
         for n in FEATURE_LAYERS:
             gdf = pyogrio.read_dataframe(
