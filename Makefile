@@ -47,7 +47,4 @@ test-qgis-if-available:
 # A zip for QGIS's Plugins → Manage and Install Plugins → Install from ZIP.
 PLUGIN_ZIP ?= dist/tan_gis_processing.zip
 plugin-zip:
-	@mkdir -p $(dir $(PLUGIN_ZIP))
-	rm -f $(PLUGIN_ZIP)
-	cd qgis_plugin && $(PYTHON) -c "import sys, zipfile, pathlib; z = zipfile.ZipFile(sys.argv[1], 'w', zipfile.ZIP_DEFLATED); [z.write(p) for p in sorted(pathlib.Path('tan_gis_processing').rglob('*')) if '__pycache__' not in p.parts and p.suffix != '.pyc']; z.close()" $(abspath $(PLUGIN_ZIP))
-	@echo "wrote $(PLUGIN_ZIP)"
+	$(PYTHON) qgis_plugin/tools/make_zip.py $(PLUGIN_ZIP)

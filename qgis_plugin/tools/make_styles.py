@@ -1,4 +1,4 @@
-"""Regenerate the QML styles in ``tan_gis_processing/styles/`` with PyQGIS (system Python).
+"""Regenerate the QML styles in ``tan_gis/styles/`` with PyQGIS (system Python).
 
 Run: ``QT_QPA_PLATFORM=offscreen /usr/bin/python3 qgis_plugin/tools/make_styles.py``. The styles
 are made by code rather than by hand so that every renderer is valid QGIS XML.
@@ -23,7 +23,7 @@ from qgis.core import (
     QgsVectorLayer,
 )
 
-STYLES = Path(__file__).resolve().parents[1] / "tan_gis_processing" / "styles"
+STYLES = Path(__file__).resolve().parents[2] / "tan_gis" / "styles"
 
 
 def _graduated(field, ranges, make):  # type: ignore[no-untyped-def]

@@ -6,7 +6,7 @@ stage, ``<projectlayers>`` with one ``<maplayer>`` per layer, ``<ProjectViewSett
 default view extent), and ``Paths/Absolute = false`` so that data sources are relative to the
 project file (``./reference_vectors.gpkg|layername=intersections``) and the folder can be moved.
 
-Styles are the QML files shipped with the QGIS plugin, copied into ``tan_gis/demo/styles``:
+Styles are the QML files of ``tan_gis/styles`` (the one copy; the QGIS plugin zip carries them too):
 QGIS reads a vector layer's symbology (``renderer-v2``, ``labeling``, blend mode, ...) from the
 children of its ``<maplayer>`` element, which are the same elements as the children of a QML's
 ``<qgis>`` root, so each QML's children are embedded as they are. Rasters get a
@@ -43,9 +43,9 @@ log = logging.getLogger(__name__)
 #: The QGIS version the project declares (the oldest we test with: Debian's 3.22 LTR).
 QGIS_VERSION = "3.22.16-Białowieża"
 
-_STYLES = "tan_gis.demo.styles"
+_STYLES = "tan_gis.styles"
 
-#: Names of the shipped QML styles (``<name>.qml`` in ``tan_gis/demo/styles``).
+#: Names of the shipped QML styles (``<name>.qml`` in ``tan_gis/styles``).
 STYLE_NAMES: tuple[str, ...] = tuple(
     sorted(p.name[:-4] for p in resources.files(_STYLES).iterdir() if p.name.endswith(".qml"))
 )

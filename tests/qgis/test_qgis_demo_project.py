@@ -16,7 +16,7 @@ from conftest import QGIS_SKIP, ROOT, TAN
 
 pytestmark = pytest.mark.skipif(bool(QGIS_SKIP), reason=QGIS_SKIP or "qgis available")
 
-STYLES = ROOT / "tan_gis" / "demo" / "styles"
+STYLES = ROOT / "tan_gis" / "styles"
 
 # (file, layer) -> the shipped QML the layer must be drawn with (independent of the writer's table).
 EXPECTED_STYLE = {

@@ -82,7 +82,7 @@ def test_every_output_layer_has_a_style_that_loads(qgis_app) -> None:  # type: i
                 "registration_fixes": "Point", "footprints": "Polygon", "water_bodies": "Polygon",
                 "water": "Polygon", "road_centrelines": "LineString", "shorelines": "LineString",
                 "vegetation_edges": "LineString", "trajectory_line": "LineString", "tracks": "LineString",
-                "roads": "LineString"}  # fmt: skip
+                "roads": "LineString", "buildings": "Polygon", "forest": "Polygon"}  # fmt: skip
     assert {q.stem for q in STYLES.glob("*.qml")} == set(geometry)
     for name, kind in geometry.items():
         layer = QgsVectorLayer(f"{kind}?crs=EPSG:4326", name, "memory")

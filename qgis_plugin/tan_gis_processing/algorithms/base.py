@@ -47,8 +47,17 @@ from qgis.core import (
 
 from ..tan_runner import TanRun, checked_executable, run_tan
 
-STYLES = Path(__file__).resolve().parent.parent / "styles"
-"""QML styles shipped with the plugin, one per output layer name (``<layer>.qml``)."""
+def _styles_dir() -> Path:
+    """The QML styles: ``styles/`` inside the installed plugin (``make plugin-zip`` puts them
+    there), else ``tan_gis/styles`` of the source checkout the plugin is run from (one copy of
+    every style, shared with ``tan demo``'s QGIS project)."""
+    plugin = Path(__file__).resolve().parent.parent
+    shipped = plugin / "styles"
+    return shipped if shipped.is_dir() else plugin.parents[1] / "tan_gis" / "styles"
+
+
+STYLES = _styles_dir()
+"""QML styles, one per output layer name (``<layer>.qml``)."""
 
 GROUPS = {
     "refdb": "Reference DB",
