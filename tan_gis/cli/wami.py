@@ -59,11 +59,18 @@ def calibrate(
         click.echo(
             f"{name}: {v['points']} points ({v['rejected']} rejected), "
             f"RMS {v['rms_before_px']:.2f} px -> {v['rms_after_px']:.2f} px"
+            + ("" if v.get("calibrated", True) else "  NOT CALIBRATED")
         )
     click.echo(res.message)
     click.echo(json.dumps(res.correction.summary()))
     if not res.consistent:
         click.echo("warning: " + res.message, err=True)
+    if res.uncalibrated:
+        click.echo(
+            f"warning: cameras {list(res.uncalibrated)} not calibrated (no usable correspondences): "
+            "nominal mount + the shared attitude/position correction; σ from the mount prior",
+            err=True,
+        )
 
 
 @wami.command()
@@ -95,4 +102,10 @@ def correct(
             wami_dir, rig_path, detections=det_path, max_frames=max_frames, progress=progress
         )
     write_correction(out_path, movers, tracks)
+    if s.uncalibrated:
+        click.echo(
+            f"warning: {rig_path.name} flags cameras {list(s.uncalibrated)} as not calibrated: their movers "
+            "keep the mount error (sigma_m from the mount prior)",
+            err=True,
+        )
     click.echo(f"{s.detections} detections, {s.movers} in {s.tracks} tracks -> {out_path}")

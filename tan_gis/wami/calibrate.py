@@ -27,7 +27,7 @@ from tan_gis._errors import ValidationError
 from tan_gis.camera.rig import CameraRig
 from tan_gis.frames.geodetic import R_ecef_ned, geodetic_to_ecef
 from tan_gis.frames.pose import Pose
-from tan_gis.wami.model import RigCorrection
+from tan_gis.wami.model import MOUNT_PRIOR_SIGMA_DEG, RigCorrection, mark_uncalibrated
 
 __all__ = ["Correspondences", "Solution", "project_with", "solve_rig"]
 
@@ -194,6 +194,7 @@ def solve_rig(
     min_points_per_camera: int = 3,
     max_rounds: int = 4,
     initial: RigCorrection | None = None,
+    mount_sigma_deg: float = MOUNT_PRIOR_SIGMA_DEG,
 ) -> Solution:
     """Estimate per-camera mount corrections and a shared navigation bias from correspondences.
 
@@ -224,10 +225,16 @@ def solve_rig(
         Rounds of fit and rejection.
     initial : RigCorrection, optional
         Starting point (e.g. the solution of earlier frames).
+    mount_sigma_deg : float
+        1-sigma per axis (degrees) of a mount without correspondences: cameras with fewer than
+        ``min_points_per_camera`` inliers are flagged ``calibrated = False`` and get this prior
+        as the uncertainty of their mount (:func:`tan_gis.wami.model.mark_uncalibrated`).
 
     Returns
     -------
     Solution
+        ``solution.correction.calibrated`` flags the cameras solved; ``per_camera[name]``
+        has ``calibrated`` too.
     """
     n = len(rig)
     names = [c.name for c in rig.cameras]
@@ -288,7 +295,10 @@ def solve_rig(
         cov = np.linalg.pinv(J.T @ J) * max(s2, 1e-12) * 1.0
     except np.linalg.LinAlgError:
         cov = None
-    corr = RigCorrection.from_vector(names, res.x, cov)
+    cal = np.bincount(obs.camera_index[inl], minlength=n) >= min_points_per_camera
+    corr = mark_uncalibrated(
+        RigCorrection.from_vector(names, res.x, cov), cal, mount_sigma_deg=mount_sigma_deg
+    )
     after = err
     per_camera = {}
     for i, name in enumerate(names):
@@ -299,6 +309,7 @@ def solve_rig(
             "rejected": int((sel & ~inl).sum()),
             "rms_before_px": float(np.sqrt(np.mean(before[sel] ** 2))) if sel.any() else float("nan"),
             "rms_after_px": float(np.sqrt(np.mean(after[k] ** 2))) if k.any() else float("nan"),
+            "calibrated": bool(cal[i]),
         }
     consistent, why = _consistency(corr, per_camera, sigma_px)
     msg.append(why)

@@ -225,6 +225,7 @@ def write_corrected_rig(
             "nominal_cameras": [camera_to_dict(c) for c in rig.cameras],
             "vector": corr.as_vector().tolist(),
             "camera_names": list(corr.camera_names),
+            "covariance": None if corr.covariance is None else corr.covariance.tolist(),
             **corr.summary(),
         },
         "calibration_report": report_,
@@ -233,7 +234,11 @@ def write_corrected_rig(
 
 
 def read_corrected_rig(path: str | Path) -> tuple[CameraRig, RigCorrection | None]:
-    """The nominal rig and its correction from a corrected rig JSON; a plain rig JSON gives (rig, None)."""
+    """The nominal rig and its correction from a corrected rig JSON; a plain rig JSON gives (rig, None).
+
+    The correction carries its covariance and the per-camera ``calibrated`` flags when the file
+    has them (files written before they existed read as all calibrated, no covariance).
+    """
     from tan_gis.camera.io import camera_from_dict
 
     path = Path(path)
@@ -245,7 +250,15 @@ def read_corrected_rig(path: str | Path) -> tuple[CameraRig, RigCorrection | Non
     try:
         cams = tuple(camera_from_dict(c, source=f"{path} nominal camera") for c in wc["nominal_cameras"])
         nominal = CameraRig(cams, name=rig.name)
-        return nominal, RigCorrection.from_vector(wc["camera_names"], wc["vector"])
+        names = list(wc["camera_names"])
+        cov = wc.get("covariance")
+        flags = wc.get("calibrated")  # {camera: bool}; absent in files written before it existed
+        return nominal, RigCorrection.from_vector(
+            names,
+            wc["vector"],
+            None if cov is None else np.asarray(cov, dtype=float),
+            None if flags is None else [bool(flags[c]) for c in names],
+        )
     except (KeyError, TypeError, ValueError) as e:
         raise FileFormatError(f"corrected rig {path}: 'wami_correction' is malformed ({e})") from e
 

@@ -35,14 +35,21 @@ from tan_gis.frames.geodetic import R_ecef_ned, ecef_to_geodetic, geodetic_to_ec
 from tan_gis.frames.pose import Pose
 
 __all__ = [
+    "MOUNT_PRIOR_SIGMA_DEG",
     "RigCorrection",
     "apply_to_pose",
     "apply_to_rig",
     "camera_rotations",
     "geocode",
+    "mark_uncalibrated",
 ]
 
 Array = NDArray[np.float64]
+
+#: 1-sigma per axis (degrees) of a mount nobody has calibrated: the issue's mount errors are
+#: 0.1–0.5° about a random axis; 0.3° per axis is a magnitude of ~0.5°, the top of that range.
+#: Used for the geo-coding uncertainty of the nominal rig and of cameras left uncalibrated.
+MOUNT_PRIOR_SIGMA_DEG = 0.3
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,6 +69,10 @@ class RigCorrection:
         Position bias in local NED metres: true position = recorded + ``position_ned_m``.
     covariance : (n_params, n_params) ndarray or None
         Covariance of the estimated parameters (order: ω of each camera, β, d_ned), or None.
+    calibrated : tuple of bool or None
+        Per camera: its mount was estimated from correspondences (False: it had none that
+        passed the checks, so it keeps its nominal mount and only gets the shared attitude and
+        position correction; see :func:`mark_uncalibrated`). None: every camera calibrated.
     """
 
     camera_names: tuple[str, ...]
@@ -69,6 +80,7 @@ class RigCorrection:
     attitude_rotvec_rad: Array = field(default_factory=lambda: np.zeros(3))
     position_ned_m: Array = field(default_factory=lambda: np.zeros(3))
     covariance: Array | None = None
+    calibrated: tuple[bool, ...] | None = None
 
     def __post_init__(self) -> None:
         m = np.asarray(self.mount_rotvec_rad, dtype=float).reshape(-1, 3)
@@ -83,6 +95,29 @@ class RigCorrection:
             if not np.all(np.isfinite(v)):
                 raise ValidationError(f"RigCorrection: {name} must be finite, got {v}")
             object.__setattr__(self, name, v)
+        if self.calibrated is not None:
+            flags = tuple(bool(b) for b in self.calibrated)
+            if len(flags) != len(self.camera_names):
+                raise ValidationError(
+                    f"RigCorrection: {len(flags)} calibrated flags for {len(self.camera_names)} cameras"
+                )
+            object.__setattr__(self, "calibrated", flags)
+        if self.covariance is not None:
+            c = np.asarray(self.covariance, dtype=float)
+            k = 3 * len(self.camera_names) + 6
+            if c.shape != (k, k):
+                raise ValidationError(f"RigCorrection: covariance of shape {c.shape}, expected ({k}, {k})")
+            object.__setattr__(self, "covariance", c)
+
+    @property
+    def calibrated_flags(self) -> tuple[bool, ...]:
+        """Per camera: True when its mount was estimated (``calibrated`` with None as all True)."""
+        return self.calibrated if self.calibrated is not None else (True,) * len(self.camera_names)
+
+    @property
+    def uncalibrated_cameras(self) -> tuple[str, ...]:
+        """Names of the cameras whose mount was not estimated."""
+        return tuple(c for c, ok in zip(self.camera_names, self.calibrated_flags, strict=True) if not ok)
 
     @classmethod
     def zero(cls, rig: CameraRig) -> RigCorrection:
@@ -95,12 +130,21 @@ class RigCorrection:
 
     @classmethod
     def from_vector(
-        cls, names: Sequence[str], x: ArrayLike, covariance: Array | None = None
+        cls,
+        names: Sequence[str],
+        x: ArrayLike,
+        covariance: Array | None = None,
+        calibrated: Sequence[bool] | None = None,
     ) -> RigCorrection:
         """Inverse of :meth:`as_vector`."""
         v = np.asarray(x, dtype=float)
         n = len(names)
-        return cls(tuple(names), v[: 3 * n].reshape(n, 3), v[3 * n : 3 * n + 3], v[3 * n + 3 :], covariance)
+        if v.shape != (3 * n + 6,):
+            raise ValidationError(f"RigCorrection: {v.size} parameters for {n} cameras, expected {3 * n + 6}")
+        flags = None if calibrated is None else tuple(bool(b) for b in calibrated)
+        return cls(
+            tuple(names), v[: 3 * n].reshape(n, 3), v[3 * n : 3 * n + 3], v[3 * n + 3 :], covariance, flags
+        )
 
     def summary(self) -> dict[str, object]:
         """Corrections in degrees and metres (for reports and JSON)."""
@@ -113,6 +157,7 @@ class RigCorrection:
             },
             "attitude_bias_deg": np.degrees(self.attitude_rotvec_rad).round(5).tolist(),
             "position_bias_ned_m": self.position_ned_m.round(3).tolist(),
+            "calibrated": dict(zip(self.camera_names, self.calibrated_flags, strict=True)),
         }
         if sig is not None:
             out["sigma_mount_deg"] = {
@@ -122,6 +167,61 @@ class RigCorrection:
             out["sigma_attitude_deg"] = np.degrees(sig[3 * n : 3 * n + 3]).round(5).tolist()
             out["sigma_position_m"] = sig[3 * n + 3 :].round(3).tolist()
         return out
+
+
+def mark_uncalibrated(
+    corr: RigCorrection,
+    calibrated: ArrayLike,
+    *,
+    mount_sigma_deg: float = MOUNT_PRIOR_SIGMA_DEG,
+) -> RigCorrection:
+    """Flag cameras whose mount was not estimated and give them the mount prior as uncertainty.
+
+    Such a camera keeps its nominal mount (``ω_i`` as the solver left it: held at zero by the
+    prior) and gets the shared attitude and position correction. Why that model and not the
+    fully nominal one (no correction at all): with the gauge ``Σ ω_j = 0`` over the *solved*
+    cameras the estimated attitude bias is ``β + mean_j(ω_j)``, so the flagged camera's pointing
+    error is ``mean_j(ω_j) − ω_i`` (variance ``σ² (1 + 1/n)`` per axis for ``n`` solved cameras
+    with independent mount errors of ``σ``), while the fully nominal model leaves ``β + ω_i``
+    *and* the position bias (variance ``σ_β² + σ² + σ_d²``): with the scenario's ranges (σ ≈ 0.29°,
+    σ_β ≈ 0.17° per axis, σ_d ≈ 17 m ≈ 0.2° at 5 km) the expected error per axis is ~0.32°
+    against ~0.39°.
+    A single camera may still be better off uncorrected by luck (cam6 at 5 km, 3.8 m), but not
+    in expectation.
+
+    The covariance block of the flagged camera's mount is replaced by ``σ² (1 + 1/n) I``
+    (``σ = mount_sigma_deg``, cross terms zero): the fit covariance there only reflects the
+    solver's weak regularising prior, not what is known about the mount.
+
+    Parameters
+    ----------
+    corr : RigCorrection
+        A solution (its covariance may be None: then one is made from the prior alone for the
+        mounts and zero for the rest).
+    calibrated : (n_cameras,) array_like of bool
+        Per camera: True when its mount was estimated.
+    mount_sigma_deg : float
+        1-sigma per axis of an uncalibrated mount, degrees.
+
+    Returns
+    -------
+    RigCorrection
+        ``corr`` with ``calibrated`` set and the covariance adjusted.
+    """
+    flags = np.asarray(calibrated, dtype=bool).ravel()
+    n = len(corr.camera_names)
+    if flags.size != n:
+        raise ValidationError(f"mark_uncalibrated: {flags.size} flags for {n} cameras")
+    if mount_sigma_deg <= 0:
+        raise ValidationError(f"mount_sigma_deg must be > 0, got {mount_sigma_deg}")
+    cov = np.zeros((3 * n + 6, 3 * n + 6)) if corr.covariance is None else corr.covariance.copy()
+    var = np.radians(mount_sigma_deg) ** 2 * (1.0 + 1.0 / max(int(flags.sum()), 1))
+    for i in np.nonzero(~flags)[0]:
+        sl = slice(3 * i, 3 * i + 3)
+        cov[sl, :] = 0.0
+        cov[:, sl] = 0.0
+        cov[sl, sl] = np.eye(3) * var
+    return dataclasses.replace(corr, covariance=cov, calibrated=tuple(bool(b) for b in flags))
 
 
 def _with_mount(cam: CameraModel, mount: Mount) -> CameraModel:

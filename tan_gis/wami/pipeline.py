@@ -25,7 +25,7 @@ from tan_gis.progress import ProgressCallback, report
 from tan_gis.wami.calibrate import Correspondences, Solution, solve_rig
 from tan_gis.wami.correspond import MapFeatures, MatchParams, frame_correspondences
 from tan_gis.wami.gcps import GcpSet, check_location
-from tan_gis.wami.model import RigCorrection, apply_to_pose, apply_to_rig, geocode
+from tan_gis.wami.model import MOUNT_PRIOR_SIGMA_DEG, RigCorrection, apply_to_pose, apply_to_rig, geocode
 from tan_gis.wami.movers import DetectParams, TrackParams, merge_duplicates, track_movers
 
 __all__ = [
@@ -118,6 +118,36 @@ def _correspondences(
     return Correspondences.concat(parts)
 
 
+def _drop_inconsistent(
+    rig: CameraRig,
+    poses: Sequence[Pose],
+    obs: Correspondences,
+    sol: Solution,
+    initial: RigCorrection | None,
+    *,
+    max_drops: int = 3,
+) -> tuple[Solution, Correspondences, list[str]]:
+    """Drop the camera that fails the cross-camera check (largest correction / worst fit) and re-solve.
+
+    At most ``max_drops`` cameras; returns the last solution, the correspondences it used and
+    the names dropped (their mounts are then held at zero by the prior: flagged uncalibrated).
+    """
+    dropped: list[str] = []
+    for _ in range(max_drops):
+        if sol.consistent:
+            break
+        w = np.degrees(np.linalg.norm(sol.correction.mount_rotvec_rad, axis=1))
+        rms = np.array([v["rms_after_px"] for v in sol.per_camera.values()])
+        worst = int(np.nanargmax(np.where(np.isfinite(rms), rms, 0) + w * 100))
+        keep = obs.camera_index != worst
+        if np.bincount(obs.camera_index[keep], minlength=len(rig)).max(initial=0) < 3:
+            break  # nothing left to solve: keep the inconsistent solution and say so
+        dropped.append(rig.cameras[worst].name)
+        obs = obs.subset(keep)
+        sol = solve_rig(rig, poses, obs, initial=initial)
+    return sol, obs, dropped
+
+
 def auto_calibrate(
     frames: pd.DataFrame,
     read: Any,
@@ -136,9 +166,18 @@ def auto_calibrate(
     Pass 1 matches the first ``first_frames`` frame sets with a wide search (``params.search_m``)
     and solves; cameras whose correspondences fail the cross-camera check (a correction above
     2° or a poor fit: a whole-frame match one street-grid period off) are dropped from it and the
-    rest re-solved. Pass 2 re-predicts *every* frame through that solution and matches with a
-    search of only ``fine_search_m`` (no grid ambiguity left), then solves all cameras jointly
-    (shared attitude and position bias, per-camera mounts, soft-L1 loss), starting from pass 1.
+    rest re-solved. Pass 2 re-predicts *every* frame through that solution: cameras solved in
+    pass 1 are matched with a search of only ``fine_search_m`` (no grid ambiguity left); the
+    others (no or dropped pass-1 correspondences) keep an unknown mount error on top of the
+    pass-1 shared bias — the bias even carries the mean of the solved cameras' mount errors
+    (gauge ``Σ ω = 0``) — so they are searched wide again (``params.search_m``). All cameras
+    are then solved jointly (shared attitude and position bias, per-camera mounts, soft-L1
+    loss) from the pass-1 solution; a camera failing the cross-camera check is dropped again.
+
+    A camera left without correspondences is flagged ``calibrated = False`` in the
+    correction: it keeps its nominal mount plus the shared correction (the model of smaller
+    expected error, see :func:`tan_gis.wami.model.mark_uncalibrated`) and the mount prior as
+    its uncertainty.
 
     Parameters
     ----------
@@ -150,6 +189,21 @@ def auto_calibrate(
         Nominal rig and recorded poses.
     feats : MapFeatures
         DB roads and intersections.
+    initial : RigCorrection, optional
+        Starting model (e.g. a GCP solution); default nominal.
+    first_frames : int
+        Frame sets of pass 1.
+    params : MatchParams, optional
+        Correspondence search (``search_m`` is the wide radius, metres).
+    fine_search_m : float
+        Search radius (metres) of pass 2 for cameras solved in pass 1.
+    progress : callable, optional
+
+    Returns
+    -------
+    AutoResult
+        ``passes``: per pass the frame sets, points, ``dropped_cameras``; pass 2 also
+        ``wide_search_cameras`` and ``uncalibrated_cameras``.
     """
     p = MatchParams() if params is None else params
     corr = RigCorrection.zero(rig) if initial is None else initial
@@ -162,27 +216,46 @@ def auto_calibrate(
             "is the DB of this area?"
         )
     sol = solve_rig(rig, poses, obs1, initial=initial)
-    dropped: list[str] = []
-    for _ in range(3):
-        if sol.consistent:
-            break
-        w = np.degrees(np.linalg.norm(sol.correction.mount_rotvec_rad, axis=1))
-        rms = np.array([v["rms_after_px"] for v in sol.per_camera.values()])
-        worst = int(np.nanargmax(np.where(np.isfinite(rms), rms, 0) + w * 100))
-        dropped.append(rig.cameras[worst].name)
-        obs1 = obs1.subset(obs1.camera_index != worst)
-        sol = solve_rig(rig, poses, obs1, initial=initial)
+    sol, obs1, dropped = _drop_inconsistent(rig, poses, obs1, sol, initial)
+    trusted = np.array(sol.correction.calibrated_flags) & np.array(
+        [c.name not in dropped for c in rig.cameras]
+    )
     passes.append(
         {"pass": 1, "frames": int(first.frame.nunique()), "points": len(obs1), "dropped_cameras": dropped}
     )
     fine = replace(p, search_m=fine_search_m)
-    obs2 = _correspondences(
-        frames, read, rig, sol.correction, poses, feats, fine, progress, "wami_match_fine"
+    is_trusted = trusted[frames.camera_index.to_numpy(int)]
+    wide = [c.name for c, t in zip(rig.cameras, trusted, strict=True) if not t]
+    obs2 = Correspondences.concat(
+        [
+            _correspondences(
+                frames[is_trusted], read, rig, sol.correction, poses, feats, fine, progress, "wami_match_fine"
+            ),
+            _correspondences(
+                frames[~is_trusted], read, rig, sol.correction, poses, feats, p, progress, "wami_match_wide"
+            ),
+        ]
     )
     if len(obs2) < 6:
         raise ValidationError(f"automatic calibration: only {len(obs2)} correspondences in the fine pass")
     sol2 = solve_rig(rig, poses, obs2, initial=sol.correction)
-    passes.append({"pass": 2, "frames": int(frames.frame.nunique()), "points": int(sol2.inliers.sum())})
+    sol2, obs2, dropped2 = _drop_inconsistent(rig, poses, obs2, sol2, sol.correction)
+    uncal = list(sol2.correction.uncalibrated_cameras)
+    if uncal:
+        logger.warning(
+            "automatic calibration: cameras %s have no usable correspondences: nominal mount + shared correction",
+            uncal,
+        )
+    passes.append(
+        {
+            "pass": 2,
+            "frames": int(frames.frame.nunique()),
+            "points": int(sol2.inliers.sum()),
+            "wide_search_cameras": wide,
+            "dropped_cameras": dropped2,
+            "uncalibrated_cameras": uncal,
+        }
+    )
     return AutoResult(sol2, obs2, passes)
 
 
@@ -191,9 +264,28 @@ def geocode_sigma_m(
 ) -> Array:
     """1-sigma horizontal geo-coding uncertainty (m) at each camera's image centre.
 
-    Propagates the correction's covariance (or, for the nominal model, a prior of 0.5° per
-    mount, 0.3° attitude and 30 m position: the scenario's error ranges) through the numerical
-    Jacobian of the ground point with respect to the parameters.
+    Propagates the correction's covariance (or, for the nominal model or a correction without
+    one, a prior of :data:`~tan_gis.wami.model.MOUNT_PRIOR_SIGMA_DEG` per mount axis, 0.3°
+    attitude and 30 m position: the scenario's error ranges) through the numerical Jacobian of
+    the ground point with respect to the parameters. Cameras flagged uncalibrated carry the
+    mount prior in the covariance (:func:`tan_gis.wami.model.mark_uncalibrated`), so their
+    σ is that of an unknown mount, not of the fit.
+
+    Parameters
+    ----------
+    rig : CameraRig
+        Nominal rig.
+    corr : RigCorrection or None
+        Correction (None: the nominal model).
+    pose : Pose
+        Recorded pose at which to evaluate.
+    height_m : float
+        Ground height, metres.
+
+    Returns
+    -------
+    (n_cameras,) ndarray
+        Horizontal 1-sigma (m): ``sqrt(trace(C) / 2)`` of the 2×2 ground covariance.
     """
     n = len(rig)
     base = RigCorrection.zero(rig) if corr is None else corr
@@ -201,7 +293,12 @@ def geocode_sigma_m(
         cov = corr.covariance
     else:
         cov = np.diag(
-            np.r_[np.full(3 * n, np.radians(0.5)), np.full(3, np.radians(0.3)), np.full(3, 30.0)] ** 2
+            np.r_[
+                np.full(3 * n, np.radians(MOUNT_PRIOR_SIGMA_DEG)),
+                np.full(3, np.radians(0.3)),
+                np.full(3, 30.0),
+            ]
+            ** 2
         )
     x0 = base.as_vector()
     names = list(base.camera_names)

@@ -65,6 +65,9 @@ class CalibrationReport:
         ``correspondences`` (automatic, all found), ``inliers`` (of the final solve).
     consistent : bool
         The cross-camera consistency check of the final solution passed.
+    uncalibrated : tuple of str
+        Cameras whose mount could not be estimated (no correspondences that passed the checks):
+        ``calibrated: false`` in the rig JSON.
     message : str
         The solver's message.
     issues : tuple of str
@@ -84,12 +87,17 @@ class CalibrationReport:
     issues: tuple[str, ...] = ()
     details: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def uncalibrated(self) -> tuple[str, ...]:
+        return self.correction.uncalibrated_cameras
+
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready report (what goes into ``calibration_report`` of the corrected rig)."""
         return {
             **self.details,
             "counts": dict(self.counts),
             "consistent": self.consistent,
+            "uncalibrated_cameras": list(self.uncalibrated),
             "message": self.message,
             "correction": self.correction.summary(),
         }
@@ -233,6 +241,9 @@ class CorrectionSummary:
         Lines in the ``tracks`` layer.
     frames : int
         Frame sets the detections came from.
+    uncalibrated : tuple of str
+        Cameras the rig file flags ``calibrated: false`` (nominal mount + shared correction;
+        their movers' ``sigma_m`` is that of the mount prior).
     """
 
     source: str
@@ -241,6 +252,7 @@ class CorrectionSummary:
     movers: int
     tracks: int
     frames: int
+    uncalibrated: tuple[str, ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -250,6 +262,7 @@ class CorrectionSummary:
             "movers": self.movers,
             "tracks": self.tracks,
             "frames": self.frames,
+            "uncalibrated": list(self.uncalibrated),
         }
 
 
@@ -374,7 +387,14 @@ def correct_dir(
         movers=len(movers),
         tracks=len(tracks),
         frames=int(np.unique(det.frame).size),
+        uncalibrated=() if corr is None else corr.uncalibrated_cameras,
     )
+    if summary.uncalibrated:
+        logger.warning(
+            "%s: cameras %s are not calibrated (nominal mount + shared correction)",
+            rig_path,
+            list(summary.uncalibrated),
+        )
     report(progress, "wami_correct", 1.0, f"{summary.movers} movers in {summary.tracks} tracks")
     return movers, tracks, summary
 
