@@ -42,22 +42,40 @@ def pixel_features(image: GeoImage) -> tuple[NDArray[np.float32], tuple[str, ...
     - ``exg``: excess green ``2g − r − b`` of chromaticities (vegetation index, −1…2);
     - ``texture``: local standard deviation of L over a 1.5 m window;
     - ``context`` (grey images): local mean of L over 6 m minus L (dark-on-bright structure).
+
+    The array is a view of a band-sequential ``(F, rows, cols)`` block (each feature one
+    contiguous plane); ``np.moveaxis(feats, -1, 0)`` gives that block back without a copy.
+    """
+    planes, names = _feature_planes(image)
+    return planes.transpose(1, 2, 0), names
+
+
+def _feature_planes(image: GeoImage) -> tuple[NDArray[np.float32], tuple[str, ...]]:
+    """:func:`pixel_features` as a C-contiguous ``(F, rows, cols)`` float32 block.
+
+    Band-sequential because every later step works per feature (standardising, the distance
+    products of FCM): contiguous planes make those long vector operations instead of strided
+    ones over 3–5 interleaved values (3–5× faster here).
     """
     win = max(3, int(round(1.5 / image.gsd_m)) | 1)
-    L = image.grey * 100.0
+    colour = image.data.shape[2] == 3
+    if colour:
+        r, g, b = cv2.split(np.ascontiguousarray(image.data))
+        L = (0.299 * r + 0.587 * g + 0.114 * b).astype(np.float32) * 100.0  # = image.grey * 100
+    else:
+        L = np.ascontiguousarray(image.data[..., 0]) * 100.0
     mean = cv2.blur(L, (win, win))
     sq = cv2.blur(L * L, (win, win))
-    texture = np.sqrt(np.clip(sq - mean * mean, 0, None))
-    if image.data.shape[2] == 3:
+    sq -= mean * mean
+    texture = np.sqrt(np.maximum(sq, 0.0, out=sq), out=sq)
+    if colour:
         lab = cv2.cvtColor(np.ascontiguousarray(image.data), cv2.COLOR_RGB2Lab)
-        rgb = image.data
-        s = rgb.sum(axis=2) + 1e-6
-        exg = (2 * rgb[..., 1] - rgb[..., 0] - rgb[..., 2]) / s
-        feats = np.dstack([lab[..., 0], lab[..., 1], lab[..., 2], exg, texture])
-        return feats.astype(np.float32), FEATURES_RGB
+        s = r + g + b + 1e-6
+        exg = (2 * g - r - b) / s
+        return np.stack([*cv2.split(lab), exg, texture]).astype(np.float32, copy=False), FEATURES_RGB
     big = max(3, int(round(6.0 / image.gsd_m)) | 1)
     context = cv2.blur(L, (big, big)) - L
-    return np.dstack([L, texture, context]).astype(np.float32), FEATURES_GREY
+    return np.stack([L, texture, context]).astype(np.float32, copy=False), FEATURES_GREY
 
 
 @dataclass
@@ -92,18 +110,23 @@ class FuzzyCMeans:
         mu, sd = self.scale_
         return (np.asarray(X, dtype=np.float64) - mu) / sd
 
-    def fit(self, X: NDArray[np.floating]) -> FuzzyCMeans:
-        """Fit centres to samples ``X`` ``(N, F)``."""
+    def fit(self, X: NDArray[np.floating], *, valid: NDArray[np.bool_] | None = None) -> FuzzyCMeans:
+        """Fit centres to samples ``X`` ``(N, F)`` (only the rows where ``valid`` ``(N,)`` is
+        True, when given: the same as ``fit(X[valid])`` without copying every valid row)."""
         if self.m <= 1:
             raise ValidationError(f"FCM fuzzifier m must be > 1, got {self.m}")
-        X = np.asarray(X, dtype=np.float64)
-        if X.ndim != 2 or X.shape[0] < self.n_clusters:
+        if np.ndim(X) != 2:
+            raise ValidationError(f"FCM needs samples of shape (N, F), got {np.shape(X)}")
+        rows = np.arange(X.shape[0]) if valid is None else np.flatnonzero(valid)
+        if rows.size < self.n_clusters:
             raise ValidationError(
-                f"FCM needs at least {self.n_clusters} samples of shape (N, F), got {X.shape}"
+                f"FCM needs at least {self.n_clusters} samples of shape (N, F), got {rows.size} "
+                f"of {np.shape(X)}"
             )
         rng = np.random.default_rng(self.seed)
-        if X.shape[0] > self.sample:
-            X = X[rng.choice(X.shape[0], self.sample, replace=False)]
+        if rows.size > self.sample:
+            rows = rows[rng.choice(rows.size, self.sample, replace=False)]
+        X = np.asarray(X[rows], dtype=np.float64)
         mu, sd = X.mean(axis=0), X.std(axis=0)
         self.scale_ = (mu, np.where(sd > 1e-9, sd, 1.0))
         Z = self._z(X)
@@ -114,47 +137,84 @@ class FuzzyCMeans:
             centres.append(
                 Z[rng.choice(Z.shape[0], p=d2 / d2.sum())] if d2.sum() > 0 else Z[rng.integers(Z.shape[0])]
             )
-        C = np.asarray(centres)
+        # The iterations run in float32 on reformulated products, samples as columns (numpy's
+        # reductions and broadcasts along a short axis are slow): squared distances
+        # |z|² + |c|² − 2 z·c as ONE matrix product of the centres augmented with [|c|², 1] and
+        # the samples with [1, |z|²]; column sums as vector-matrix products; for m = 2 the
+        # weights u^m are a product, not a power. About 6× faster than float64 row-wise
+        # broadcasts, with the same centres to ~1e-4 (standardised units).
+        Z32 = np.ascontiguousarray(Z.T, dtype=np.float32)  # (F, n)
+        Za = np.vstack([Z32, np.ones((1, Z32.shape[1]), np.float32), (Z32 * Z32).sum(axis=0)[None, :]])
+        ones_k = np.ones(self.n_clusters, np.float32)
+        ones_n = np.ones(Z32.shape[1], np.float32)
+        C = np.asarray(centres, dtype=np.float32)
+        power = np.float32(-1.0 / (self.m - 1.0))
         for _ in range(self.max_iter):
-            U = self._memberships_z(Z, C)
-            W = U**self.m
-            C_new = (W.T @ Z) / W.sum(axis=0)[:, None]
+            d2 = np.hstack([-2.0 * C, (C * C).sum(axis=1)[:, None], ones_k[:, None]]) @ Za  # (k, n)
+            np.maximum(d2, 1e-12, out=d2)
+            U = np.reciprocal(d2, out=d2) if self.m == 2.0 else d2**power
+            U *= np.reciprocal(ones_k @ U)[None, :]
+            W = np.multiply(U, U, out=U) if self.m == 2.0 else U ** np.float32(self.m)
+            C_new = (W @ Z32.T) / (W @ ones_n)[:, None]
             moved = float(np.max(np.abs(C_new - C)))
             C = C_new
             if moved < self.tol:
                 break
-        self.centres_ = C
+        self.centres_ = C.astype(np.float64)
         return self
 
-    def _memberships_z(self, Z: NDArray[np.float64], C: NDArray[np.float64]) -> NDArray[np.float64]:
-        d2 = (
-            np.maximum((Z * Z).sum(axis=1)[:, None] + (C * C).sum(axis=1)[None, :] - 2.0 * (Z @ C.T), 0.0)
-            + 1e-12
-        )
-        inv = 1.0 / d2 if self.m == 2.0 else d2 ** (-1.0 / (self.m - 1.0))  # m = 2: no pow
-        return inv / inv.sum(axis=1, keepdims=True)
-
-    def memberships(self, X: NDArray[np.floating]) -> NDArray[np.float32]:
+    def memberships(
+        self, X: NDArray[np.floating], *, groups: NDArray[np.floating] | None = None
+    ) -> NDArray[np.float32]:
         """Membership of each sample in each cluster, ``(N, n_clusters)``, rows sum to 1.
 
-        Squared distances as ``|z|² + |c|² − 2 z·c`` with one float32 matrix product per chunk
-        (BLAS) rather than an ``(N, k, F)`` broadcast: several times faster on large images, and
-        well within float32 for standardised features.
+        With ``groups`` ``(n_clusters, G)`` (e.g. a 0/1 cluster → class table whose rows sum to
+        1), the memberships summed per group, ``(N, G)``, without materialising the
+        per-cluster ones.
+        """
+        planes = np.ascontiguousarray(np.asarray(X, dtype=np.float32).T)
+        return self._memberships_planar(planes, groups).T
+
+    def _memberships_planar(
+        self, P: NDArray[np.float32], groups: NDArray[np.floating] | None = None
+    ) -> NDArray[np.float32]:
+        """:meth:`memberships` of band-sequential samples ``P`` ``(F, N)``, as ``(k or G, N)``.
+
+        Squared distances to the centres in standardised units as ONE float32 matrix product
+        per chunk (BLAS): with ``x̃ = x − μ``, ``d² = Σ_f x̃_f²/σ_f² − 2 Σ_f c_f x̃_f/σ_f + |c|²``,
+        i.e. ``[x̃; x̃²; 1]`` times a fixed ``(k, 2F + 1)`` matrix. Planes and cluster rows are
+        contiguous, so every step is a long vector operation; several times faster than an
+        ``(N, k, F)`` broadcast, and well within float32 for centred features.
         """
         if self.centres_ is None or self.scale_ is None:
             raise ValidationError("FCM is not fitted: call fit() first")
-        mu, sd = (v.astype(np.float32) for v in self.scale_)
-        C = self.centres_.astype(np.float32)
-        c2 = (C * C).sum(axis=1)
+        mu, sd = self.scale_
+        C = self.centres_
+        k, F = C.shape
+        isd = 1.0 / sd
+        A = np.hstack([-2.0 * C * isd[None, :], np.tile(isd**2, (k, 1)), (C * C).sum(axis=1)[:, None]])
+        A = A.astype(np.float32)
+        Gt = None if groups is None else np.ascontiguousarray(np.asarray(groups, dtype=np.float32).T)
+        N = P.shape[1]
+        out = np.empty((k if Gt is None else Gt.shape[0], N), dtype=np.float32)
+        mu32 = mu.astype(np.float32)[:, None]
         power = np.float32(-1.0 / (self.m - 1.0))
-        out = np.empty((X.shape[0], self.n_clusters), dtype=np.float32)
-        step = 262_144
-        for i in range(0, X.shape[0], step):
-            Z = (np.asarray(X[i : i + step], dtype=np.float32) - mu) / sd
-            d2 = (Z * Z).sum(axis=1)[:, None] + c2[None, :] - 2.0 * (Z @ C.T)
+        ones_k = np.ones(k, np.float32)
+        step = 32_768  # chunks that stay in cache
+        buf = np.empty((2 * F + 1, step), dtype=np.float32)
+        buf[2 * F] = 1.0
+        for i in range(0, N, step):
+            n = min(step, N - i)
+            xc, xx = buf[:F, :n], buf[F : 2 * F, :n]
+            np.subtract(P[:, i : i + n], mu32, out=xc)
+            np.multiply(xc, xc, out=xx)
+            d2 = A @ buf[:, :n]
             np.maximum(d2, 1e-12, out=d2)
-            inv = np.reciprocal(d2) if self.m == 2.0 else d2**power
-            out[i : i + step] = inv / inv.sum(axis=1, keepdims=True)
+            inv = np.reciprocal(d2, out=d2) if self.m == 2.0 else d2**power
+            norm = np.reciprocal(ones_k @ inv)
+            if Gt is not None:
+                inv = Gt @ inv
+            np.multiply(inv, norm[None, :], out=out[:, i : i + n])
         return out
 
     @property
@@ -279,20 +339,29 @@ def classify_unsupervised(
     mixed cluster and no cluster is named road. Then the clustering is repeated with 1.5× and
     2× as many clusters (``retries`` times at most) until one is.
     """
-    feats, names = pixel_features(image)
-    rows, cols, F = feats.shape
-    X = feats.reshape(-1, F)
+    planes, names = _feature_planes(image)
+    F, rows, cols = planes.shape
+    P = planes.reshape(F, -1)
+    X = P.T  # (N, F) view: FCM fits on a subsample of its valid rows
     valid = image.valid.reshape(-1)
     for attempt in range(retries + 1):
         k = int(round(n_clusters * (1.0 + 0.5 * attempt)))
-        fcm = FuzzyCMeans(n_clusters=k, seed=seed).fit(X[valid])
+        fcm = FuzzyCMeans(n_clusters=k, seed=seed).fit(X, valid=valid)
         classes = label_clusters(fcm.centres, names)
         if ROAD in classes:
             break
-    U = fcm.memberships(X)  # (N, k)
     to_class = np.zeros((len(classes), len(CLASSES)), dtype=np.float32)
     to_class[np.arange(len(classes)), classes] = 1.0
-    M = U @ to_class  # cluster memberships summed per class, one BLAS product
-    M[~valid] = 0.0
-    labels = np.where(valid, M.argmax(axis=1), -1).astype(np.int8)
-    return Classification(M.reshape(rows, cols, -1), labels.reshape(rows, cols), classes)
+    M = fcm._memberships_planar(P, to_class)  # cluster memberships summed per class, (6, N)
+    M[:, ~valid] = 0.0
+    # argmax over the 6 class planes (first maximum wins, as np.argmax), as whole-plane
+    # comparisons: numpy's argmax along a short axis is a slow per-pixel loop
+    best = M[0].copy()
+    arg = np.zeros(M.shape[1], dtype=np.int8)
+    for c in range(1, M.shape[0]):
+        better = M[c] > best
+        arg[better] = c
+        np.maximum(best, M[c], out=best)
+    labels = np.where(valid, arg, np.int8(-1)).astype(np.int8)
+    memberships = M.reshape(-1, rows, cols).transpose(1, 2, 0)  # (rows, cols, 6), class planes contiguous
+    return Classification(memberships, labels.reshape(rows, cols), classes)

@@ -106,36 +106,53 @@ def linear_support(
     step = max(cell_m, gsd_m)
     w, h = max(8, round(cols * gsd_m / step)), max(8, round(rows * gsd_m / step))
     f = cv2.resize(mask.astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
+    # fractions as 8-bit (1/255 steps): the box sums of 8-bit images into 16 bits are about
+    # twice as fast as float32 ones; the thresholds below compare sums, not ratios
+    f8 = np.asarray(np.rint(f * 255.0), dtype=np.uint8)
+    ones = np.full((h, w), 255, np.uint8)
     la = max(3, int(round(length_m / step)) | 1)
     lc = max(3, int(round(width_m / step)) | 1)
     # Line averages at angle θ are box filters in an image rotated by θ (O(1) per pixel, where
     # filter2D with a rotated line kernel costs a DFT per direction); θ and θ + 90° share one
-    # rotation. Fractions are of the in-image cells only, so roads keep their support where
-    # they leave the image.
-    d = int(np.ceil(np.hypot(w, h))) + 2
+    # rotation. Fractions are of the in-image cells only (sums of the mask over sums of ones
+    # warped alike), so roads keep their support where they leave the image. Each rotation
+    # works on the bounding box of the rotated image only, with zero borders.
     keep = np.zeros((h, w), dtype=bool)
-    ones = np.ones((h, w), np.float32)
+    d = int(np.ceil(np.hypot(w, h))) + 2
     for i in range((n_angles + 1) // 2):
         theta = 180.0 * i / n_angles
+        c, s_ = abs(math.cos(math.radians(theta))), abs(math.sin(math.radians(theta)))
+        dw, dh = int(math.ceil(w * c + h * s_)) + 4, int(math.ceil(w * s_ + h * c)) + 4
+        # the same parity as the square canvas of the diagonal keeps the sub-pixel phase of the
+        # rotated grid (and so the interpolated values) independent of the image's aspect ratio
+        dw, dh = dw + (d - dw) % 2, dh + (d - dh) % 2
         m = cv2.getRotationMatrix2D(((w - 1) / 2, (h - 1) / 2), theta, 1.0)
-        m[:, 2] += ((d - w) / 2, (d - h) / 2)
-        rf = cv2.warpAffine(f, m, (d, d), flags=cv2.INTER_LINEAR, borderValue=0.0)
-        rn = cv2.warpAffine(ones, m, (d, d), flags=cv2.INTER_LINEAR, borderValue=0.0)
-        rk = np.zeros((d, d), dtype=bool)
-        for a, c in (((la, 1), (1, lc)), ((1, la), (lc, 1))):  # along x / across y, then swapped
-            along = cv2.boxFilter(rf, -1, a, normalize=False) / np.maximum(
-                cv2.boxFilter(rn, -1, a, normalize=False), 1e-3
-            )
-            across = cv2.boxFilter(rf, -1, c, normalize=False) / np.maximum(
-                cv2.boxFilter(rn, -1, c, normalize=False), 1e-3
-            )
-            rk |= (along >= min_along) & (across <= max_across)
+        m[:, 2] += ((dw - w) / 2, (dh - h) / 2)
+        rf, rn = (
+            np.asarray(cv2.warpAffine(x, m, (dw, dh), flags=cv2.INTER_LINEAR, borderValue=0), dtype=np.uint8)
+            for x in (f8, ones)
+        )
+        rk = np.zeros((dh, dw), dtype=bool)
+        for a, c_ in (((la, 1), (1, lc)), ((1, la), (lc, 1))):  # along x / across y, then swapped
+            # along ≥ min_along ⇔ Σf − min_along Σ1 ≥ 0 (and some in-image cell: the 1e-3);
+            # across ≤ max_across ⇔ Σf − max_across Σ1 ≤ 0 (sums and difference in OpenCV)
+            rk |= (_excess(rf, rn, a, min_along) >= 1e-3) & (_excess(rf, rn, c_, max_across) <= 0.0)
         back = cv2.warpAffine(
-            rk.astype(np.uint8), m, (w, h), flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP, borderValue=0
+            rk.view(np.uint8), m, (w, h), flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP, borderValue=0
         )
         keep |= back.astype(bool)
-    up = cv2.resize(keep.astype(np.uint8), (cols, rows), interpolation=cv2.INTER_NEAREST).astype(bool)
+    up = cv2.resize(keep.view(np.uint8), (cols, rows), interpolation=cv2.INTER_NEAREST).view(bool)
     return up & mask
+
+
+def _excess(
+    f: NDArray[np.uint8], n: NDArray[np.uint8], ksize: tuple[int, int], frac: float
+) -> NDArray[np.float32]:
+    """``Σ f − frac · Σ n`` over a box of ``ksize`` (zero outside), float32."""
+    sf, sn = (
+        cv2.boxFilter(x, cv2.CV_16U, ksize, normalize=False, borderType=cv2.BORDER_CONSTANT) for x in (f, n)
+    )
+    return np.asarray(cv2.addWeighted(sf, 1.0, sn, -frac, 0.0, dtype=cv2.CV_32F), dtype=np.float32)
 
 
 def adaptive_threshold(membership: NDArray[np.floating], valid: NDArray[np.bool_]) -> float:
