@@ -89,6 +89,13 @@ class RegistrationParams:
         rival basin the coarse stage missed, metres (0: no probes).
     sample_step_m : float
         Spacing of the line samples.
+    cost_floor_m2 : float
+        Expected squared residual of a sample at the right place (extraction noise, metres²),
+        added per sample to every robust cost before costs are compared: two near-perfect fits
+        (0.2 vs 0.4 m² per sample) are equally good explanations, not one twice as good.
+    min_db_explained : float
+        Refuse when fewer than this fraction of the DB line samples inside the moved footprint
+        lie within 2 m of a frame line (the frame shows almost nothing of what the DB has there).
     """
 
     search_sigmas: float = 3.0
@@ -104,6 +111,8 @@ class RegistrationParams:
     distinct_m: float = 5.0
     probe_m: float = 15.0
     sample_step_m: float = 2.0
+    cost_floor_m2: float = 0.25
+    min_db_explained: float = 0.1
 
 
 def _line_geoms(layers: dict[str, Any]) -> list[shapely.Geometry]:
@@ -299,14 +308,16 @@ def register_features(
     # three times tighter is not an ambiguity.
     # And one whose robust cost is within ``min_cost_margin`` of the winner's is as good an
     # explanation, whatever the inlier counts (counts at a 2 m threshold differ by chance).
+    floor = p.cost_floor_m2 * fit.n_samples
+    best_cost = fit.cost_m2 + floor
     close = [
         f
         for f in distinct
         if (
             f.inliers >= p.max_rival_fraction * fit.inliers
-            and f.cost_m2 < p.min_rival_cost_ratio * fit.cost_m2
+            and f.cost_m2 + floor < p.min_rival_cost_ratio * best_cost
         )
-        or f.cost_m2 < p.min_cost_margin * fit.cost_m2
+        or f.cost_m2 + floor < p.min_cost_margin * best_cost
     ]
     rival = max(close, key=lambda f: f.inliers) if close else None
     details["fits"] = [
@@ -343,6 +354,13 @@ def register_features(
         return FailedRegistration(
             f"ambiguous: two places fit the DB almost equally ({fit.inliers} vs {rival.inliers} line samples, "
             f"robust cost {fit.cost_m2:.0f} vs {rival.cost_m2:.0f} m²)",
+            tuple(modules),
+            details=details,
+        )
+    if ev.backward_fraction < p.min_db_explained:
+        return FailedRegistration(
+            f"the frame shows {100 * ev.backward_fraction:.0f} % of the DB lines in its view "
+            f"({ev.n_backward} DB samples; {p.min_db_explained:.0%} needed)",
             tuple(modules),
             details=details,
         )

@@ -217,3 +217,36 @@ def test_an_exact_copy_elsewhere_is_ambiguous() -> None:
     db, frame = _two_places(0.0)
     out = register_features(_frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0)
     assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason
+
+
+def test_near_perfect_fits_at_two_places_are_ambiguous() -> None:
+    # A copy 250 m east that leaves every sample 0.2–0.4 m off: without the noise floor its cost
+    # is many times the exact fit's and the fix would be taken; both are near-perfect fits.
+    db, frame = _two_places(0.4)
+    out = register_features(_frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0)
+    assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason, out
+    no_floor = RegistrationParams(cost_floor_m2=0.0)
+    out = register_features(
+        _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=no_floor
+    )
+    assert not isinstance(out, FailedRegistration), out
+    assert np.hypot(out[0].tx - TRUE.tx, out[0].ty - TRUE.ty) < 0.5
+
+
+def test_db_roads_in_view_that_the_frame_does_not_show_are_refused() -> None:
+    # The frame sees two crossing roads of the DB's four in its view; the other two are there in
+    # the DB and absent from the frame.
+    db = _curvy_roads()
+    window = Point(C).buffer(150.0)
+    seen = db[:2]
+    frame = [LineString(_inverse(TRUE).apply(np.asarray(g.intersection(window).coords))) for g in seen]
+    fp = Point(C).buffer(160.0)
+    kw = dict(sigma_h_m=40.0, sigma_yaw_deg=3.0, footprint=fp)
+    out = register_features(_frame_layers(frame), _region(db), C, **kw)  # type: ignore[arg-type]
+    assert not isinstance(out, FailedRegistration), out
+    assert np.hypot(out[0].tx - TRUE.tx, out[0].ty - TRUE.ty) < 0.5
+    explained = out[1]["refine"]["db_in_view_explained"]
+    assert 0.1 < explained < 0.8
+    strict = RegistrationParams(min_db_explained=0.9)
+    out = register_features(_frame_layers(frame), _region(db), C, params=strict, **kw)  # type: ignore[arg-type]
+    assert isinstance(out, FailedRegistration) and "of the DB lines in its view" in out.reason, out
