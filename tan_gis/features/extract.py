@@ -15,9 +15,10 @@ import cv2
 import geopandas as gpd
 import numpy as np
 import shapely
+from affine import Affine
 from numpy.typing import NDArray
 from rasterio.features import shapes
-from shapely.geometry import LineString, Point, shape
+from shapely.geometry import LineString, Point
 
 from tan_gis import settings
 from tan_gis.features.roads import centreline_spline, intersections_from_graph, road_graph_from_mask
@@ -97,14 +98,52 @@ def road_mask(
 def _polygons(
     mask: NDArray[np.bool_], image: GeoImage, min_area_m2: float, simplify_px: float = 1.0
 ) -> list[shapely.Polygon]:
-    polys = []
-    for geom, val in shapes(mask.astype(np.uint8), mask=mask, transform=image.transform, connectivity=8):
+    """Polygons of the 8-connected regions of ``mask`` (pixel-edge outlines, holes kept),
+    simplified by ``simplify_px`` pixels, at least ``min_area_m2``.
+
+    Only regions that could reach ``min_area_m2`` after simplification are simplified: a
+    simplified polygon stays within the tolerance ``tol`` of the original, so its area is at
+    most ``A + P·tol + π tol²`` (A, P: the traced polygon's area and perimeter). Tracing scans
+    the whole raster even when nothing is kept, so on a sparse mask the regions are first
+    bounded by their pixel counts (``P ≤ 4·count`` pixel edges) and only the candidates'
+    bounding box is traced. The rings are built into polygons in one vectorised shapely call.
+    """
+    tol = simplify_px * image.gsd_m
+    slack = np.pi * tol**2
+    if not mask.any():
+        return []
+    transform = image.transform
+    sub = mask
+    if mask.mean() < 0.05:
+        _, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+        area = stats[:, cv2.CC_STAT_AREA] * image.gsd_m**2
+        could = area + 4.0 * area / image.gsd_m * tol + slack >= min_area_m2
+        could[0] = False
+        if not could.any():
+            return []
+        if not could[1:].all():
+            keep = could[lab]
+            rows, cols = np.nonzero(keep.any(axis=1))[0], np.nonzero(keep.any(axis=0))[0]
+            r0, r1, c0, c1 = int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+            sub = keep[r0:r1, c0:c1]
+            transform = transform @ Affine.translation(c0, r0)
+    rings: list[NDArray[np.float64]] = []
+    poly_of_ring: list[int] = []
+    for geom, val in shapes(sub.astype(np.uint8), mask=sub, transform=transform, connectivity=8):
         if val != 1:
             continue
-        g = shape(geom).simplify(simplify_px * image.gsd_m, preserve_topology=True)
-        if g.area >= min_area_m2:
-            polys.append(g)
-    return polys
+        k = poly_of_ring[-1] + 1 if poly_of_ring else 0
+        for ring in geom["coordinates"]:
+            rings.append(np.asarray(ring, dtype=float))
+            poly_of_ring.append(k)
+    if not rings:
+        return []
+    coords = np.concatenate(rings)
+    ring_id = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
+    polys = shapely.polygons(shapely.linearrings(coords, indices=ring_id), indices=np.asarray(poly_of_ring))
+    polys = polys[shapely.area(polys) + shapely.length(polys) * tol + slack >= min_area_m2]
+    simple = shapely.simplify(polys, tol, preserve_topology=True)
+    return [g for g in simple[shapely.area(simple) >= min_area_m2]]
 
 
 def _clean(mask: NDArray[np.bool_], gsd_m: float, radius_m: float) -> NDArray[np.bool_]:
@@ -236,8 +275,9 @@ def extract_features(
         ],
     )
     report(progress, "extract", 0.75, "water and vegetation")
-    border = _image_border(image)
     water = _polygons(_clean(cls.labels == WATER, image.gsd_m, 1.0), image, 100.0)
+    veg = _polygons(_clean(cls.labels == VEGETATION, image.gsd_m, 1.5), image, 500.0, simplify_px=1.5)
+    border = _image_border(image) if water or veg else shapely.Point()  # only to cut outlines
     layers["water_bodies"] = gpd.GeoDataFrame(
         {
             "area_m2": [p.area for p in water],
@@ -261,7 +301,6 @@ def extract_features(
         geometry=shore,
         crs=image.crs,
     )
-    veg = _polygons(_clean(cls.labels == VEGETATION, image.gsd_m, 1.5), image, 500.0, simplify_px=1.5)
     edges = [g for p in veg for g in shapely.get_parts(p.boundary.difference(border)) if g.length > 10.0]
     layers["vegetation_edges"] = gpd.GeoDataFrame(
         {"class": "vegetation", **common, "confidence": 0.5, "length_m": [g.length for g in edges]},

@@ -146,12 +146,28 @@ def branch_directions(
         if len(sel) < 2:
             sel = p[: max(2, len(p))]
         c = sel.mean(axis=0)
-        _, _, vt = np.linalg.svd(sel - c)
-        direction = vt[0]
-        if np.dot(direction, sel[-1] - sel[0]) < 0:
-            direction = -direction
-        out.append((c, direction / np.linalg.norm(direction)))
+        out.append((c, _principal_direction(sel - c, sel[-1] - sel[0])))
     return out
+
+
+def _principal_direction(centred: NDArray[np.float64], towards: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit major axis of centred 2-D points ``(K, 2)``, pointing along ``towards``.
+
+    The first right singular vector of the points, in closed form from their 2 × 2 scatter
+    matrix (the angle ½ atan2(2 Sxy, Sxx − Syy)): a 2 × 2 eigenproblem, where ``np.linalg.svd``
+    costs ~50 µs per call in overhead. Degenerate sets (all points equal) give (1, 0), as the
+    SVD does.
+    """
+    sxx, sxy, syy = (
+        float(np.dot(centred[:, 0], centred[:, 0])),
+        float(np.dot(centred[:, 0], centred[:, 1])),
+        float(np.dot(centred[:, 1], centred[:, 1])),
+    )
+    phi = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+    direction = np.array([math.cos(phi), math.sin(phi)])
+    if direction[0] * towards[0] + direction[1] * towards[1] < 0:
+        direction = -direction
+    return direction
 
 
 def _refine_junctions(sg: SkeletonGraph, fit_px: float) -> None:
@@ -208,11 +224,13 @@ def intersections_from_graph(
             continue
         xy = np.asarray(sg.graph.nodes[n]["xy"])
         lines = branch_directions(sg, n, fit_m / gsd_m)
-        X, Y = to_xy(np.array([xy[0]]), np.array([xy[1]]))  # type: ignore[operator]
-        az = []
-        for _, d in lines:
-            ex, ey = to_xy(np.array([xy[0], xy[0] + d[0] * 10]), np.array([xy[1], xy[1] + d[1] * 10]))  # type: ignore[operator]
-            az.append(math.degrees(math.atan2(ex[1] - ex[0], ey[1] - ey[0])) % 360.0)
+        # the node and a point 10 px along each branch, mapped in one call
+        ex, ey = to_xy(  # type: ignore[operator]
+            np.array([xy[0]] + [xy[0] + d[0] * 10 for _, d in lines]),
+            np.array([xy[1]] + [xy[1] + d[1] * 10 for _, d in lines]),
+        )
+        X, Y = ex[:1], ey[:1]
+        az = [math.degrees(math.atan2(ex[i] - ex[0], ey[i] - ey[0])) % 360.0 for i in range(1, len(ex))]
         az_sorted = sorted(az)
         angles = [((az_sorted[(i + 1) % len(az_sorted)] - a) % 360.0) for i, a in enumerate(az_sorted)]
         resid = [np.linalg.norm((np.eye(2) - np.outer(d, d)) @ (xy - c)) for c, d in lines]
@@ -271,8 +289,26 @@ def centreline_spline(
     turn = np.concatenate([[0.0], np.cumsum(np.abs(curv[1:]) * step)])
     dist = np.concatenate([[0.0], np.cumsum(step)])
     idx = [0]
-    for i in range(1, n - 1):
-        if turn[i] - turn[idx[-1]] >= math.radians(turn_deg) or dist[i] - dist[idx[-1]] >= max_gap_m:
-            idx.append(i)
+    thr = math.radians(turn_deg)
+    while True:  # the next node: the first sample past another turn_deg or max_gap_m
+        last = idx[-1]
+        nxt = min(_first_reaching(turn, last, thr), _first_reaching(dist, last, max_gap_m))
+        if nxt >= n - 1:
+            break
+        idx.append(nxt)
     idx.append(n - 1)
     return samples, samples[idx], curv
+
+
+def _first_reaching(cum: NDArray[np.float64], last: int, step: float) -> int:
+    """First ``i > last`` with ``cum[i] − cum[last] ≥ step`` (``len(cum)`` if none), for a
+    non-decreasing ``cum``: a binary search, then the exact test (monotone in ``i``) settles
+    rounding at the boundary. Replaces a per-sample Python loop."""
+    n = len(cum)
+    base = cum[last]
+    i = max(int(np.searchsorted(cum, base + step, side="left")), last + 1)
+    while i > last + 1 and cum[i - 1] - base >= step:
+        i -= 1
+    while i < n and cum[i] - base < step:
+        i += 1
+    return i

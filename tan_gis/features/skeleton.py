@@ -109,18 +109,22 @@ def skeleton_graph(skeleton: NDArray[np.bool_]) -> SkeletonGraph:
     flat = np.nonzero(edge_px.ravel())[0]
     compact = np.full(h * w, -1, dtype=np.int64)
     compact[flat] = np.arange(flat.size)
+    # The first two neighbours of each edge pixel, in the order of (ea → eb, then eb → ea):
+    # a stable sort by pixel and each pixel's rank in its run.
+    src = np.concatenate([compact[ea], compact[eb]])
+    dst = np.concatenate([compact[eb], compact[ea]])
+    order = np.argsort(src, kind="stable")
+    src, dst = src[order], dst[order]
+    rank = np.arange(src.size) - np.searchsorted(src, src, side="left")
     nbr = np.full((flat.size, 2), -1, dtype=np.int64)
-    fill = np.zeros(flat.size, dtype=np.int64)
-    for p_, q_ in ((ea, eb), (eb, ea)):
-        cp, cq = compact[p_], compact[q_]
-        for x, y in zip(cp.tolist(), cq.tolist(), strict=True):
-            if fill[x] < 2:
-                nbr[x, fill[x]] = y
-                fill[x] += 1
+    first2 = rank < 2
+    nbr[src[first2], rank[first2]] = dst[first2]
     order_start: dict[int, list[tuple[int, int]]] = {}
-    for e_lab, n_lab, px in att:
+    for e_lab, n_lab, px in att.tolist():
         order_start.setdefault(int(e_lab), []).append((int(n_lab), int(px)))
-    visited = np.zeros(flat.size, dtype=bool)
+    # the walk on Python lists: numpy scalar indexing costs ~10× more per step
+    nbr_a, nbr_b = nbr[:, 0].tolist(), nbr[:, 1].tolist()
+    visited = [False] * flat.size
     for ends in order_start.values():
         n0, p0 = ends[0]
         cur, prev = int(compact[p0]), -1
@@ -128,12 +132,12 @@ def skeleton_graph(skeleton: NDArray[np.bool_]) -> SkeletonGraph:
         while cur >= 0 and not visited[cur]:
             visited[cur] = True
             chain.append(cur)
-            n_a, n_b = nbr[cur]
+            n_a, n_b = nbr_a[cur], nbr_b[cur]
             nxt = n_a if n_a != prev else n_b
             if nxt >= 0 and visited[nxt]:
                 nxt = n_b if nxt == n_a else n_a
                 nxt = nxt if nxt >= 0 and not visited[nxt] else -1
-            prev, cur = cur, int(nxt)
+            prev, cur = cur, nxt
         if not chain:
             continue
         rr, cc = np.divmod(flat[np.asarray(chain)], w)
