@@ -176,12 +176,12 @@ def _refine_junctions(sg: SkeletonGraph, fit_px: float) -> None:
         if G.degree(n) < 3:
             continue
         lines = branch_directions(sg, n, fit_px)
-        A = np.zeros((2, 2))
-        b = np.zeros(2)
-        for c, d in lines:
-            P = np.eye(2) - np.outer(d, d)  # distance to the line: P (x − c)
-            A += P
-            b += P @ c
+        # least squares over the lines' distances P_i (x − c_i), P_i = I − d_i d_iᵀ:
+        # Σ P_i = k I − Dᵀ D and Σ P_i c_i = Σ c_i − Dᵀ (d_i · c_i), as array sums
+        Cs = np.array([c for c, _ in lines])
+        Ds = np.array([d for _, d in lines])
+        A = len(lines) * np.eye(2) - Ds.T @ Ds
+        b = Cs.sum(axis=0) - Ds.T @ (Ds * Cs).sum(axis=1)
         if abs(np.linalg.det(A)) < 1e-6:
             continue
         new = np.linalg.solve(A, b)
@@ -233,8 +233,10 @@ def intersections_from_graph(
         az = [math.degrees(math.atan2(ex[i] - ex[0], ey[i] - ey[0])) % 360.0 for i in range(1, len(ex))]
         az_sorted = sorted(az)
         angles = [((az_sorted[(i + 1) % len(az_sorted)] - a) % 360.0) for i, a in enumerate(az_sorted)]
-        resid = [np.linalg.norm((np.eye(2) - np.outer(d, d)) @ (xy - c)) for c, d in lines]
-        sigma = float(np.sqrt(np.mean(np.square(resid)))) * gsd_m + 0.5 * gsd_m
+        v = xy[None, :] - np.array([c for c, _ in lines])
+        Ds = np.array([d for _, d in lines])
+        resid = v - Ds * (Ds * v).sum(axis=1)[:, None]  # (I − d dᵀ)(xy − c) per branch
+        sigma = float(np.sqrt(np.mean((resid * resid).sum(axis=1)))) * gsd_m + 0.5 * gsd_m
         out.append(
             Intersection(int(n), float(X[0]), float(Y[0]), len(lines), tuple(az_sorted), tuple(angles), sigma)
         )

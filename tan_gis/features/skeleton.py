@@ -14,10 +14,10 @@ import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 __all__ = ["SkeletonGraph", "prune_spurs", "skeleton_graph"]
-
-_EIGHT = np.ones((3, 3), dtype=int)
 
 
 @dataclass
@@ -37,20 +37,47 @@ class SkeletonGraph:
         return int(self.graph.degree(n))
 
 
-def _neighbour_pairs(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """Flat indices (a, b) of every 8-adjacent pair of True pixels (each pair once)."""
-    h, w = mask.shape
-    idx = np.arange(h * w).reshape(h, w)
-    pairs_a, pairs_b = [], []
+def _neighbour_pairs(
+    flat: NDArray[np.int64], shape: tuple[int, int]
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Every 8-adjacent pair of the pixels at sorted flat indices ``flat`` of an image of
+    ``shape``, each pair once, as positions (i, j) in ``flat``: by offset (right, down-left,
+    down, down-right), then in raster order of the first pixel. Lookups in the sorted indices
+    (O(K log K) in the K pixels) rather than whole-image shifts."""
+    h, w = shape
+    r, c = np.divmod(flat, w)
+    out_a, out_b = [], []
     for dr, dc in ((0, 1), (1, -1), (1, 0), (1, 1)):
-        a = mask[max(0, -dr) : h - max(0, dr), max(0, -dc) : w - max(0, dc)]
-        b = mask[max(0, dr) : max(0, dr) + h - abs(dr), max(0, dc) : max(0, dc) + w - abs(dc)]
-        both = a & b
-        ia = idx[max(0, -dr) : h - max(0, dr), max(0, -dc) : w - max(0, dc)][both]
-        ib = idx[max(0, dr) : max(0, dr) + h - abs(dr), max(0, dc) : max(0, dc) + w - abs(dc)][both]
-        pairs_a.append(ia)
-        pairs_b.append(ib)
-    return np.concatenate(pairs_a), np.concatenate(pairs_b)
+        ok = (r + dr < h) & (c + dc >= 0) & (c + dc < w)
+        i = np.flatnonzero(ok)
+        target = flat[i] + dr * w + dc
+        j = np.searchsorted(flat, target)
+        hit = j < flat.size
+        hit[hit] = flat[j[hit]] == target[hit]
+        out_a.append(i[hit])
+        out_b.append(j[hit])
+    return np.concatenate(out_a), np.concatenate(out_b)
+
+
+def _label(
+    sel: NDArray[np.bool_], ia: NDArray[np.int64], ib: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], int]:
+    """Connected components of the selected pixels over the pairs (ia, ib), labelled 1…K in
+    raster order of their first pixel (as ``scipy.ndimage.label``), 0 elsewhere; and K."""
+    idx = np.flatnonzero(sel)
+    out = np.zeros(sel.size, dtype=np.int64)
+    if idx.size == 0:
+        return out, 0
+    sub = np.full(sel.size, -1, dtype=np.int64)
+    sub[idx] = np.arange(idx.size)
+    both = sel[ia] & sel[ib]
+    g = coo_matrix((np.ones(int(both.sum())), (sub[ia[both]], sub[ib[both]])), shape=(idx.size, idx.size))
+    k, comp = connected_components(g, directed=False)
+    _, first = np.unique(comp, return_index=True)  # first pixel of each component, raster order
+    rank = np.empty(k, dtype=np.int64)
+    rank[comp[np.sort(first)]] = np.arange(1, k + 1)
+    out[idx] = rank[comp]
+    return out, k
 
 
 def skeleton_graph(skeleton: NDArray[np.bool_]) -> SkeletonGraph:
@@ -58,61 +85,70 @@ def skeleton_graph(skeleton: NDArray[np.bool_]) -> SkeletonGraph:
 
     Nodes are clusters of junction pixels (3 or more skeleton neighbours) and end pixels (one
     neighbour); edges are the chains of pixels between them. A closed loop without any node gets
-    one node on it.
+    one node on it. Node labels are in raster order of their first pixel.
+
+    Everything runs on the K skeleton pixels (their sorted flat indices and 8-adjacent pairs),
+    not on whole-image arrays: a skeleton is a few per cent of an image at most.
     """
     sk = np.asarray(skeleton, dtype=bool)
     h, w = sk.shape
-    nb = ndimage.convolve(sk.astype(np.int32), _EIGHT, mode="constant") - 1
-    node_px = sk & ((nb == 1) | (nb >= 3) | (nb == 0))
-    node_lab, n_nodes = ndimage.label(node_px, structure=_EIGHT)
-    edge_px = sk & ~node_px
-    edge_lab, n_edges = ndimage.label(edge_px, structure=_EIGHT)
-    # Loops without a node: promote one pixel of each to a node.
-    if n_edges:
-        touches = ndimage.binary_dilation(node_px, structure=_EIGHT)
-        has_node = np.zeros(n_edges + 1, dtype=bool)
-        has_node[np.unique(edge_lab[touches & edge_px])] = True
-        loops = np.nonzero(~has_node[1:])[0] + 1
-        if loops.size:
-            first = ndimage.minimum_position(edge_lab, edge_lab, loops)
-            for r, c in first:
-                node_px[r, c] = True
-                edge_px[r, c] = False
-            node_lab, n_nodes = ndimage.label(node_px, structure=_EIGHT)
-            edge_lab, n_edges = ndimage.label(edge_px, structure=_EIGHT)
+    F = np.flatnonzero(sk)
     G = nx.MultiGraph()
+    if F.size == 0:
+        return SkeletonGraph(G)
+    ia, ib = _neighbour_pairs(F, (h, w))
+    nb = np.bincount(ia, minlength=F.size) + np.bincount(ib, minlength=F.size)
+    is_node = (nb == 1) | (nb >= 3) | (nb == 0)
+    node_lab, n_nodes = _label(is_node, ia, ib)
+    edge_lab, n_edges = _label(~is_node, ia, ib)
+    # Loops without a node: promote one pixel of each to a node (the pixel
+    # ndimage.minimum_position picks, on the label image; loops are rare).
+    if n_edges:
+        has_node = np.zeros(n_edges + 1, dtype=bool)
+        for p, q in ((ia, ib), (ib, ia)):
+            has_node[edge_lab[q[is_node[p] & ~is_node[q]]]] = True
+        loops = np.flatnonzero(~has_node[1:]) + 1
+        if loops.size:
+            image = np.zeros(h * w, dtype=np.int64)
+            image[F] = edge_lab
+            image = image.reshape(h, w)
+            first = ndimage.minimum_position(image, image, loops)
+            is_node[np.searchsorted(F, [r * w + c for r, c in first])] = True
+            node_lab, n_nodes = _label(is_node, ia, ib)
+            edge_lab, n_edges = _label(~is_node, ia, ib)
     if n_nodes == 0:
         return SkeletonGraph(G)
-    rows, cols = np.nonzero(node_px)
-    labs = node_lab[rows, cols]
+    rows, cols = np.divmod(F[is_node], w)
+    labs = node_lab[is_node]
     cnt = np.bincount(labs, minlength=n_nodes + 1)
     cx = np.bincount(labs, cols, minlength=n_nodes + 1) / np.maximum(cnt, 1)
     cy = np.bincount(labs, rows, minlength=n_nodes + 1) / np.maximum(cnt, 1)
     for k in range(1, n_nodes + 1):
         G.add_node(k, xy=(float(cx[k]), float(cy[k])))
+    # Edge pixels by their index among the edge pixels (raster order).
+    is_edge = ~is_node
+    eidx = np.full(F.size, -1, dtype=np.int64)
+    eidx[is_edge] = np.arange(int(is_edge.sum()))
+    flat = F[is_edge]
     # Which nodes each edge touches, and through which of its pixels.
-    a, b = _neighbour_pairs(sk)
-    la, lb = node_lab.ravel(), edge_lab.ravel()
-    attach = []  # (edge label, node label, edge pixel flat index)
-    for p, q in ((a, b), (b, a)):
-        m = (la[p] > 0) & (lb[q] > 0)
-        attach.append(np.column_stack([lb[q[m]], la[p[m]], q[m]]))
-    att = np.unique(np.vstack(attach), axis=0) if attach else np.empty((0, 3), int)
+    attach = []  # (edge label, node label, edge pixel index)
+    for p, q in ((ia, ib), (ib, ia)):
+        m = (node_lab[p] > 0) & (edge_lab[q] > 0)
+        attach.append(np.column_stack([edge_lab[q[m]], node_lab[p[m]], eidx[q[m]]]))
+    att = np.unique(np.vstack(attach), axis=0)
     # Direct node-node adjacency (two junction clusters touching diagonally, or an end next to a junction).
-    mnn = (la[a] > 0) & (la[b] > 0) & (la[a] != la[b])
-    for u, v in {tuple(sorted(x)) for x in zip(la[a[mnn]], la[b[mnn]], strict=True)}:
+    la, lb = node_lab[ia], node_lab[ib]
+    mnn = (la > 0) & (lb > 0) & (la != lb)
+    for u, v in {tuple(sorted(x)) for x in zip(la[mnn].tolist(), lb[mnn].tolist(), strict=True)}:
         G.add_edge(int(u), int(v), path=np.array([G.nodes[u]["xy"], G.nodes[v]["xy"]]))
     # Order each edge's pixels: every edge pixel has at most two edge-pixel neighbours, so a walk
     # from the pixel next to a node follows the chain (linear in the number of pixels).
-    me = (lb[a] > 0) & (lb[b] > 0)
-    ea, eb = a[me], b[me]
-    flat = np.nonzero(edge_px.ravel())[0]
-    compact = np.full(h * w, -1, dtype=np.int64)
-    compact[flat] = np.arange(flat.size)
+    me = is_edge[ia] & is_edge[ib]
+    ea, eb = eidx[ia[me]], eidx[ib[me]]
     # The first two neighbours of each edge pixel, in the order of (ea → eb, then eb → ea):
     # a stable sort by pixel and each pixel's rank in its run.
-    src = np.concatenate([compact[ea], compact[eb]])
-    dst = np.concatenate([compact[eb], compact[ea]])
+    src = np.concatenate([ea, eb])
+    dst = np.concatenate([eb, ea])
     order = np.argsort(src, kind="stable")
     src, dst = src[order], dst[order]
     rank = np.arange(src.size) - np.searchsorted(src, src, side="left")
@@ -127,7 +163,7 @@ def skeleton_graph(skeleton: NDArray[np.bool_]) -> SkeletonGraph:
     visited = [False] * flat.size
     for ends in order_start.values():
         n0, p0 = ends[0]
-        cur, prev = int(compact[p0]), -1
+        cur, prev = p0, -1
         chain = []
         while cur >= 0 and not visited[cur]:
             visited[cur] = True
@@ -142,7 +178,7 @@ def skeleton_graph(skeleton: NDArray[np.bool_]) -> SkeletonGraph:
             continue
         rr, cc = np.divmod(flat[np.asarray(chain)], w)
         path = np.column_stack([cc, rr]).astype(float)
-        last_px = int(flat[chain[-1]])
+        last_px = chain[-1]
         n1 = next((n for n, p in ends[1:] if p == last_px), None)
         if n1 is None:
             n1 = ends[1][0] if len(ends) > 1 else n0
