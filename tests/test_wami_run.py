@@ -4,6 +4,7 @@ detection scoring, and the demo stage."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -46,16 +47,41 @@ def _sequence(shift_px: float):
 
 def test_registration_tolerance_removes_edge_clutter():
     frames, cam, poses = _sequence(0.8)
-    plain = detect_movers(frames, cam, poses, params=DetectParams(tolerance_px=0))
-    tol = detect_movers(frames, cam, poses, params=DetectParams(tolerance_px=1))
+    # The tolerance alone: no image alignment, no blur.
+    base = DetectParams(align_px=0, smooth_px=0.0)
+    plain = detect_movers(frames, cam, poses, params=replace(base, tolerance_px=0))
+    tol = detect_movers(frames, cam, poses, params=replace(base, tolerance_px=1))
     assert len(plain) > 5  # texture edges misregistered by 0.8 px come out as movers
     assert len(tol) == 1
     assert abs(tol.col.iloc[0] - 121.5) < 1.0 and abs(tol.row.iloc[0] - 101.0) < 1.0
 
 
+def test_image_alignment_removes_misregistration_beyond_the_tolerance():
+    # 3 px off (as the model homography is at 5 km): the 1 px tolerance cannot absorb it.
+    frames, cam, poses = _sequence(3.0)
+    model_only = detect_movers(frames, cam, poses, params=DetectParams(align_px=0))
+    aligned = detect_movers(frames, cam, poses)
+    assert len(model_only) > 5
+    assert len(aligned) == 1
+    assert abs(aligned.col.iloc[0] - 121.5) < 1.0 and abs(aligned.row.iloc[0] - 101.0) < 1.0
+
+
+def test_blob_size_limits_are_in_metres():
+    frames, cam, poses = _sequence(0.0)
+    found = detect_movers(frames, cam, poses)
+    assert len(found) == 1
+    a = float(found.area_m2.iloc[0])
+    # The same 3 × 4 px blob is rejected when the area range excludes its ground area and
+    # when the largest side allowed is below its ~4 px (GSD ~1 m) extent.
+    assert len(detect_movers(frames, cam, poses, params=DetectParams(area_m2=(1.2 * a, 100.0)))) == 0
+    assert len(detect_movers(frames, cam, poses, params=DetectParams(max_length_m=2.0))) == 0
+
+
 def test_detect_params_are_validated():
     with pytest.raises(ValidationError, match="tolerance_px"):
         DetectParams(tolerance_px=-1)
+    with pytest.raises(ValidationError, match="grow_threshold"):
+        DetectParams(threshold=10.0, grow_threshold=20.0)
 
 
 def test_detection_metrics_count_hits_and_clutter():

@@ -1,15 +1,23 @@
 """Movers: detection by registered three-frame differencing, tracking on the ground, mover layers.
 
 Detection (per camera, frame k): frames k−1 and k+1 of the same camera are warped onto frame k
-by the ground-plane homography of the model (pixels of k → ground → pixels of k±1), and a
-pixel moves when it differs from *both*: a vehicle shows at its position at time k only, not
-where it was or will be. The model homography is off by up to a pixel or so (mount and
-attitude errors turn with the aircraft's heading), which turns every building edge and forest
-texture into a difference; so a pixel of ``I_k`` is compared with the *range* of the warped
-neighbour over a ``(2 tolerance_px + 1)²`` window (grey-level erosion/dilation) and only a
-value outside it counts (``max(I_k − max W, min W − I_k, 0)``). On the 1 m GSD scenario this
-cut the clutter from ~80 to ~5 blobs per frame set. Blobs are kept when their ground area is
-within ``area_m2``.
+by the ground-plane homography of the model (pixels of k → ground → pixels of k±1), refined
+by image alignment, and a pixel moves when it differs from *both*: a vehicle shows at its
+position at time k only, not where it was or will be.
+
+- Registration: the model homography is off by several pixels at 5 km (the mount and attitude
+  errors turn with the aircraft's heading), which turns every edge into a difference; an
+  affine ECC alignment (``cv2.findTransformECC``) of the reduced frames removes most of it
+  (``align_px``). At 5 km / 0.9 m GSD this alone took the clutter from ~7 700 to ~4 blobs per
+  frame set.
+- The rest of the misregistration (a fraction of a pixel) is absorbed by comparing a pixel of
+  ``I_k`` with the grey-level *range* of the warped neighbour over a ``(2 tolerance_px + 1)²``
+  window (erosion/dilation): only a value outside it counts
+  (``max(I_k − max W, min W − I_k, 0)``), after a slight blur (``smooth_px``) against the
+  aliasing of thin lane markings.
+- Hysteresis: blobs are the regions above ``grow_threshold`` holding a pixel above
+  ``threshold``; they are kept when their ground area is within ``area_m2`` and their
+  bounding box within ``max_length_m`` (sizes in metres from the GSD at the frame centre).
 
 Tracking is done on the ground (metres in a projected CRS), so a vehicle crossing from one
 camera into the next keeps its track: detections of one frame closer than ``merge_m`` (the
@@ -67,11 +75,31 @@ class DetectParams:
     tolerance_px : int
         Registration tolerance: half-size of the window over which the warped neighbour's
         grey-level range is taken, pixels (0: plain absolute difference).
+    align_px : int
+        Refine the model homography between neighbouring frames by image alignment (ECC) on
+        frames reduced to this many pixels across; 0 uses the model homography alone.
+    grow_threshold : float or None
+        Hysteresis: a blob is the connected region of pixels above this difference that holds
+        at least one pixel above ``threshold`` (None: ``threshold`` alone). Gives whole vehicle
+        blobs (area, centroid) from a few strong pixels.
+    max_length_m : float
+        Largest side of a blob's bounding box on the ground, metres (a truck and its shadow).
+    smooth_px : float
+        Gaussian blur (sigma, pixels) of the frames before differencing: thin bright lines
+        (lane markings) resampled at another sub-pixel phase otherwise differ by tens of grey
+        levels even within the tolerance window; 0 turns it off.
+
+    The defaults were chosen on the seed-0 scenarios at 2 km / 1 m and 5 km / 0.9 m GSD
+    (``benchmarks/bench_wami.py``; docs/wami.md gives the before/after numbers).
     """
 
-    threshold: float = 25.0
+    threshold: float = 15.0
     area_m2: tuple[float, float] = (2.0, 40.0)
     tolerance_px: int = 1
+    align_px: int = 256
+    grow_threshold: float | None = 8.0
+    max_length_m: float = 15.0
+    smooth_px: float = 0.7
 
     def __post_init__(self) -> None:
         lo, hi = self.area_m2
@@ -79,6 +107,15 @@ class DetectParams:
             raise ValidationError(
                 f"DetectParams: need threshold > 0, 0 ≤ area_m2[0] < area_m2[1], 0 ≤ tolerance_px ≤ 5; "
                 f"got {self.threshold}, {self.area_m2}, {self.tolerance_px}"
+            )
+        if self.grow_threshold is not None and not (0 < self.grow_threshold <= self.threshold):
+            raise ValidationError(
+                f"DetectParams: grow_threshold must be within 0 and threshold ({self.threshold}), "
+                f"got {self.grow_threshold}"
+            )
+        if self.align_px < 0 or self.max_length_m <= 0:
+            raise ValidationError(
+                f"DetectParams: need align_px ≥ 0 and max_length_m > 0, got {self.align_px}, {self.max_length_m}"
             )
 
 
@@ -95,6 +132,48 @@ def _homography(cam: CameraModel, pose_to: Pose, pose_from: Pose, height_m: floa
         return None
     H, _ = cv2.findHomography(px[ok], q[ok], 0)
     return None if H is None else np.asarray(H, dtype=float)
+
+
+def _scaling(scale: float) -> Array:
+    """Pixel (col, row) of a frame → pixel of the frame resized by ``scale`` (pixel centres kept)."""
+    o = 0.5 * scale - 0.5
+    return np.array([[scale, 0.0, o], [0.0, scale, o], [0.0, 0.0, 1.0]])
+
+
+def _refine_homography(cur: NDArray[np.uint8], src: NDArray[np.uint8], H: Array, max_px: int) -> Array:
+    """``H`` (pixels of ``cur`` → pixels of ``src``) refined by aligning the images (ECC, affine).
+
+    The model homography is off by several pixels at 5 km (the mount and attitude errors turn
+    with the aircraft's heading: 0.5° at 5 km is ~45 m, and 6° of heading change in a second
+    moves that by ~4 m), far beyond the detector's tolerance. OpenCV's ECC
+    (``cv2.findTransformECC``, affine) on frames reduced to ≤ ``max_px`` estimates the residual
+    ``W`` of ``src`` warped by ``H`` against ``cur``; the result is ``H S⁻¹ W S`` (``S`` the
+    reduction). If ECC fails (flat frames, no overlap), ``H`` is returned unchanged.
+    """
+    h, w = cur.shape
+    scale = min(1.0, max_px / max(h, w))
+    S = _scaling(scale)
+    size = (max(8, round(w * scale)), max(8, round(h * scale)))
+    interp = cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR
+    cur_s = cv2.resize(cur, size, interpolation=interp)
+    src_s = cv2.resize(src, size, interpolation=interp)
+    Hs = S @ H @ np.linalg.inv(S)
+    warped = cv2.warpPerspective(src_s, Hs, size, flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
+    valid = ((cur_s > 0) & (warped > 0)).astype(np.uint8)
+    if valid.mean() < 0.2:
+        return H
+    criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 60, 1e-5)
+    try:
+        _, W = cv2.findTransformECC(
+            cur_s, warped, np.eye(2, 3, dtype=np.float32), cv2.MOTION_AFFINE, criteria, valid, 5
+        )
+    except cv2.error:
+        return H
+    W3 = np.vstack([np.asarray(W, dtype=float), [0.0, 0.0, 1.0]])
+    # A residual of more than a tenth of the frame is not a residual: keep the model.
+    if np.abs(W3[:2, 2]).max() > 0.1 * max(size) or np.abs(W3[:2, :2] - np.eye(2)).max() > 0.05:
+        return H
+    return np.asarray(H @ np.linalg.inv(S) @ W3 @ S, dtype=float)
 
 
 def detect_movers(
@@ -130,16 +209,28 @@ def detect_movers(
     rows = []
     kernel = np.ones((3, 3), np.uint8)
     tol = np.ones((2 * p.tolerance_px + 1,) * 2, np.uint8)
+
+    def smooth(img: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        if p.smooth_px <= 0:
+            return img
+        return np.asarray(cv2.GaussianBlur(img, (0, 0), p.smooth_px), dtype=np.uint8)
+
     for k in range(1, len(frames) - 1):
-        cur = np.ascontiguousarray(frames[k], dtype=np.uint8)
+        raw = np.ascontiguousarray(frames[k], dtype=np.uint8)
+        cur = smooth(raw)
         gsd = gsd_at_pixel(camera, poses[k], height_m=height_m)
         diffs = []
         for j in (k - 1, k + 1):
             H = _homography(camera, poses[k], poses[j], height_m)
             if H is None:
                 break
+            if p.align_px > 0:
+                H = _refine_homography(raw, np.ascontiguousarray(frames[j], dtype=np.uint8), H, p.align_px)
             warped = cv2.warpPerspective(
-                frames[j], H, (camera.width, camera.height), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
+                smooth(np.ascontiguousarray(frames[j], dtype=np.uint8)),
+                H,
+                (camera.width, camera.height),
+                flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
             )
             lo = cv2.erode(warped, tol)
             hi = cv2.dilate(warped, tol)
@@ -147,15 +238,23 @@ def detect_movers(
             # most one term is positive): the same values as in int16, several times faster.
             d = cv2.max(cv2.subtract(cur, hi), cv2.subtract(lo, cur))
             # No data (0) in either frame, or next to it in the warped one: no difference.
-            d[(lo == 0) | (cur == 0)] = 0
+            d[(lo == 0) | (raw == 0)] = 0
             diffs.append(d)
         if len(diffs) != 2:
             continue
-        moving = (cv2.min(diffs[0], diffs[1]) > p.threshold).astype(np.uint8)
+        both = cv2.min(diffs[0], diffs[1])
+        low = p.threshold if p.grow_threshold is None else p.grow_threshold
+        moving = (both > low).astype(np.uint8)
         moving = np.asarray(cv2.morphologyEx(moving, cv2.MORPH_CLOSE, kernel), dtype=np.uint8)
-        _, _, stats, cent = cv2.connectedComponentsWithStats(moving, connectivity=8)
+        _, lab, stats, cent = cv2.connectedComponentsWithStats(moving, connectivity=8)
         area = stats[1:, cv2.CC_STAT_AREA] * gsd * gsd
-        keep = (area >= p.area_m2[0]) & (area <= p.area_m2[1])
+        side = np.maximum(stats[1:, cv2.CC_STAT_WIDTH], stats[1:, cv2.CC_STAT_HEIGHT]) * gsd
+        keep = (area >= p.area_m2[0]) & (area <= p.area_m2[1]) & (side <= p.max_length_m)
+        if p.grow_threshold is not None:
+            # Hysteresis: keep the regions holding a strong pixel.
+            strong = np.zeros(len(stats), bool)
+            strong[np.unique(lab[both > p.threshold])] = True
+            keep &= strong[1:]
         for (c, r), a in zip(cent[1:][keep], area[keep], strict=True):
             rows.append({"frame": k, "col": float(c), "row": float(r), "area_m2": float(a)})
     return pd.DataFrame(rows, columns=["frame", "col", "row", "area_m2"])
