@@ -39,7 +39,7 @@ from tan_gis.imagery.morphology import (
     content_context,
     directional_opening,
     disk,
-    filter_components,
+    filter_components_with_skeleton,
     linear_support,
 )
 from tan_gis.imagery.raster import GeoImage
@@ -72,6 +72,14 @@ def road_mask(
 ) -> tuple[NDArray[np.bool_], Context]:
     """Binary road mask: adaptive threshold of the road membership, closing, directional
     opening and component shape filtering, with parameters chosen by the scene context."""
+    mask, ctx, _ = _road_mask(image, cls, context)
+    return mask, ctx
+
+
+def _road_mask(
+    image: GeoImage, cls: Classification, context: Context | None = None
+) -> tuple[NDArray[np.bool_], Context, NDArray[np.bool_]]:
+    """:func:`road_mask` and the mask's skeleton."""
     fractions = {name: cls.fraction(k) for k, name in enumerate(CLASSES)}
     ctx = context or content_context(fractions)
     p = RoadMaskParams.for_context(ctx)
@@ -92,7 +100,8 @@ def road_mask(
     )
     binary = cv2.morphologyEx(binary.astype(np.uint8), cv2.MORPH_CLOSE, disk(2.0, image.gsd_m)).astype(bool)
     binary = directional_opening(binary, p.line_m, image.gsd_m)
-    return filter_components(binary, image.gsd_m, p), ctx
+    mask, skeleton = filter_components_with_skeleton(binary, image.gsd_m, p)
+    return mask, ctx, skeleton
 
 
 def _polygons(
@@ -215,9 +224,9 @@ def extract_features(
     report(progress, "extract", 0.0, "classifying")
     cls = classification or classify_unsupervised(image, seed=seed)
     report(progress, "extract", 0.3, "road mask")
-    mask, ctx = road_mask(image, cls)
+    mask, ctx, skeleton = _road_mask(image, cls)
     report(progress, "extract", 0.5, "road graph")
-    sg = road_graph_from_mask(mask, image.gsd_m)
+    sg = road_graph_from_mask(mask, image.gsd_m, skeleton=skeleton)
     common = {"source": source, "epoch": epoch}
     inter = intersections_from_graph(sg, image.pixel_to_xy, image.gsd_m)
     layers: dict[str, gpd.GeoDataFrame] = {}

@@ -33,12 +33,16 @@ def road_graph_from_mask(
     merge_m: float = 14.0,
     gap_m: float = 30.0,
     gap_cone_deg: float = 20.0,
+    skeleton: NDArray[np.bool_] | None = None,
 ) -> SkeletonGraph:
     """Skeletonise a road mask, build its graph, prune spurs shorter than ``spur_m`` metres,
     merge junction pairs closer than ``merge_m`` (an X-junction split into two T's by the
     skeleton), join gaps up to ``gap_m`` (see :func:`join_gaps`; 0 disables), then re-place
-    junctions at the least-squares intersection of their branch lines."""
-    sg = skeleton_graph(skeletonize(mask))
+    junctions at the least-squares intersection of their branch lines.
+
+    ``skeleton`` (rows, cols) bool: the mask's skeleton when already computed (e.g. by
+    :func:`tan_gis.imagery.morphology.filter_components_with_skeleton`)."""
+    sg = skeleton_graph(skeletonize(mask) if skeleton is None else skeleton)
     prune_spurs(sg, spur_m / gsd_m)
     _merge_close_junctions(sg, merge_m / gsd_m)
     if gap_m > 0:

@@ -21,6 +21,7 @@ __all__ = [
     "directional_opening",
     "disk",
     "filter_components",
+    "filter_components_with_skeleton",
     "line_kernel",
 ]
 
@@ -233,9 +234,22 @@ def filter_components(mask: NDArray[np.bool_], gsd_m: float, params: RoadMaskPar
     it fills little of its bounding box (``area / bbox ≤ max_fill``); a component whose mean
     width (area / centreline length) exceeds ``max_width_m`` is dropped.
     """
+    return filter_components_with_skeleton(mask, gsd_m, params)[0]
+
+
+def filter_components_with_skeleton(
+    mask: NDArray[np.bool_], gsd_m: float, params: RoadMaskParams
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """:func:`filter_components`, and the skeleton of the kept components.
+
+    The filter skeletonises the whole mask to measure widths; thinning looks at 3 × 3
+    neighbourhoods only, and separate 8-connected components never share one, so the
+    skeleton of the kept components is that skeleton restricted to them — the road graph
+    need not thin the mask again.
+    """
     lab = label(mask, connectivity=2)
     if lab.max() == 0:
-        return np.zeros_like(mask, dtype=bool)
+        return np.zeros_like(mask, dtype=bool), np.zeros_like(mask, dtype=bool)
     props = regionprops_table(
         lab, properties=("label", "area", "major_axis_length", "minor_axis_length", "bbox")
     )
@@ -246,7 +260,8 @@ def filter_components(mask: NDArray[np.bool_], gsd_m: float, params: RoadMaskPar
     fill = props["area"] / np.maximum(bbox_area, 1)
     # Mean width = area / centreline length (skeleton pixels of the component): right for
     # branching networks too, where the ellipse's major axis is far shorter than the roads.
-    skel_len = np.bincount(lab[skeletonize(mask)], minlength=lab.max() + 1)[props["label"]] * gsd_m
+    skel = skeletonize(mask)
+    skel_len = np.bincount(lab[skel], minlength=lab.max() + 1)[props["label"]] * gsd_m
     width_m = area_m2 / np.maximum(skel_len, gsd_m)
     keep = (area_m2 >= params.min_area_m2) & (
         (major / minor >= params.min_elongation) | (fill <= params.max_fill)
@@ -254,4 +269,5 @@ def filter_components(mask: NDArray[np.bool_], gsd_m: float, params: RoadMaskPar
     keep &= width_m <= params.max_width_m
     lut = np.zeros(lab.max() + 1, dtype=bool)
     lut[props["label"][keep]] = True
-    return lut[lab]
+    kept = lut[lab]
+    return kept, skel & kept
