@@ -32,13 +32,14 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from tan_gis._errors import ValidationError
 from tan_gis.camera.ground import CameraModel, gsd_at_pixel, world_to_pixel
 from tan_gis.frames.crs import transformer
 from tan_gis.frames.pose import Pose
 from tan_gis.sim.world import ROAD_CLASSES
 from tan_gis.wami.calibrate import Correspondences
 
-__all__ = ["MapFeatures", "MatchParams", "frame_correspondences", "map_features"]
+__all__ = ["MapFeatures", "MatchParams", "frame_correspondences", "map_features", "road_response"]
 
 logger = logging.getLogger(__name__)
 
@@ -165,6 +166,37 @@ def road_mask(
     return mask
 
 
+def road_response(gray: NDArray[np.uint8], gsd_m: float, tophat_m: float) -> NDArray[np.float32]:
+    """Grey-level black top-hat of a frame: thin dark structures (roads) as bright ones.
+
+    ``closing(gray) − gray`` with a square structuring element ``tophat_m`` metres across
+    (``2 round(tophat_m / gsd_m / 2) + 1`` pixels, at least 3): dark structures narrower than
+    the element (roads) come out with their contrast, wider ones (forest, water, fields) and
+    the land-cover contrast between them vanish. A square element because it is separable in
+    OpenCV (~0.2 s on 10 Mpx); an ellipse is 20× slower.
+
+    Parameters
+    ----------
+    gray : (H, W) ndarray of uint8
+        The frame, 0 where there is no data (left 0).
+    gsd_m : float
+        Ground sample distance of the frame, metres per pixel.
+    tophat_m : float
+        Side of the structuring element on the ground, metres (> 0).
+
+    Returns
+    -------
+    (H, W) ndarray of float32
+    """
+    if not (gsd_m > 0 and tophat_m > 0):
+        raise ValidationError(f"road_response: need gsd_m > 0 and tophat_m > 0, got {gsd_m}, {tophat_m}")
+    k = max(3, 2 * round(tophat_m / gsd_m / 2) + 1)
+    img = cv2.morphologyEx(gray, cv2.MORPH_BLACKHAT, cv2.getStructuringElement(cv2.MORPH_RECT, (k, k)))
+    out = np.asarray(img, dtype=np.float32)
+    out[gray == 0] = 0
+    return out
+
+
 def _peak(score: NDArray[Any], exclude_px: float) -> tuple[float, float, float, float]:
     """Best peak (col, row) with parabolic sub-pixel refinement, its score and the second-best score."""
     _, best, _, (c, r) = cv2.minMaxLoc(score)
@@ -225,12 +257,7 @@ def frame_correspondences(
     if not np.isfinite(gsd) or len(feats.intersections_lla) == 0:
         return empty
     if p.tophat_m > 0:
-        # Roads as bright thin structures (closing − image); the templates are then the mask
-        # itself. A square element: separable in OpenCV (~0.2 s on 10 Mpx), an ellipse is 20× slower.
-        k = max(3, 2 * round(p.tophat_m / gsd / 2) + 1)
-        img = cv2.morphologyEx(gray, cv2.MORPH_BLACKHAT, cv2.getStructuringElement(cv2.MORPH_RECT, (k, k)))
-        img = img.astype(np.float32)
-        img[gray == 0] = 0
+        img = road_response(gray, gsd, p.tophat_m)
     else:
         img = gray.astype(np.float32)
     polarity = 0.0 if p.tophat_m > 0 else 255.0
