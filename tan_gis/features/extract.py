@@ -97,6 +97,7 @@ def _road_mask(
         width_m=p.support_width_m,
         min_along=p.support_min_along,
         max_across=p.support_max_across,
+        cell_m=max(p.support_cell_m, p.support_cell_px * image.gsd_m),
     )
     binary = cv2.morphologyEx(binary.astype(np.uint8), cv2.MORPH_CLOSE, disk(2.0, image.gsd_m)).astype(bool)
     binary = directional_opening(binary, p.line_m, image.gsd_m)

@@ -208,6 +208,13 @@ class RoadMaskParams:
     support_width_m: float = 30.0
     support_min_along: float = 0.8
     support_max_across: float = 0.6
+    # the support's grid (see linear_support's cell_m): at least support_cell_m metres and
+    # support_cell_px pixels. Measured (benchmarks/bench_extract.py rows, seed-11 world at
+    # 1 m): 2 px makes the support 4× cheaper (~140 → ~35 ms on 1024 × 768) and raises
+    # Wiedemann quality (0.33 → 0.36, 0.40 → 0.41) but breaks the network up (APLS 0.29 →
+    # 0.13 on epoch 1, more, shorter centrelines), so the default stays at the image's pixels
+    support_cell_m: float = 1.0
+    support_cell_px: float = 1.0
 
     @staticmethod
     def for_context(ctx: Context) -> RoadMaskParams:
