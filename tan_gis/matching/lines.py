@@ -13,7 +13,7 @@ chamfer match, robust to missing and extra lines on either side.
 - :func:`line_evidence` (arbitration): how well a fitted motion explains the evidence in both
   directions — frame samples → DB lines *and* DB lines inside the moved footprint → frame lines,
   so that a shift which leaves DB roads in view without frame evidence is penalised.
-- :func:`refine_lines` (fine): ``scipy.optimize.least_squares`` with a soft-L1 loss on the
+- :func:`refine_lines` (fine): ``scipy.optimize.least_squares`` with a Cauchy loss on the
   distance-map values at the moved samples, over (rotation, translation); the covariance comes
   from the Jacobian, and a degenerate geometry (all lines parallel) shows as one large axis.
 """
@@ -35,10 +35,12 @@ from tan_gis._errors import ValidationError
 from tan_gis.matching.result import Rigid2D
 
 __all__ = [
+    "DistanceField",
     "DistanceMap",
     "LineEvidence",
     "LineFit",
     "LineHypothesis",
+    "distance_field",
     "distance_map",
     "line_evidence",
     "refine_lines",
@@ -87,9 +89,10 @@ def distance_map(
     res: float,
     *,
     max_m: float = 50.0,
+    precise: bool = True,
 ) -> DistanceMap:
     """Rasterise lines (and polygon boundaries) over ``bounds`` at ``res`` metres and take the
-    distance transform, clipped at ``max_m``."""
+    distance transform, clipped at ``max_m`` (``precise=False``: OpenCV's 5 × 5 chamfer mask)."""
     if not res > 0:
         raise ValidationError(f"distance map resolution must be > 0 m, got {res}")
     x0, y0, x1, y1 = bounds
@@ -115,7 +118,8 @@ def distance_map(
     if canvas.min() == 255:
         dist = np.full((rows, cols), max_m, np.float32)
     else:
-        dist = cv2.distanceTransform(canvas, cv2.DIST_L2, cv2.DIST_MASK_PRECISE).astype(np.float32) * res
+        mask = cv2.DIST_MASK_PRECISE if precise else cv2.DIST_MASK_5
+        dist = cv2.distanceTransform(canvas, cv2.DIST_L2, mask).astype(np.float32) * res
     return DistanceMap(np.minimum(dist, max_m), x0, y1, res)
 
 
@@ -240,6 +244,93 @@ class LineFit:
     cost_m2: float = float("nan")
 
 
+@dataclass(frozen=True)
+class DistanceField:
+    """Distance to the nearest DB line and its gradient on one north-up grid, shared by many
+    refinements (one rasterisation and distance transform per frame instead of one per fit).
+
+    Attributes
+    ----------
+    grid : DistanceMap
+        The distance (metres, clipped at ``max_m``) and the grid's placement.
+    layers : (rows, cols, 3) ndarray of float32
+        Per cell: distance (m), its derivative along easting and along northing (m / m).
+    max_m : float
+        Clip of the distances, metres; distances beyond the grid read as ``max_m``.
+    """
+
+    grid: DistanceMap
+    layers: NDArray[np.float32]
+    max_m: float
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        """(xmin, ymin, xmax, ymax) of the cell centres, metres."""
+        rows, cols = self.grid.dist.shape
+        g = self.grid
+        return (g.x0 + g.res / 2, g.y1 - (rows - 0.5) * g.res, g.x0 + (cols - 0.5) * g.res, g.y1 - g.res / 2)
+
+    def covers(self, xy: NDArray[np.float64], margin_m: float) -> bool:
+        """True when every point ``(N, 2)`` lies at least ``margin_m`` inside the grid."""
+        x0, y0, x1, y1 = self.bounds()
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        return bool(
+            lo[0] - margin_m >= x0
+            and lo[1] - margin_m >= y0
+            and hi[0] + margin_m <= x1
+            and hi[1] + margin_m <= y1
+        )
+
+    def sample(
+        self, xy: NDArray[np.float64], clip_m: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Bilinear distance and gradient at points ``(N, 2)``: ``(d, dd/dx, dd/dy)``, each ``(N,)``.
+
+        Distances are clipped at ``min(clip_m, max_m)``, and the gradient is zero where clipped.
+        """
+        n = len(xy)
+        c, r = self.grid.to_px(np.asarray(xy, dtype=float))
+        # cv2.remap: one call for the three layers; its maps must stay below 32767 a side
+        w = 512
+        rows = max((n + w - 1) // w, 1)
+        mx = np.full(rows * w, -10.0, np.float32)
+        my = np.full(rows * w, -10.0, np.float32)
+        mx[:n], my[:n] = c, r
+        v = cv2.remap(
+            self.layers,
+            mx.reshape(rows, w),
+            my.reshape(rows, w),
+            cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_CONSTANT,
+            borderValue=(self.max_m, 0.0, 0.0, 0.0),
+        ).reshape(-1, 3)[:n]
+        clip = min(clip_m, self.max_m)
+        d = v[:, 0].astype(float)
+        far = d >= clip
+        gx = np.where(far, 0.0, v[:, 1])
+        gy = np.where(far, 0.0, v[:, 2])
+        return np.minimum(d, clip), gx, gy
+
+
+def distance_field(
+    geoms: Iterable[shapely.Geometry],
+    bounds: tuple[float, float, float, float],
+    res: float,
+    *,
+    max_m: float,
+    precise: bool = True,
+) -> DistanceField:
+    """Distance map of lines over ``bounds`` (metres) at ``res`` metres with its gradient.
+
+    ``precise=False`` uses OpenCV's 5 × 5 chamfer mask (about 3 times faster, distances within
+    about 2 %), enough for a wide convergence basin.
+    """
+    dm = distance_map(geoms, bounds, res, max_m=max_m, precise=precise)
+    k = np.array([[-0.5, 0.0, 0.5]], np.float32) / np.float32(res)
+    gx = cv2.filter2D(dm.dist, cv2.CV_32F, k, borderType=cv2.BORDER_REPLICATE)
+    gy = -cv2.filter2D(dm.dist, cv2.CV_32F, k.T, borderType=cv2.BORDER_REPLICATE)  # rows run south
+    return DistanceField(dm, np.asarray(cv2.merge([dm.dist, gx, gy]), dtype=np.float32), max_m)
+
+
 def refine_lines(
     frame_xy: NDArray[np.float64],
     db_lines: Iterable[shapely.Geometry],
@@ -252,54 +343,61 @@ def refine_lines(
     correlation_m: float = 6.0,
     step_m: float = 2.0,
     clip_m: float = 3.0,
-    loss: str = "cauchy",
+    field: DistanceField | None = None,
 ) -> LineFit | None:
     """Robust chamfer alignment of frame samples to DB lines from ``start``.
 
+    Minimises the Cauchy-robust sum (scale ``f_scale_m``) of the samples' distances to the DB
+    lines, truncated at ``clip_m``, over (rotation, translation), with the Jacobian from the
+    distance map's gradient. ``field`` is a precomputed :func:`distance_field` of the DB lines
+    (it must reach ``clip_m`` and cover the moved samples); default one over the moved samples'
+    bounds grown by ``margin_m``, at ``res`` metres.
+
     The covariance is ``s² (JᵀJ)⁻¹`` with ``s²`` the inliers' mean squared residual, inflated by
-    ``correlation_m / step_m`` because neighbouring samples along a line share their error.
+    ``correlation_m / step_m`` because neighbouring samples along a line share their error; ``J``
+    is the inliers' robust-loss-scaled Jacobian as ``scipy.optimize.least_squares`` reports it.
     Returns None with fewer than 10 samples.
     """
     pts = np.asarray(frame_xy, dtype=float)
-    db = [g for g in db_lines if g is not None and not g.is_empty]
-    if len(pts) < 10 or not db:
+    if len(pts) < 10:
         return None
-    moved = start.apply(pts)
-    x0, y0 = moved.min(axis=0) - margin_m
-    x1, y1 = moved.max(axis=0) + margin_m
-    dm = distance_map(db, (x0, y0, x1, y1), res, max_m=clip_m)
+    if field is None:
+        db = [g for g in db_lines if g is not None and not g.is_empty]
+        if not db:
+            return None
+        moved = start.apply(pts)
+        x0, y0 = moved.min(axis=0) - margin_m
+        x1, y1 = moved.max(axis=0) + margin_m
+        field = distance_field(db, (x0, y0, x1, y1), res, max_m=clip_m)
     cx, cy = start.cx, start.cy
-
-    # Gradient of the distance (per metre, east and north) for an analytic Jacobian: finite
-    # differences of a piecewise-linear map with a kink on every line are unreliable.
-    gy_img, gx_img = np.gradient(dm.dist)
-    gx_map = DistanceMap(np.asarray(gx_img / res, dtype=np.float32), dm.x0, dm.y1, res)
-    gy_map = DistanceMap(np.asarray(-gy_img / res, dtype=np.float32), dm.x0, dm.y1, res)
     d = pts - (cx, cy)
 
-    def resid(p: NDArray[np.float64]) -> NDArray[np.float64]:
-        return dm.sample(Rigid2D(p[0], p[1], p[2], cx, cy).apply(pts), outside_m=clip_m)
-
-    def jac(p: NDArray[np.float64]) -> NDArray[np.float64]:
+    def fun(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         q = Rigid2D(p[0], p[1], p[2], cx, cy).apply(pts)
-        gx, gy = gx_map.sample(q, outside_m=0.0), gy_map.sample(q, outside_m=0.0)
+        r, gx, gy = field.sample(q, clip_m)
         c, s = np.cos(p[0]), np.sin(p[0])
         dth = gx * (-s * d[:, 0] - c * d[:, 1]) + gy * (c * d[:, 0] - s * d[:, 1])
-        return np.column_stack([dth, gx, gy])
+        return r, np.column_stack([dth, gx, gy])
 
     p0 = np.array([start.theta_rad, start.tx, start.ty])
     sol = least_squares(
-        resid, p0, jac=jac, loss=loss, f_scale=f_scale_m, x_scale=[1e-3, 1.0, 1.0], max_nfev=60
+        lambda p: fun(p)[0],
+        p0,
+        jac=lambda p: fun(p)[1],
+        loss="cauchy",
+        f_scale=f_scale_m,
+        x_scale=[1e-3, 1.0, 1.0],
+        max_nfev=60,
     )
-    r = sol.fun
+    x, r = sol.x, sol.fun
     inl = r < inlier_m
-    J = sol.jac[inl]
+    J = sol.jac[inl]  # the loss-scaled Jacobian
     s2 = float(np.mean(r[inl] ** 2)) if inl.any() else float(np.mean(r**2))
     try:
         cov = np.linalg.inv(J.T @ J) * max(s2, (res / 2) ** 2) * max(correlation_m / step_m, 1.0)
     except np.linalg.LinAlgError:
         cov = np.full((3, 3), np.inf)
-    fit = Rigid2D(float(sol.x[0]), float(sol.x[1]), float(sol.x[2]), cx, cy)
+    fit = Rigid2D(float(x[0]), float(x[1]), float(x[2]), cx, cy)
     cost = float(np.sum(np.minimum(r, clip_m) ** 2))
     return LineFit(fit, cov, float(np.sqrt(s2)), int(inl.sum()), len(pts), cost)
 

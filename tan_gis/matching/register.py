@@ -40,7 +40,15 @@ from tan_gis.imagery.dem import DEM
 from tan_gis.imagery.onboard import rectify_frame
 from tan_gis.imagery.raster import GeoImage
 from tan_gis.matching.intersections import IntersectionSet, match_intersections
-from tan_gis.matching.lines import LineFit, line_evidence, refine_lines, sample_lines, search_lines
+from tan_gis.matching.lines import (
+    DistanceField,
+    LineFit,
+    distance_field,
+    line_evidence,
+    refine_lines,
+    sample_lines,
+    search_lines,
+)
 from tan_gis.matching.result import FailedRegistration, Registration, Rigid2D
 from tan_gis.progress import ProgressCallback, report
 from tan_gis.refdb.query import Region
@@ -96,6 +104,10 @@ class RegistrationParams:
     min_db_explained : float
         Refuse when fewer than this fraction of the DB line samples inside the moved footprint
         lie within 2 m of a frame line (the frame shows almost nothing of what the DB has there).
+    max_basin_spread_m : float
+        Refuse when fits as good as the best (robust cost within ``min_cost_margin``) end up to
+        this far from it but within ``distinct_m`` (metres): the frame's lines slide along the
+        DB's in a flat valley, whatever the Jacobian's covariance says.
     """
 
     search_sigmas: float = 3.0
@@ -113,6 +125,7 @@ class RegistrationParams:
     sample_step_m: float = 2.0
     cost_floor_m2: float = 0.25
     min_db_explained: float = 0.1
+    max_basin_spread_m: float = 2.0
 
 
 def _line_geoms(layers: dict[str, Any]) -> list[shapely.Geometry]:
@@ -129,12 +142,47 @@ def _line_geoms(layers: dict[str, Any]) -> list[shapely.Geometry]:
     return out
 
 
+WIDE_CLIP_M = 8.0
+FIELD_MARGIN_M = 40.0
+FIELD_RES_M = 0.5
+
+
+def _field_for(
+    samples: np.ndarray, db_lines: list[shapely.Geometry], start: Rigid2D, fields: list[DistanceField]
+) -> DistanceField | None:
+    """A distance field (0.5 m cells, distances to 8 m) that covers the samples moved by ``start``
+    with room for the fit to move: one of ``fields`` when it does, else a new one (appended).
+    Both stages of a fit, and the basin probes around it, share one field."""
+    if len(samples) < 10 or not db_lines:
+        return None
+    moved = start.apply(samples)
+    for f in fields:
+        if f.covers(moved, 2.0 * WIDE_CLIP_M):  # room to move 8 m and still see 8 m
+            return f
+    x0, y0 = moved.min(axis=0) - FIELD_MARGIN_M
+    x1, y1 = moved.max(axis=0) + FIELD_MARGIN_M
+    # cells aligned to a fixed lattice: the same DB line draws the same way in every field
+    x0, y0 = np.floor(x0 / FIELD_RES_M) * FIELD_RES_M, np.floor(y0 / FIELD_RES_M) * FIELD_RES_M
+    f = distance_field(db_lines, (x0, y0, x1, y1), FIELD_RES_M, max_m=WIDE_CLIP_M)
+    fields.append(f)
+    return f
+
+
 def _refine(
-    samples: np.ndarray, db_lines: list[shapely.Geometry], start: Rigid2D, step_m: float
+    samples: np.ndarray,
+    db_lines: list[shapely.Geometry],
+    start: Rigid2D,
+    step_m: float,
+    fields: list[DistanceField] | None = None,
 ) -> LineFit | None:
     """Wide basin (distances truncated at 8 m), then tight (3 m), from ``start``."""
-    wide = refine_lines(samples, db_lines, start, step_m=step_m, clip_m=8.0)
-    return refine_lines(samples, db_lines, wide.correction, step_m=step_m) if wide else None
+    field = _field_for(samples, db_lines, start, [] if fields is None else fields)
+    if field is None:
+        return None
+    wide = refine_lines(samples, db_lines, start, step_m=step_m, clip_m=WIDE_CLIP_M, field=field)
+    if wide is None:
+        return None
+    return refine_lines(samples, db_lines, wide.correction, step_m=step_m, field=field)
 
 
 def register_features(
@@ -279,8 +327,9 @@ def register_features(
     # hypotheses the coarse stage could not tell apart.
     modules.append("refine")
     fits: list[tuple[LineFit, float]] = []
+    fields: list[DistanceField] = []  # shared by the fits that fall on the same ground
     for start in hypothesis:
-        f = _refine(samples, db_lines, start, p.sample_step_m)
+        f = _refine(samples, db_lines, start, p.sample_step_m, fields)
         if f is not None:
             fits.append((f, float(np.hypot(f.correction.tx - start.tx, f.correction.ty - start.ty))))
     if not fits:
@@ -295,7 +344,7 @@ def register_features(
         for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
             c0 = fit.correction
             start = Rigid2D(c0.theta_rad, c0.tx + dx * p.probe_m, c0.ty + dy * p.probe_m, c0.cx, c0.cy)
-            f = _refine(samples, db_lines, start, p.sample_step_m)
+            f = _refine(samples, db_lines, start, p.sample_step_m, fields)
             if f is not None:
                 rivals.append(f)
     distinct = [
@@ -320,6 +369,14 @@ def register_features(
         or f.cost_m2 + floor < p.min_cost_margin * best_cost
     ]
     rival = max(close, key=lambda f: f.inliers) if close else None
+    # Multi-start scatter inside the winner's basin: an empirical check of the covariance, which
+    # a flat valley (a road slid along itself by a few metres at equal cost) fools.
+    same = [
+        float(np.hypot(f.correction.tx - fit.correction.tx, f.correction.ty - fit.correction.ty))
+        for f in rivals
+        if f.cost_m2 + floor < p.min_cost_margin * best_cost
+    ]
+    spread = max([d for d in same if d <= p.distinct_m], default=0.0)
     details["fits"] = [
         {
             "x": float(f.correction.apply(np.array([centre]))[0, 0]),
@@ -349,11 +406,18 @@ def register_features(
         "rival_cost_m2": rival.cost_m2 if rival is not None else float("nan"),
         "db_in_view_explained": ev.backward_fraction,
         "probes": len(rivals) - (len(fits) - 1),
+        "basin_spread_m": spread,
     }
     if rival is not None:
         return FailedRegistration(
             f"ambiguous: two places fit the DB almost equally ({fit.inliers} vs {rival.inliers} line samples, "
             f"robust cost {fit.cost_m2:.0f} vs {rival.cost_m2:.0f} m²)",
+            tuple(modules),
+            details=details,
+        )
+    if spread > p.max_basin_spread_m:
+        return FailedRegistration(
+            f"the fit slides along the DB lines: equally good fits {spread:.1f} m apart",
             tuple(modules),
             details=details,
         )

@@ -12,7 +12,14 @@ from pyproj import CRS
 from shapely.geometry import LineString, Point
 
 from tan_gis.matching.intersections import IntersectionSet, match_intersections
-from tan_gis.matching.lines import line_evidence, refine_lines, sample_lines, search_lines
+from tan_gis.matching.lines import (
+    distance_field,
+    distance_map,
+    line_evidence,
+    refine_lines,
+    sample_lines,
+    search_lines,
+)
 from tan_gis.matching.register import RegistrationParams, register_features
 from tan_gis.matching.result import FailedRegistration, Rigid2D
 from tan_gis.refdb.build import layers_from_vectors
@@ -250,3 +257,29 @@ def test_db_roads_in_view_that_the_frame_does_not_show_are_refused() -> None:
     strict = RegistrationParams(min_db_explained=0.9)
     out = register_features(_frame_layers(frame), _region(db), C, params=strict, **kw)  # type: ignore[arg-type]
     assert isinstance(out, FailedRegistration) and "of the DB lines in its view" in out.reason, out
+
+
+def test_distance_field_matches_the_distance_map_and_its_gradient(rng: np.random.Generator) -> None:
+    db = _curvy_roads()
+    bounds = (C[0] - 150.0, C[1] - 150.0, C[0] + 150.0, C[1] + 150.0)
+    field = distance_field(db, bounds, 0.5, max_m=8.0)
+    dm = distance_map(db, bounds, 0.5, max_m=8.0)
+    xy = np.column_stack([rng.uniform(-120, 120, 5000), rng.uniform(-120, 120, 5000)]) + C
+    d, gx, gy = field.sample(xy, 8.0)
+    np.testing.assert_allclose(d, dm.sample(xy, outside_m=8.0), atol=0.02)
+    # the gradient is the distance's slope (finite differences, away from the lines' ridges)
+    h = 0.2
+    fx = (
+        dm.sample(xy + np.array([h, 0.0]), outside_m=8.0) - dm.sample(xy - np.array([h, 0.0]), outside_m=8.0)
+    ) / (2 * h)
+    fy = (
+        dm.sample(xy + np.array([0.0, h]), outside_m=8.0) - dm.sample(xy - np.array([0.0, h]), outside_m=8.0)
+    ) / (2 * h)
+    smooth = (d > 1.5) & (d < 7.0) & (np.hypot(fx, fy) > 0.9)
+    assert smooth.sum() > 100
+    assert np.median(np.abs(gx[smooth] - fx[smooth])) < 0.05
+    assert np.median(np.abs(gy[smooth] - fy[smooth])) < 0.05
+    # clipped at 3 m: the distance stops at 3 and the gradient vanishes there
+    d3, gx3, _ = field.sample(xy, 3.0)
+    assert d3.max() <= 3.0 and np.all(gx3[d3 >= 3.0] == 0.0)
+    assert not field.covers(xy, 40.0) and field.covers(xy, 20.0)
