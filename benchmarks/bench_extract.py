@@ -41,9 +41,9 @@ def otsu_baseline(img: GeoImage) -> gpd.GeoDataFrame:
 def _scores(
     rows: list[dict[str, object]], bench: str, img: GeoImage, truth: gpd.GeoDataFrame, label: str
 ) -> None:
-    t = time.perf_counter()
+    t = time.process_time()  # CPU time: one core's work, robust to other jobs on the machine
     fs = extract_features(img)
-    dt = time.perf_counter() - t
+    dt = time.process_time() - t
     for name, pred in (
         ("unsupervised chain", fs.layers["road_centrelines"]),
         ("Otsu + skeleton baseline", otsu_baseline(img)),
@@ -53,7 +53,11 @@ def _scores(
             rows.append(row(bench, f"{name}: {metric} @ 2 m", getattr(s, metric), "", label))
     rows.append(
         row(
-            bench, "unsupervised chain: time", dt, "s", f"{label}; {img.shape[1]} × {img.shape[0]} px, 1 core"
+            bench,
+            "unsupervised chain: time",
+            dt,
+            "s",
+            f"{label}; {img.shape[1]} × {img.shape[0]} px, 1 core, CPU time",
         )
     )
 
@@ -112,7 +116,7 @@ def _deepglobe(rows: list[dict[str, object]]) -> None:
         )
 
 
-def run() -> list[dict[str, object]]:
+def _run() -> list[dict[str, object]]:
     rows: list[dict[str, object]] = []
     _deepglobe(rows)
     vegas = DATA / "spacenet_vegas_gray" / "road_mask_input.tif"
@@ -139,18 +143,45 @@ def run() -> list[dict[str, object]]:
         ortho.data[:768, :1024], ortho.valid[:768, :1024], ortho.transform, ortho.crs, ortho.gsd_m, "crop"
     )
     extract_features(crop)
-    times = []
-    for _ in range(3):
-        t = time.perf_counter()
-        extract_features(crop)
-        times.append(time.perf_counter() - t)
+    runs = []
+    for _ in range(5):
+        t, c = time.perf_counter(), time.process_time()
+        fs = extract_features(crop)
+        runs.append((time.process_time() - c, time.perf_counter() - t, fs.info["timings_s"]))
+    cpu, _, _ = min(runs, key=lambda r: r[0])
+    _, wall, stages = min(runs, key=lambda r: r[1])
+    data = "world ortho crop, 1 m, 1 core (OpenCV and BLAS single-threaded), best of 5"
     rows.append(
         row(
             "extraction time",
             "1024 × 768 image, whole chain",
-            1000 * min(times),
+            1000 * cpu,
             "ms",
-            "world ortho crop, 1 m, 1 core (target 150 ms)",
+            f"{data}, CPU time (target 150 ms)",
         )
     )
+    rows.append(row("extraction time", "1024 × 768 image, whole chain, wall clock", 1000 * wall, "ms", data))
+    assert isinstance(stages, dict)
+    for stage, seconds in stages.items():
+        if stage != "total":
+            rows.append(
+                row(
+                    "extraction time",
+                    f"1024 × 768 image, stage: {stage}",
+                    1000 * seconds,
+                    "ms",
+                    f"{data}, wall clock of the fastest run",
+                )
+            )
     return rows
+
+
+def run() -> list[dict[str, object]]:
+    """All rows, with OpenCV on one thread (BLAS threads: set OMP_NUM_THREADS=1) so that the
+    times are one core's, as the target asks."""
+    threads = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        return _run()
+    finally:
+        cv2.setNumThreads(threads)

@@ -9,6 +9,7 @@ a mosaic) and onboard frames.
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass, field
 
 import cv2
@@ -211,6 +212,7 @@ def extract_features(
         ``vegetation_edges`` (LineString). Every layer has ``class``, ``source``, ``epoch`` and
         ``confidence``.
     """
+    t0 = time.perf_counter()
     if classification is None:
         image = image.resampled(settings.extract_work_gsd_m if work_gsd_m is None else work_gsd_m)
         d = image.data
@@ -224,11 +226,14 @@ def extract_features(
             image = GeoImage(d[..., :1], image.valid, image.transform, image.crs, image.gsd_m, image.name)
     report(progress, "extract", 0.0, "classifying")
     cls = classification or classify_unsupervised(image, seed=seed)
+    t_cls = time.perf_counter()
     report(progress, "extract", 0.3, "road mask")
     mask, ctx, skeleton = _road_mask(image, cls)
+    t_mask = time.perf_counter()
     report(progress, "extract", 0.5, "road graph")
     sg = road_graph_from_mask(mask, image.gsd_m, skeleton=skeleton)
     common = {"source": source, "epoch": epoch}
+    t_graph = time.perf_counter()
     inter = intersections_from_graph(sg, image.pixel_to_xy, image.gsd_m)
     layers: dict[str, gpd.GeoDataFrame] = {}
     layers["intersections"] = gpd.GeoDataFrame(
@@ -284,6 +289,7 @@ def extract_features(
             "geometry",
         ],
     )
+    t_roads = time.perf_counter()
     report(progress, "extract", 0.75, "water and vegetation")
     water = _polygons(_clean(cls.labels == WATER, image.gsd_m, 1.0), image, 100.0)
     veg = _polygons(_clean(cls.labels == VEGETATION, image.gsd_m, 1.5), image, 500.0, simplify_px=1.5)
@@ -323,7 +329,17 @@ def extract_features(
         1.0,
         f"{len(inter)} intersections, {len(rows)} centrelines, {len(water)} water bodies",
     )
+    t_end = time.perf_counter()
     info = {
+        # wall-clock seconds per stage (the caller's threads; OpenCV may use several)
+        "timings_s": {
+            "classification": t_cls - t0,
+            "road_mask": t_mask - t_cls,
+            "road_graph": t_graph - t_mask,
+            "intersections_and_centrelines": t_roads - t_graph,
+            "water_and_vegetation": t_end - t_roads,
+            "total": t_end - t0,
+        },
         "context": ctx.kind,
         "fractions": {k: round(v, 4) for k, v in ctx.fractions.items()},
         "gsd_m": image.gsd_m,
