@@ -13,14 +13,14 @@ chamfer match, robust to missing and extra lines on either side.
 - :func:`line_evidence` (arbitration): how well a fitted motion explains the evidence in both
   directions — frame samples → DB lines *and* DB lines inside the moved footprint → frame lines,
   so that a shift which leaves DB roads in view without frame evidence is penalised.
-- :func:`refine_lines` (fine): ``scipy.optimize.least_squares`` with a Cauchy loss on the
+- :func:`refine_lines` (fine): Levenberg–Marquardt with a Cauchy loss on the
   distance-map values at the moved samples, over (rotation, translation); the covariance comes
   from the Jacobian, and a degenerate geometry (all lines parallel) shows as one large axis.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import cv2
@@ -28,8 +28,7 @@ import numpy as np
 import shapely
 import shapely.affinity
 from numpy.typing import NDArray
-from scipy.ndimage import map_coordinates, maximum_filter
-from scipy.optimize import least_squares
+from scipy.ndimage import map_coordinates
 
 from tan_gis._errors import ValidationError
 from tan_gis.matching.result import Rigid2D
@@ -201,7 +200,7 @@ def search_lines(
         resp = np.where(inside, resp, 0.0).astype(np.float32)
         background.append(float(np.median(resp[inside])))
         # local maxima (separate peaks, not points on the flanks of one) of this heading
-        is_peak = (resp == maximum_filter(resp, size=win)) & inside & (resp > 0)
+        is_peak = (resp == cv2.dilate(resp, np.ones((win, win), np.uint8))) & inside & (resp > 0)
         rr, cc = np.nonzero(is_peak)
         top = np.argsort(resp[rr, cc])[::-1][: top_k * 2]
         for i in top:
@@ -331,6 +330,59 @@ def distance_field(
     return DistanceField(dm, np.asarray(cv2.merge([dm.dist, gx, gy]), dtype=np.float32), max_m)
 
 
+def _cauchy_lm(
+    fun: Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]],
+    p0: NDArray[np.float64],
+    f_scale: float,
+    max_iter: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Levenberg–Marquardt on a Cauchy-robust sum, by iteratively reweighted Gauss–Newton steps.
+
+    Hand-written rather than ``scipy.optimize.least_squares``: the problem has three parameters
+    and a residual that costs ~0.1 ms to evaluate, and scipy's trust-region machinery cost
+    ~20 ms per fit (about 0.5 ms of bookkeeping per evaluation), most of the registration's
+    time. The minimised cost is the same (``f² log(1 + (r/f)²)``); a step is accepted only when
+    that cost falls. Returns the parameters, the residuals and the raw Jacobian at the end.
+    """
+
+    def rho(r: NDArray[np.float64]) -> float:
+        return float(np.sum(np.log1p((r / f_scale) ** 2)))
+
+    p = np.asarray(p0, dtype=float).copy()
+    r, J = fun(p)
+    cost = rho(r)
+    lam = 1e-3
+    for _ in range(max_iter):
+        w = 1.0 / (1.0 + (r / f_scale) ** 2)
+        Jw = J * w[:, None]
+        A = Jw.T @ J
+        g = Jw.T @ r
+        diag = np.maximum(np.diag(A), 1e-12)
+        accepted = False
+        for _ in range(8):
+            try:
+                step = np.linalg.solve(A + lam * np.diag(diag), -g)
+            except np.linalg.LinAlgError:
+                lam *= 10.0
+                continue
+            pn = p + step
+            rn, Jn = fun(pn)
+            cn = rho(rn)
+            if cn <= cost:
+                accepted = True
+                break
+            lam *= 4.0
+        if not accepted:
+            break
+        done = abs(step[0]) < 1e-7 and np.hypot(step[1], step[2]) < 1e-3
+        small = cost - cn <= 1e-9 * max(cost, 1.0)
+        p, r, J, cost = pn, rn, Jn, cn
+        lam = max(lam / 3.0, 1e-9)
+        if done or small:
+            break
+    return p, r, J
+
+
 def refine_lines(
     frame_xy: NDArray[np.float64],
     db_lines: Iterable[shapely.Geometry],
@@ -344,6 +396,7 @@ def refine_lines(
     step_m: float = 2.0,
     clip_m: float = 3.0,
     field: DistanceField | None = None,
+    max_iter: int = 30,
 ) -> LineFit | None:
     """Robust chamfer alignment of frame samples to DB lines from ``start``.
 
@@ -355,8 +408,8 @@ def refine_lines(
 
     The covariance is ``s² (JᵀJ)⁻¹`` with ``s²`` the inliers' mean squared residual, inflated by
     ``correlation_m / step_m`` because neighbouring samples along a line share their error; ``J``
-    is the inliers' robust-loss-scaled Jacobian as ``scipy.optimize.least_squares`` reports it.
-    Returns None with fewer than 10 samples.
+    is the inliers' Jacobian scaled for the loss as ``scipy.optimize.least_squares`` scales it.
+    At most ``max_iter`` Levenberg–Marquardt steps. Returns None with fewer than 10 samples.
     """
     pts = np.asarray(frame_xy, dtype=float)
     if len(pts) < 10:
@@ -380,21 +433,18 @@ def refine_lines(
         return r, np.column_stack([dth, gx, gy])
 
     p0 = np.array([start.theta_rad, start.tx, start.ty])
-    sol = least_squares(
-        lambda p: fun(p)[0],
-        p0,
-        jac=lambda p: fun(p)[1],
-        loss="cauchy",
-        f_scale=f_scale_m,
-        x_scale=[1e-3, 1.0, 1.0],
-        max_nfev=60,
-    )
-    x, r = sol.x, sol.fun
+    x, r, jac = _cauchy_lm(fun, p0, f_scale_m, max_iter)
+    # scaled as scipy's least_squares scales it for its loss: rows beyond the Cauchy scale
+    # carry (almost) no curvature into the covariance
+    z = (r / f_scale_m) ** 2
+    jac = jac * np.sqrt(np.maximum((1.0 - z) / (1.0 + z) ** 2, np.finfo(float).eps))[:, None]
     inl = r < inlier_m
-    J = sol.jac[inl]  # the loss-scaled Jacobian
+    J = jac[inl]
     s2 = float(np.mean(r[inl] ** 2)) if inl.any() else float(np.mean(r**2))
     try:
-        cov = np.linalg.inv(J.T @ J) * max(s2, (res / 2) ** 2) * max(correlation_m / step_m, 1.0)
+        cov = np.asarray(
+            np.linalg.inv(J.T @ J) * max(s2, (res / 2) ** 2) * max(correlation_m / step_m, 1.0), dtype=float
+        )
     except np.linalg.LinAlgError:
         cov = np.full((3, 3), np.inf)
     fit = Rigid2D(float(x[0]), float(x[1]), float(x[2]), cx, cy)
