@@ -81,8 +81,13 @@ def _cases(
 
 
 def _ours(
-    cases: list[Case], cam: PinholeCamera, region_of: Any, crs: Any
+    cases: list[Case],
+    cam: PinholeCamera,
+    region_of: Any,
+    crs: Any,
+    split: list[tuple[float, float]] | None = None,
 ) -> tuple[list[float | None], list[float]]:
+    """Register every case; ``split`` collects (features, association) seconds per frame."""
     errs: list[float | None] = []
     times: list[float] = []
     for c in cases:
@@ -91,6 +96,9 @@ def _ours(
         t = time.perf_counter()
         res = register_frame(img, cam, c.prior, region, sigma_h_m=c.sigma_h, sigma_yaw_deg=5.0, height_m=0.0)
         times.append(time.perf_counter() - t)
+        tm = res.details.get("timing", {})
+        if split is not None and tm:
+            split.append((tm["features_ms"] / 1000.0, tm["association_ms"] / 1000.0))
         if res:
             ex, ey = to_projected(res.lat_deg, res.lon_deg, crs)
             errs.append(float(np.hypot(ex - c.truth_xy[0], ey - c.truth_xy[1])))
@@ -235,8 +243,18 @@ def _world(rows: list[dict[str, object]], tmp: Path) -> None:
                 n=N_FRAMES,
             )
         bench = f"registration, world, {label}"
-        _report(rows, bench, "ours, vector DB", *_ours(cases, cam, vec_of, crs), data)
-        _report(rows, bench, "ours, imagery DB (epoch 1)", *_ours(cases, cam, img_of, crs), data)
+        for name, region_of in (("ours, vector DB", vec_of), ("ours, imagery DB (epoch 1)", img_of)):
+            split: list[tuple[float, float]] = []
+            _report(rows, bench, name, *_ours(cases, cam, region_of, crs, split), data)
+            if split:
+                f_s, a_s = np.median(np.asarray(split), axis=0)
+                d = data + "; median, 1 process"
+                rows.append(
+                    row(bench, f"{name}: time per frame, rectification + extraction", 1000 * f_s, "ms", d)
+                )
+                rows.append(
+                    row(bench, f"{name}: time per frame, association + refinement", 1000 * a_s, "ms", d)
+                )
         _report(
             rows,
             bench,

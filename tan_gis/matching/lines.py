@@ -192,12 +192,13 @@ def search_lines(
         # Template placed at image cell (u, v): shift of the template's origin from where it is.
         u0 = (qx0 - dm.x0) / res
         v0 = (dm.y1 - qy1) / res
-        vv, uu = np.mgrid[0 : resp.shape[0], 0 : resp.shape[1]]
-        sx, sy = (uu - u0) * res, -(vv - v0) * res
-        inside = sx**2 + sy**2 <= radius_m**2
+        sx = (np.arange(resp.shape[1]) - u0) * res  # per column
+        sy = -(np.arange(resp.shape[0]) - v0) * res  # per row
+        inside = sx[None, :] ** 2 + sy[:, None] ** 2 <= radius_m**2
         if not inside.any():
             continue
-        resp = np.where(inside, resp, 0.0).astype(np.float32)
+        resp = resp.astype(np.float32, copy=False)
+        resp[~inside] = 0.0
         background.append(float(np.median(resp[inside])))
         # local maxima (separate peaks, not points on the flanks of one) of this heading
         is_peak = (resp == cv2.dilate(resp, np.ones((win, win), np.uint8))) & inside & (resp > 0)
@@ -208,7 +209,7 @@ def search_lines(
             peaks.append(
                 (
                     float(resp[r, c]),
-                    Rigid2D(np.radians(k * yaw_step_deg), float(sx[r, c]), float(sy[r, c]), cx, cy),
+                    Rigid2D(np.radians(k * yaw_step_deg), float(sx[c]), float(sy[r]), cx, cy),
                 )
             )
     if not peaks:

@@ -490,6 +490,8 @@ def register_frame(
     Returns
     -------
     Registration or FailedRegistration
+        Either carries ``details["timing"]``: ``features_ms`` (rectification and extraction) and
+        ``association_ms`` (association, fine stage and checks), milliseconds.
     """
     t0 = time.perf_counter()
     report(progress, "register", 0.0, "rectifying the frame")
@@ -507,6 +509,7 @@ def register_frame(
         )
     except ValueError:
         view = None
+    t_features = time.perf_counter()
     report(progress, "register", 0.6, "associating with the DB")
     out = register_features(
         dict(fs.layers),
@@ -519,11 +522,15 @@ def register_frame(
         time_budget_s=time_budget_s,
         footprint=view,
     )
-    ms = 1000.0 * (time.perf_counter() - t0)
+    t1 = time.perf_counter()
+    ms = 1000.0 * (t1 - t0)
+    # where the time goes: rectification + extraction, association + fine stage
+    timing = {"features_ms": 1000.0 * (t_features - t0), "association_ms": 1000.0 * (t1 - t_features)}
     if isinstance(out, FailedRegistration):
         report(progress, "register", 1.0, f"no fix: {out.reason}")
-        return FailedRegistration(out.reason, out.modules, ms, out.details)
+        return FailedRegistration(out.reason, out.modules, ms, {**out.details, "timing": timing})
     corr, details = out
+    details["timing"] = timing
     xy = corr.apply(np.array([[cx, cy]]))[0]
     lat, lon = from_projected(xy[0], xy[1], region.crs)
     cov3 = np.asarray(details.pop("covariance"))
