@@ -157,9 +157,14 @@ def search_lines(
     sigma_m: float = 3.0,
     exclusion_m: float = 15.0,
     top_k: int = 5,
+    refine_yaw: bool = True,
 ) -> LineHypothesis | None:
     """Coarse search of rotation (± ``yaw_range_deg`` about ``centre``) and translation
     (within ``radius_m``) aligning frame line samples ``(N, 2)`` to DB lines.
+
+    With ``refine_yaw`` the whole translation range is searched at every other heading step
+    and the steps in between only around the best ``2 top_k`` places (half the correlations);
+    ``background`` then comes from the whole-range headings.
 
     Returns None when there is nothing to match (no samples, or no DB line near).
     """
@@ -178,23 +183,34 @@ def search_lines(
     peaks: list[tuple[float, Rigid2D]] = []
     background: list[float] = []
     win = max(3, int(round(exclusion_m / res)) | 1)
-    for k in range(-n_yaw, n_yaw + 1):
-        rot = Rigid2D(np.radians(k * yaw_step_deg), 0.0, 0.0, cx, cy)
-        q = rot.apply(pts)
+    r2 = radius_m**2
+
+    def template(k: int) -> tuple[NDArray[np.float32], float, float]:
+        """The frame samples rotated by heading step ``k`` as a count raster, and the image
+        cell (u0, v0) where its origin sits at zero translation."""
+        q = Rigid2D(np.radians(k * yaw_step_deg), 0.0, 0.0, cx, cy).apply(pts)
         qx0, qy1 = q[:, 0].min(), q[:, 1].max()
         tc = np.floor((q[:, 0] - qx0) / res).astype(int)
         tr = np.floor((qy1 - q[:, 1]) / res).astype(int)
         tpl = np.zeros((tr.max() + 1, tc.max() + 1), np.float32)
         np.add.at(tpl, (tr, tc), 1.0)
+        return tpl, (qx0 - dm.x0) / res, (dm.y1 - qy1) / res
+
+    # Coarse to fine in heading: every other step over the whole translation range, then the
+    # steps in between only around the best places (a 1° error moves the frame's edge by 2.6 m
+    # at 150 m, within the 3 m proximity scale, so the coarse steps do not miss a place).
+    coarse = 2 if refine_yaw else 1
+    for k in range(-n_yaw, n_yaw + 1):
+        if k % coarse:
+            continue
+        tpl, u0, v0 = template(k)
         if tpl.shape[0] >= prox.shape[0] or tpl.shape[1] >= prox.shape[1]:
             continue
-        resp = cv2.matchTemplate(prox, tpl, cv2.TM_CCORR) / len(q)
+        resp = cv2.matchTemplate(prox, tpl, cv2.TM_CCORR) / len(pts)
         # Template placed at image cell (u, v): shift of the template's origin from where it is.
-        u0 = (qx0 - dm.x0) / res
-        v0 = (dm.y1 - qy1) / res
         sx = (np.arange(resp.shape[1]) - u0) * res  # per column
         sy = -(np.arange(resp.shape[0]) - v0) * res  # per row
-        inside = sx[None, :] ** 2 + sy[:, None] ** 2 <= radius_m**2
+        inside = sx[None, :] ** 2 + sy[:, None] ** 2 <= r2
         if not inside.any():
             continue
         resp = resp.astype(np.float32, copy=False)
@@ -212,6 +228,43 @@ def search_lines(
                     Rigid2D(np.radians(k * yaw_step_deg), float(sx[c]), float(sy[r]), cx, cy),
                 )
             )
+    if coarse > 1 and peaks:
+        # the skipped headings, each around the best coarse places (± half the exclusion)
+        peaks.sort(key=lambda p: -p[0])
+        places: list[tuple[float, Rigid2D]] = []
+        for sc, rig in peaks:
+            if all(np.hypot(rig.tx - o.tx, rig.ty - o.ty) > exclusion_m for _, o in places):
+                places.append((sc, rig))
+                if len(places) == 2 * top_k:
+                    break
+        half = max(int(round(exclusion_m / 2 / res)), 1)
+        cache: dict[int, tuple[NDArray[np.float32], float, float]] = {}
+        for _, rig in places:
+            k0 = int(round(np.degrees(rig.theta_rad) / yaw_step_deg))
+            for k in (k0 - 1, k0 + 1):
+                if abs(k) > n_yaw:
+                    continue
+                if k not in cache:
+                    cache[k] = template(k)
+                tpl, u0, v0 = cache[k]
+                uc, vc = int(round(u0 + rig.tx / res)), int(round(v0 - rig.ty / res))
+                ua, va = max(uc - half, 0), max(vc - half, 0)
+                ub = min(uc + half + tpl.shape[1], prox.shape[1])
+                vb = min(vc + half + tpl.shape[0], prox.shape[0])
+                if vb - va < tpl.shape[0] or ub - ua < tpl.shape[1]:
+                    continue
+                resp = cv2.matchTemplate(prox[va:vb, ua:ub], tpl, cv2.TM_CCORR) / len(pts)
+                sx = (ua + np.arange(resp.shape[1]) - u0) * res
+                sy = -(va + np.arange(resp.shape[0]) - v0) * res
+                resp[sx[None, :] ** 2 + sy[:, None] ** 2 > r2] = 0.0
+                r, c = np.unravel_index(int(np.argmax(resp)), resp.shape)
+                if resp[r, c] > 0:
+                    peaks.append(
+                        (
+                            float(resp[r, c]),
+                            Rigid2D(np.radians(k * yaw_step_deg), float(sx[c]), float(sy[r]), cx, cy),
+                        )
+                    )
     if not peaks:
         return None
     # one hypothesis per place: non-maximum suppression across headings by translation

@@ -283,3 +283,18 @@ def test_distance_field_matches_the_distance_map_and_its_gradient(rng: np.random
     d3, gx3, _ = field.sample(xy, 3.0)
     assert d3.max() <= 3.0 and np.all(gx3[d3 >= 3.0] == 0.0)
     assert not field.covers(xy, 40.0) and field.covers(xy, 20.0)
+
+
+def test_coarse_to_fine_headings_find_the_full_search_s_place(rng: np.random.Generator) -> None:
+    db = _curvy_roads()
+    pts = sample_lines(db, 2.0)
+    pts = pts[np.hypot(*(pts - C).T) < 150]
+    odd = Rigid2D(np.radians(3.0), 27.0, -19.0, *C)  # a heading between two coarse (even) steps
+    frame = _inverse(odd).apply(pts) + rng.normal(0, 0.3, pts.shape)
+    full = search_lines(frame, db, C, radius_m=100.0, yaw_range_deg=8.0, refine_yaw=False)
+    fast = search_lines(frame, db, C, radius_m=100.0, yaw_range_deg=8.0)
+    assert full is not None and fast is not None
+    assert np.degrees(full.correction.theta_rad) == pytest.approx(3.0, abs=1e-6)
+    assert np.degrees(fast.correction.theta_rad) == pytest.approx(3.0, abs=1e-6)
+    assert fast.score == pytest.approx(full.score, rel=1e-5)
+    assert np.hypot(fast.correction.tx - full.correction.tx, fast.correction.ty - full.correction.ty) < 1e-6
