@@ -8,7 +8,6 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from numpy.typing import NDArray
-from skimage.measure import label, regionprops_table
 from skimage.morphology import skeletonize
 
 from tan_gis._errors import ValidationError
@@ -254,27 +253,41 @@ def filter_components_with_skeleton(
     skeleton of the kept components is that skeleton restricted to them — the road graph
     need not thin the mask again.
     """
-    lab = label(mask, connectivity=2)
-    if lab.max() == 0:
+    # Components and their bounding boxes from OpenCV, second moments from pixel sums per
+    # component (bincount): the ellipse axes of skimage's regionprops (4 √λ of the inertia
+    # tensor's eigenvalues) without its per-region Python loop.
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    if n <= 1:
         return np.zeros_like(mask, dtype=bool), np.zeros_like(mask, dtype=bool)
-    props = regionprops_table(
-        lab, properties=("label", "area", "major_axis_length", "minor_axis_length", "bbox")
-    )
-    area_m2 = props["area"] * gsd_m**2
-    major = np.maximum(props["major_axis_length"], 1e-6)
-    minor = np.maximum(props["minor_axis_length"], 1e-6)
-    bbox_area = (props["bbox-2"] - props["bbox-0"]) * (props["bbox-3"] - props["bbox-1"])
-    fill = props["area"] / np.maximum(bbox_area, 1)
+    ri, ci = np.nonzero(mask)
+    lr = lab[ri, ci]
+    rr, cc = ri.astype(np.float64), ci.astype(np.float64)
+    cnt = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
+    inv = 1.0 / np.maximum(cnt, 1.0)
+
+    def total(w: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.asarray(np.bincount(lr, weights=w, minlength=n), dtype=np.float64)
+
+    sr, sc = total(rr), total(cc)
+    mu_rr = (total(rr * rr) - sr * sr * inv) * inv
+    mu_cc = (total(cc * cc) - sc * sc * inv) * inv
+    mu_rc = (total(rr * cc) - sr * sc * inv) * inv
+    half, rad = 0.5 * (mu_rr + mu_cc), np.sqrt((0.5 * (mu_rr - mu_cc)) ** 2 + mu_rc**2)
+    major = np.maximum(4.0 * np.sqrt(np.maximum(half + rad, 0.0)), 1e-6)
+    minor = np.maximum(4.0 * np.sqrt(np.maximum(half - rad, 0.0)), 1e-6)
+    area_m2 = cnt * gsd_m**2
+    bbox_area = stats[:, cv2.CC_STAT_WIDTH] * stats[:, cv2.CC_STAT_HEIGHT]
+    fill = cnt / np.maximum(bbox_area, 1)
     # Mean width = area / centreline length (skeleton pixels of the component): right for
     # branching networks too, where the ellipse's major axis is far shorter than the roads.
     skel = skeletonize(mask)
-    skel_len = np.bincount(lab[skel], minlength=lab.max() + 1)[props["label"]] * gsd_m
+    skel_len = np.bincount(lab[skel], minlength=n) * gsd_m
     width_m = area_m2 / np.maximum(skel_len, gsd_m)
     keep = (area_m2 >= params.min_area_m2) & (
         (major / minor >= params.min_elongation) | (fill <= params.max_fill)
     )
     keep &= width_m <= params.max_width_m
-    lut = np.zeros(lab.max() + 1, dtype=bool)
-    lut[props["label"][keep]] = True
+    keep[0] = False
+    lut = keep
     kept = lut[lab]
     return kept, skel & kept
