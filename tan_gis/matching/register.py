@@ -11,7 +11,9 @@
 3. **Consistency**: a hypothesis is refused when it is ambiguous (a second, different
    hypothesis — a coarse peak, or a basin probe restarted 15 m off the winner — with nearly as
    many inliers and a robust cost less than 1.5 times the winner's, or any cost within 15 %: a
-   self-similar grid), when the line evidence does not support it,
+   self-similar grid; costs compared above a noise floor), when equally good fits scatter
+   along one basin (a road slid along itself), when the frame shows almost none of the DB
+   lines in its view, when the line evidence does not support it,
    or when the fine alignment moves it far or leaves large residuals.
 4. **Fine stage**: robust chamfer alignment of all the frame's line samples to the DB lines
    (:func:`~tan_gis.matching.lines.refine_lines`); its Jacobian gives the covariance. An
