@@ -160,6 +160,8 @@ def test_demo_stage_outputs(demo):
     assert 10.0 < r["mover_error_mean_m_before"] < 100.0
     assert r["mover_error_mean_m_after"] < 0.5 * r["mover_error_mean_m_before"]
     assert r["correspondences"] >= 20
+    assert isinstance(r["uncalibrated_cameras"], list)
+    assert set(r["uncalibrated_cameras"]) <= {f"cam{i}" for i in range(1, 7)}
     assert 0.0 < r["detection"]["rate"] <= 1.0
     assert set(r["seconds"]) >= {"simulate", "calibrate", "detect", "total"}
 

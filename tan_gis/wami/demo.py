@@ -100,7 +100,8 @@ def run_wami_demo(
     dict
         ``mover_error_mean_m_before/after``, ``mover_error_max_m_before/after`` (metres, every
         truth sighting), ``sightings``, ``correspondences`` (automatic, inliers),
-        ``consistent``, ``detection`` (rate, clutter, … of the image detector against the
+        ``consistent``, ``uncalibrated_cameras`` (flagged: no usable correspondences),
+        ``detection`` (rate, clutter, … of the image detector against the
         truth movers faster than 3 m/s, its detections geo-coded through the true model), ``movers``, ``tracks``, ``seconds`` (per stage),
         ``paths`` (str), ``scenario`` (altitude, GSD, frame size, frame sets).
     """
@@ -161,6 +162,7 @@ def run_wami_demo(
         "sightings": len(sights),
         "correspondences": int(cal.counts.get("inliers", 0)),
         "consistent": cal.consistent,
+        "uncalibrated_cameras": list(cal.uncalibrated),
         "detection": dm.as_dict(),
         "movers": counts["movers"]["movers"],
         "tracks": counts["movers"]["tracks"],

@@ -7,8 +7,8 @@ position at time k only, not where it was or will be.
 
 - Registration: the model homography is off by several pixels at 5 km (the mount and attitude
   errors turn with the aircraft's heading), which turns every edge into a difference; an
-  affine ECC alignment (``cv2.findTransformECC``) of the reduced frames removes most of it
-  (``align_px``). At 5 km / 0.9 m GSD this alone took the clutter from ~7 700 to ~4 blobs per
+  ECC alignment (``cv2.findTransformECC``, translation) of the reduced frames removes it
+  (``align_px``). At 5 km / 0.9 m GSD this took the clutter from ~7 700 to a few blobs per
   frame set.
 - The rest of the misregistration (a fraction of a pixel) is absorbed by comparing a pixel of
   ``I_k`` with the grey-level *range* of the warped neighbour over a ``(2 tolerance_px + 1)²``
@@ -76,8 +76,9 @@ class DetectParams:
         Registration tolerance: half-size of the window over which the warped neighbour's
         grey-level range is taken, pixels (0: plain absolute difference).
     align_px : int
-        Refine the model homography between neighbouring frames by image alignment (ECC) on
-        frames reduced to this many pixels across; 0 uses the model homography alone.
+        Refine the model homography between neighbouring frames by a shift found by image
+        alignment (ECC) on frames reduced to this many pixels across; 0 uses the model
+        homography alone.
     grow_threshold : float or None
         Hysteresis: a blob is the connected region of pixels above this difference that holds
         at least one pixel above ``threshold`` (None: ``threshold`` alone). Gives whole vehicle
@@ -141,14 +142,17 @@ def _scaling(scale: float) -> Array:
 
 
 def _refine_homography(cur: NDArray[np.uint8], src: NDArray[np.uint8], H: Array, max_px: int) -> Array:
-    """``H`` (pixels of ``cur`` → pixels of ``src``) refined by aligning the images (ECC, affine).
+    """``H`` (pixels of ``cur`` → pixels of ``src``) refined by aligning the images (ECC, translation).
 
     The model homography is off by several pixels at 5 km (the mount and attitude errors turn
     with the aircraft's heading: 0.5° at 5 km is ~45 m, and 6° of heading change in a second
     moves that by ~4 m), far beyond the detector's tolerance. OpenCV's ECC
-    (``cv2.findTransformECC``, affine) on frames reduced to ≤ ``max_px`` estimates the residual
+    (``cv2.findTransformECC``) on frames reduced to ≤ ``max_px`` estimates the residual shift
     ``W`` of ``src`` warped by ``H`` against ``cur``; the result is ``H S⁻¹ W S`` (``S`` the
-    reduction). If ECC fails (flat frames, no overlap), ``H`` is returned unchanged.
+    reduction). A translation, not an affine map: the residual is nearly a pure shift, and the
+    affine fit on reduced frames is ill-conditioned (its scale/shear errors grow towards the
+    frame edges: at 5 km it left 5× the clutter, at twice the time). If ECC fails (flat
+    frames, little overlap) or finds more than a tenth of the frame, ``H`` is returned.
     """
     h, w = cur.shape
     scale = min(1.0, max_px / max(h, w))
@@ -165,13 +169,12 @@ def _refine_homography(cur: NDArray[np.uint8], src: NDArray[np.uint8], H: Array,
     criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 60, 1e-5)
     try:
         _, W = cv2.findTransformECC(
-            cur_s, warped, np.eye(2, 3, dtype=np.float32), cv2.MOTION_AFFINE, criteria, valid, 5
+            cur_s, warped, np.eye(2, 3, dtype=np.float32), cv2.MOTION_TRANSLATION, criteria, valid, 5
         )
     except cv2.error:
         return H
     W3 = np.vstack([np.asarray(W, dtype=float), [0.0, 0.0, 1.0]])
-    # A residual of more than a tenth of the frame is not a residual: keep the model.
-    if np.abs(W3[:2, 2]).max() > 0.1 * max(size) or np.abs(W3[:2, :2] - np.eye(2)).max() > 0.05:
+    if not np.all(np.isfinite(W3)) or np.abs(W3[:2, 2]).max() > 0.1 * max(size):
         return H
     return np.asarray(H @ np.linalg.inv(S) @ W3 @ S, dtype=float)
 
