@@ -158,6 +158,9 @@ def _polygons(
 
 
 def _clean(mask: NDArray[np.bool_], gsd_m: float, radius_m: float) -> NDArray[np.bool_]:
+    """Opening then closing by a disk of ``radius_m`` (an empty mask stays empty)."""
+    if not mask.any():
+        return mask
     k = disk(radius_m, gsd_m)
     m = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, k)
     return cv2.morphologyEx(m, cv2.MORPH_CLOSE, k).astype(bool)
