@@ -216,11 +216,14 @@ def detect_movers(
     def smooth(img: NDArray[np.uint8]) -> NDArray[np.uint8]:
         if p.smooth_px <= 0:
             return img
-        return np.asarray(cv2.GaussianBlur(img, (0, 0), p.smooth_px), dtype=np.uint8)
+        # A 3 × 3 kernel: the σ = 0.7 px Gaussian's weight 2 px out is 1.7 %, and 3 × 3 is ~2× faster.
+        size = 3 if p.smooth_px <= 0.8 else 2 * int(np.ceil(3 * p.smooth_px)) + 1
+        return np.asarray(cv2.GaussianBlur(img, (size, size), p.smooth_px), dtype=np.uint8)
 
     for k in range(1, len(frames) - 1):
         raw = np.ascontiguousarray(frames[k], dtype=np.uint8)
         cur = smooth(raw)
+        has_data = cv2.threshold(raw, 0, 255, cv2.THRESH_BINARY)[1]  # 255 where the frame has data
         gsd = gsd_at_pixel(camera, poses[k], height_m=height_m)
         diffs = []
         for j in (k - 1, k + 1):
@@ -241,13 +244,13 @@ def detect_movers(
             # most one term is positive): the same values as in int16, several times faster.
             d = cv2.max(cv2.subtract(cur, hi), cv2.subtract(lo, cur))
             # No data (0) in either frame, or next to it in the warped one: no difference.
-            d[(lo == 0) | (raw == 0)] = 0
+            d = cv2.bitwise_and(d, cv2.bitwise_and(cv2.threshold(lo, 0, 255, cv2.THRESH_BINARY)[1], has_data))
             diffs.append(d)
         if len(diffs) != 2:
             continue
         both = cv2.min(diffs[0], diffs[1])
         low = p.threshold if p.grow_threshold is None else p.grow_threshold
-        moving = (both > low).astype(np.uint8)
+        moving = np.asarray(cv2.threshold(both, low, 1, cv2.THRESH_BINARY)[1], dtype=np.uint8)
         moving = np.asarray(cv2.morphologyEx(moving, cv2.MORPH_CLOSE, kernel), dtype=np.uint8)
         _, lab, stats, cent = cv2.connectedComponentsWithStats(moving, connectivity=8)
         area = stats[1:, cv2.CC_STAT_AREA] * gsd * gsd
