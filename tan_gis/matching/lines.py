@@ -29,6 +29,7 @@ import shapely
 import shapely.affinity
 from numpy.typing import NDArray
 from scipy.ndimage import map_coordinates
+from scipy.spatial import cKDTree
 
 from tan_gis._errors import ValidationError
 from tan_gis.matching.result import Rigid2D
@@ -42,6 +43,7 @@ __all__ = [
     "distance_field",
     "distance_map",
     "line_evidence",
+    "polish_lines",
     "refine_lines",
     "sample_lines",
     "search_lines",
@@ -498,6 +500,92 @@ def refine_lines(
     try:
         cov = np.asarray(
             np.linalg.inv(J.T @ J) * max(s2, (res / 2) ** 2) * max(correlation_m / step_m, 1.0), dtype=float
+        )
+    except np.linalg.LinAlgError:
+        cov = np.full((3, 3), np.inf)
+    fit = Rigid2D(float(x[0]), float(x[1]), float(x[2]), cx, cy)
+    cost = float(np.sum(np.minimum(r, clip_m) ** 2))
+    return LineFit(fit, cov, float(np.sqrt(s2)), int(inl.sum()), len(pts), cost)
+
+
+def polish_lines(
+    frame_xy: NDArray[np.float64],
+    db_lines: Iterable[shapely.Geometry],
+    start: Rigid2D,
+    *,
+    spacing_m: float = 0.25,
+    f_scale_m: float = 1.0,
+    inlier_m: float = 2.0,
+    correlation_m: float = 6.0,
+    step_m: float = 2.0,
+    clip_m: float = 3.0,
+    max_iter: int = 30,
+) -> LineFit | None:
+    """The tight stage of :func:`refine_lines` on distances to the DB lines themselves, not to
+    their rasterisation: no cell-size bias (a 0.5 m raster draws a line up to 0.25 m off, the
+    same way for every line when the DB's vertices lie on the raster's lattice).
+
+    The DB lines near the moved samples are resampled every ``spacing_m`` metres with their
+    local direction; a sample's residual is its distance across the direction of the nearest
+    such point (a KD-tree query, ``scipy.spatial.cKDTree``), truncated at ``clip_m``, and its
+    gradient the normal there. Same cost, loss, inlier count and covariance as
+    :func:`refine_lines`. Returns None with fewer than 10 samples or no DB line near.
+    """
+    pts = np.asarray(frame_xy, dtype=float)
+    if len(pts) < 10:
+        return None
+    moved = start.apply(pts)
+    lo, hi = moved.min(axis=0) - 4 * clip_m, moved.max(axis=0) + 4 * clip_m
+    box = shapely.box(lo[0], lo[1], hi[0], hi[1])
+    arr = np.asarray([g for g in db_lines if g is not None and not g.is_empty], dtype=object)
+    if len(arr) == 0:
+        return None
+    poly = np.isin(shapely.get_type_id(arr), (3, 6))
+    arr[poly] = shapely.boundary(arr[poly])
+    arr = arr[shapely.intersects(arr, box)]
+    parts = shapely.get_parts(shapely.segmentize(arr, spacing_m))
+    xy, idx = shapely.get_coordinates(parts, return_index=True)
+    if len(xy) < 2:
+        return None
+    # unit tangent at each vertex from its neighbours on the same part (central differences)
+    same_next = np.r_[idx[1:] == idx[:-1], False]
+    same_prev = np.r_[False, idx[1:] == idx[:-1]]
+    nxt = np.where(same_next[:, None], np.roll(xy, -1, axis=0), xy)
+    prv = np.where(same_prev[:, None], np.roll(xy, 1, axis=0), xy)
+    tan = nxt - prv
+    norm = np.hypot(tan[:, 0], tan[:, 1])
+    keep = norm > 0
+    xy, tan = xy[keep], tan[keep] / norm[keep, None]
+    if len(xy) < 2:
+        return None
+    nrm = np.column_stack([-tan[:, 1], tan[:, 0]])
+    tree = cKDTree(xy)
+    cx, cy = start.cx, start.cy
+    d = pts - (cx, cy)
+
+    def fun(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        q = Rigid2D(p[0], p[1], p[2], cx, cy).apply(pts)
+        dist, k = tree.query(q, distance_upper_bound=clip_m + spacing_m)
+        near = np.isfinite(dist)
+        k = np.where(near, k, 0)
+        e = np.einsum("ij,ij->i", q - xy[k], nrm[k])
+        r = np.where(near, np.minimum(np.abs(e), clip_m), clip_m)
+        g = np.where((near & (np.abs(e) < clip_m))[:, None], np.sign(e)[:, None] * nrm[k], 0.0)
+        c, s = np.cos(p[0]), np.sin(p[0])
+        dth = g[:, 0] * (-s * d[:, 0] - c * d[:, 1]) + g[:, 1] * (c * d[:, 0] - s * d[:, 1])
+        return r, np.column_stack([dth, g[:, 0], g[:, 1]])
+
+    p0 = np.array([start.theta_rad, start.tx, start.ty])
+    x, r, jac = _cauchy_lm(fun, p0, f_scale_m, max_iter)
+    z = (r / f_scale_m) ** 2
+    jac = jac * np.sqrt(np.maximum((1.0 - z) / (1.0 + z) ** 2, np.finfo(float).eps))[:, None]
+    inl = r < inlier_m
+    J = jac[inl]
+    s2 = float(np.mean(r[inl] ** 2)) if inl.any() else float(np.mean(r**2))
+    try:
+        cov = np.asarray(
+            np.linalg.inv(J.T @ J) * max(s2, (spacing_m / 2) ** 2) * max(correlation_m / step_m, 1.0),
+            dtype=float,
         )
     except np.linalg.LinAlgError:
         cov = np.full((3, 3), np.inf)

@@ -47,6 +47,7 @@ from tan_gis.matching.lines import (
     LineFit,
     distance_field,
     line_evidence,
+    polish_lines,
     refine_lines,
     sample_lines,
     search_lines,
@@ -110,6 +111,10 @@ class RegistrationParams:
         Refuse when fits as good as the best (robust cost within ``min_cost_margin``) end up to
         this far from it but within ``distinct_m`` (metres): the frame's lines slide along the
         DB's in a flat valley, whatever the Jacobian's covariance says.
+    polish_max_m : float
+        The accepted fit is polished on exact distances to the DB lines
+        (:func:`~tan_gis.matching.lines.polish_lines`) and the polish kept when it moves the
+        fix by at most this much, metres (0: no polish).
     """
 
     search_sigmas: float = 3.0
@@ -128,6 +133,7 @@ class RegistrationParams:
     cost_floor_m2: float = 0.25
     min_db_explained: float = 0.1
     max_basin_spread_m: float = 2.0
+    polish_max_m: float = 1.0
 
 
 def _line_geoms(layers: dict[str, Any]) -> list[shapely.Geometry]:
@@ -448,6 +454,15 @@ def register_features(
             tuple(modules),
             details=details,
         )
+    if p.polish_max_m > 0:
+        # the accepted fit once more on distances to the DB lines themselves (no raster bias);
+        # it only refines the position: every decision above was taken on the raster fit
+        pol = polish_lines(samples, db_lines, fit.correction, step_m=p.sample_step_m)
+        if pol is not None:
+            dm = float(np.hypot(pol.correction.tx - fit.correction.tx, pol.correction.ty - fit.correction.ty))
+            details["refine"]["polished_m"] = dm
+            if dm <= p.polish_max_m and pol.inliers >= fit.inliers * 0.95:
+                fit = pol
     details.update(
         modules=tuple(modules), matches=fit.inliers, residual_m=fit.rms_m, covariance=fit.covariance
     )

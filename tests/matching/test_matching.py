@@ -16,6 +16,7 @@ from tan_gis.matching.lines import (
     distance_field,
     distance_map,
     line_evidence,
+    polish_lines,
     refine_lines,
     sample_lines,
     search_lines,
@@ -298,3 +299,20 @@ def test_coarse_to_fine_headings_find_the_full_search_s_place(rng: np.random.Gen
     assert np.degrees(fast.correction.theta_rad) == pytest.approx(3.0, abs=1e-6)
     assert fast.score == pytest.approx(full.score, rel=1e-5)
     assert np.hypot(fast.correction.tx - full.correction.tx, fast.correction.ty - full.correction.ty) < 1e-6
+
+
+def test_polish_recovers_the_correction_on_exact_distances() -> None:
+    # DB vertices on a 0.5 m lattice (a DB drawn from a 0.5 m orthophoto); noise-free frame
+    # samples; a start 0.4 m and 0.2° off: the polish lands within centimetres of the truth.
+    db = [LineString(np.round(np.asarray(g.coords) / 0.5) * 0.5 + 0.25) for g in _curvy_roads()]
+    pts = sample_lines(db, 2.0)
+    pts = pts[np.hypot(*(pts - C).T) < 150]
+    frame = _inverse(TRUE).apply(pts)
+    start = Rigid2D(TRUE.theta_rad + np.radians(0.2), TRUE.tx + 0.3, TRUE.ty - 0.25, *C)
+    fit = polish_lines(frame, db, start)
+    assert fit is not None
+    assert np.hypot(fit.correction.tx - TRUE.tx, fit.correction.ty - TRUE.ty) < 0.03
+    assert abs(np.degrees(fit.correction.theta_rad - TRUE.theta_rad)) < 0.01
+    assert fit.inliers == len(frame) and fit.cost_m2 < 0.01 * len(frame)
+    assert np.isfinite(fit.covariance).all() and np.sqrt(fit.covariance[1, 1]) < 0.5
+    assert polish_lines(frame[:5], db, start) is None
