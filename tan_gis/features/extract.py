@@ -41,7 +41,7 @@ from tan_gis.imagery.morphology import (
     directional_opening,
     disk,
     filter_components_with_skeleton,
-    linear_support,
+    linear_support_with_seeds,
 )
 from tan_gis.imagery.raster import GeoImage
 from tan_gis.progress import ProgressCallback, report
@@ -91,7 +91,8 @@ def _road_mask(
     binary = cv2.morphologyEx(binary.astype(np.uint8), cv2.MORPH_CLOSE, disk(p.close_m, image.gsd_m)).astype(
         bool
     )
-    binary = linear_support(
+    grow = p.support_min_along - p.support_grow_slack if p.support_grow_slack > 0 else None
+    binary, strong = linear_support_with_seeds(
         binary,
         image.gsd_m,
         length_m=p.support_length_m,
@@ -99,10 +100,19 @@ def _road_mask(
         min_along=p.support_min_along,
         max_across=p.support_max_across,
         cell_m=max(p.support_cell_m, p.support_cell_px * image.gsd_m),
+        grow_min_along=grow,
     )
     binary = cv2.morphologyEx(binary.astype(np.uint8), cv2.MORPH_CLOSE, disk(2.0, image.gsd_m)).astype(bool)
     binary = directional_opening(binary, p.line_m, image.gsd_m)
     mask, skeleton = filter_components_with_skeleton(binary, image.gsd_m, p)
+    if grow is not None and mask.any():
+        # hysteresis, second half: a component must hold min_area_m2 of fully supported road
+        # (the weak growth continues roads; alone it would also make roads of garden paths)
+        n, lab = cv2.connectedComponents(mask.view(np.uint8), connectivity=8)
+        seeded = np.bincount(lab[strong & mask], minlength=n) * image.gsd_m**2 >= p.min_area_m2
+        seeded[0] = False
+        mask = seeded[lab]
+        skeleton &= mask
     return mask, ctx, skeleton
 
 

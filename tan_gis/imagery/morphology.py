@@ -22,6 +22,8 @@ __all__ = [
     "filter_components",
     "filter_components_with_skeleton",
     "line_kernel",
+    "linear_support",
+    "linear_support_with_seeds",
 ]
 
 
@@ -73,7 +75,35 @@ def linear_support(
     max_across: float,
     n_angles: int = 12,
     cell_m: float = 1.0,
+    grow_min_along: float | None = None,
 ) -> NDArray[np.bool_]:
+    """The kept pixels of :func:`linear_support_with_seeds` (same parameters), ``(rows, cols)``
+    bool, a subset of ``mask``."""
+    return linear_support_with_seeds(
+        mask,
+        gsd_m,
+        length_m=length_m,
+        width_m=width_m,
+        min_along=min_along,
+        max_across=max_across,
+        n_angles=n_angles,
+        cell_m=cell_m,
+        grow_min_along=grow_min_along,
+    )[0]
+
+
+def linear_support_with_seeds(
+    mask: NDArray[np.bool_],
+    gsd_m: float,
+    *,
+    length_m: float,
+    width_m: float,
+    min_along: float,
+    max_across: float,
+    n_angles: int = 12,
+    cell_m: float = 1.0,
+    grow_min_along: float | None = None,
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
     """Pixels of ``mask`` that lie on a long, narrow run of the mask: a road, not a blob.
 
     For each of ``n_angles`` directions, the fraction of mask pixels along a line of
@@ -86,6 +116,13 @@ def linear_support(
     The fractions are computed on a grid of ``cell_m`` (or the image's own pixels when coarser)
     — the support is a coarse measure — and the result is refined back to the mask's pixels.
 
+    With ``grow_min_along`` (< ``min_along``), hysteresis: cells whose along fraction reaches
+    only ``grow_min_along`` (same across test) are kept too when their 8-connected group of
+    such cells holds a cell of full support. A street whose pavement is broken more often
+    (tree crowns, cars, a grey tone half inside the road class) then continues the run it
+    belongs to, while an isolated weakly supported patch (a garden path, a lot's edge) is
+    still dropped.
+
     Parameters
     ----------
     mask : (rows, cols) ndarray of bool
@@ -95,13 +132,19 @@ def linear_support(
         Lengths of the along and across lines, metres.
     min_along, max_across : float
         Fractions in [0, 1].
+    grow_min_along : float, optional
+        Weaker along fraction for the hysteresis (in [0, ``min_along``]); None: no hysteresis.
 
     Returns
     -------
-    (rows, cols) ndarray of bool, a subset of ``mask``.
+    kept, strong : (rows, cols) ndarray of bool
+        The supported pixels, a subset of ``mask``, and those of full support (the hysteresis
+        seeds; ``strong is kept`` without ``grow_min_along``).
     """
     if not (0.0 <= min_along <= 1.0 and 0.0 <= max_across <= 1.0):
         raise ValidationError(f"min_along and max_across must be in [0, 1], got {min_along}, {max_across}")
+    if grow_min_along is not None and not 0.0 <= grow_min_along <= min_along:
+        raise ValidationError(f"grow_min_along must be in [0, min_along={min_along}], got {grow_min_along}")
     rows, cols = mask.shape
     step = max(cell_m, gsd_m)
     w, h = max(8, round(cols * gsd_m / step)), max(8, round(rows * gsd_m / step))
@@ -118,6 +161,7 @@ def linear_support(
     # warped alike), so roads keep their support where they leave the image. Each rotation
     # works on the bounding box of the rotated image only, with zero borders.
     keep = np.zeros((h, w), dtype=bool)
+    weak = np.zeros((h, w), dtype=bool) if grow_min_along is not None else None
     d = int(np.ceil(np.hypot(w, h))) + 2
     for i in range((n_angles + 1) // 2):
         theta = 180.0 * i / n_angles
@@ -133,26 +177,67 @@ def linear_support(
             for x in (f8, ones)
         )
         rk = np.zeros((dh, dw), dtype=bool)
+        rw = np.zeros((dh, dw), dtype=bool) if weak is not None else None
         for a, c_ in (((la, 1), (1, lc)), ((1, la), (lc, 1))):  # along x / across y, then swapped
             # along ≥ min_along ⇔ Σf − min_along Σ1 ≥ 0 (and some in-image cell: the 1e-3);
             # across ≤ max_across ⇔ Σf − max_across Σ1 ≤ 0 (sums and difference in OpenCV)
-            rk |= (_excess(rf, rn, a, min_along) >= 1e-3) & (_excess(rf, rn, c_, max_across) <= 0.0)
-        back = cv2.warpAffine(
-            rk.view(np.uint8), m, (w, h), flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP, borderValue=0
+            narrow = _excess(rf, rn, c_, max_across) <= 0.0
+            sf, sn = _sums(rf, rn, a)
+            rk |= (_weighted(sf, sn, min_along) >= 1e-3) & narrow
+            if rw is not None and grow_min_along is not None:
+                rw |= (_weighted(sf, sn, grow_min_along) >= 1e-3) & narrow
+        for r_, acc in ((rk, keep), (rw, weak)):
+            if r_ is not None and acc is not None:
+                back = cv2.warpAffine(
+                    r_.view(np.uint8),
+                    m,
+                    (w, h),
+                    flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
+                    borderValue=0,
+                )
+                acc |= back.astype(bool)
+    strong = keep
+    if weak is not None and keep.any():
+        # hysteresis: the weakly supported groups of cells that hold a fully supported cell
+        n, lab = cv2.connectedComponents((weak | keep).view(np.uint8), connectivity=8)
+        hit = np.zeros(n, dtype=bool)
+        hit[lab[keep]] = True
+        hit[0] = False
+        keep = hit[lab]
+
+    def up(x: NDArray[np.bool_]) -> NDArray[np.bool_]:
+        return np.asarray(
+            cv2.resize(x.view(np.uint8), (cols, rows), interpolation=cv2.INTER_NEAREST).view(bool)
         )
-        keep |= back.astype(bool)
-    up = cv2.resize(keep.view(np.uint8), (cols, rows), interpolation=cv2.INTER_NEAREST).view(bool)
-    return up & mask
+
+    kept = up(keep) & mask
+    return kept, (up(strong) & mask if weak is not None else kept)
+
+
+def _sums(
+    f: NDArray[np.uint8], n: NDArray[np.uint8], ksize: tuple[int, int]
+) -> tuple[NDArray[np.uint16], NDArray[np.uint16]]:
+    """Box sums ``Σ f`` and ``Σ n`` over a box of ``ksize`` (zero outside), 16-bit."""
+    sf, sn = (
+        np.asarray(
+            cv2.boxFilter(x, cv2.CV_16U, ksize, normalize=False, borderType=cv2.BORDER_CONSTANT),
+            dtype=np.uint16,
+        )
+        for x in (f, n)
+    )
+    return sf, sn
+
+
+def _weighted(sf: NDArray[np.uint16], sn: NDArray[np.uint16], frac: float) -> NDArray[np.float32]:
+    """``sf − frac · sn``, float32 (in OpenCV)."""
+    return np.asarray(cv2.addWeighted(sf, 1.0, sn, -frac, 0.0, dtype=cv2.CV_32F), dtype=np.float32)
 
 
 def _excess(
     f: NDArray[np.uint8], n: NDArray[np.uint8], ksize: tuple[int, int], frac: float
 ) -> NDArray[np.float32]:
     """``Σ f − frac · Σ n`` over a box of ``ksize`` (zero outside), float32."""
-    sf, sn = (
-        cv2.boxFilter(x, cv2.CV_16U, ksize, normalize=False, borderType=cv2.BORDER_CONSTANT) for x in (f, n)
-    )
-    return np.asarray(cv2.addWeighted(sf, 1.0, sn, -frac, 0.0, dtype=cv2.CV_32F), dtype=np.float32)
+    return _weighted(*_sums(f, n, ksize), frac)
 
 
 def adaptive_threshold(membership: NDArray[np.floating], valid: NDArray[np.bool_]) -> float:
@@ -214,6 +299,16 @@ class RoadMaskParams:
     # 0.13 on epoch 1, more, shorter centrelines), so the default stays at the image's pixels
     support_cell_m: float = 1.0
     support_cell_px: float = 1.0
+    # hysteresis of the support (linear_support's grow_min_along): a run whose along fraction
+    # reaches only support_min_along − support_grow_slack is kept where it continues a run of
+    # full support, and a final component is kept only when it holds at least min_area_m2 of
+    # full support (weak growth alone never makes a road); 0 = no hysteresis. Measured
+    # (benchmarks/bench_extract.py), SpaceNet Vegas (urban): slack 0 / 0.05 / 0.1 / 0.15 / 0.2
+    # → quality 0.51 / 0.54 / 0.57 / 0.50 / 0.47 (from 0.15 garden paths fused to the street
+    # come in), so urban scenes use 0.1. Rural scenes (the urban parameters' 0.9 is already
+    # 0.8 there) gain nothing measurable with 0.1 (seed-11 world, quality 0.332 → 0.333 and
+    # 0.405 → 0.405) and lose a registration fix of 15 on the seed-7 world, so they keep 0
+    support_grow_slack: float = 0.0
 
     @staticmethod
     def for_context(ctx: Context) -> RoadMaskParams:
@@ -226,6 +321,7 @@ class RoadMaskParams:
                 support_width_m=40.0,
                 support_min_along=0.9,
                 support_max_across=0.5,
+                support_grow_slack=0.1,
             )
         if ctx.kind == "water":
             return RoadMaskParams(line_m=25.0, min_area_m2=200.0, min_elongation=4.0)

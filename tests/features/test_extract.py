@@ -95,8 +95,10 @@ def test_vegas_tile_roads_are_found() -> None:
     truth = gpd.read_file(shared_file("spacenet_vegas_gray/sample_roads_for_masking.geojson")).to_crs(img.crs)
     s = score_roads(fs.layers["road_centrelines"], truth, buffer_m=2.0)
     # Measured, not the target: see benchmarks/results.md. This guards against regressions.
-    # measured 0.51 and 0.91 (quality 0.49) with linear support filtering in an urban context
-    assert s.quality > 0.4 and s.correctness > 0.8 and s.completeness > 0.4
+    # measured 0.51 and 0.91 (quality 0.49) with linear support filtering in an urban context;
+    # 0.63 and 0.84 (quality 0.57) with the support's hysteresis (streets broken by tree crowns
+    # and darker asphalt continue: the top street's east half, the middle street's west half)
+    assert s.quality > 0.53 and s.correctness > 0.78 and s.completeness > 0.58
 
 
 def test_gap_in_a_road_is_joined() -> None:

@@ -154,6 +154,29 @@ def test_linear_support_cuts_blobs_off_roads() -> None:
         linear_support(m, gsd, length_m=30.0, width_m=40.0, min_along=1.5, max_across=0.5)
 
 
+def test_linear_support_hysteresis_continues_a_broken_road_only() -> None:
+    from tan_gis.imagery.morphology import linear_support_with_seeds
+
+    gsd = 0.5
+    m = np.zeros((400, 400), bool)
+    m[195:205, :200] = True  # a 5 m road, solid over its first 100 m ...
+    for x0 in range(200, 400, 20):  # ... then broken: 7 m of pavement, 3 m gap (along 0.7)
+        m[195:205, x0 : x0 + 14] = True
+    for x0 in range(0, 400, 20):  # a broken line on its own, alike, 150 m away
+        m[45:55, x0 : x0 + 14] = True
+    kw = dict(length_m=30.0, width_m=40.0, min_along=0.9, max_across=0.5)
+    plain, seeds = linear_support_with_seeds(m, gsd, **kw)  # type: ignore[arg-type]
+    assert plain is seeds and not plain[195:205, 260:400].any()  # too broken for full support
+    grown, seeds = linear_support_with_seeds(m, gsd, **kw, grow_min_along=0.6)  # type: ignore[arg-type]
+    assert np.array_equal(seeds, plain)  # the seeds are the full support
+    # the broken part continues (its centre rows: the support trims a 5 m road's edges anyway)
+    assert grown[198:202, 260:390].sum() > 0.9 * m[198:202, 260:390].sum()
+    assert not grown[45:55].any()  # the same pattern unconnected to a seed is still dropped
+    assert not (grown & ~m).any()
+    with pytest.raises(ValidationError, match="grow_min_along"):
+        linear_support_with_seeds(m, gsd, **kw, grow_min_along=0.95)  # type: ignore[arg-type]
+
+
 def test_resampled_keeps_extent_and_validity() -> None:
     data = np.random.default_rng(0).random((300, 200, 1)).astype(np.float32)
     valid = np.ones((300, 200), bool)
