@@ -216,9 +216,7 @@ def detect_movers(
     def smooth(img: NDArray[np.uint8]) -> NDArray[np.uint8]:
         if p.smooth_px <= 0:
             return img
-        # A 3 × 3 kernel: the σ = 0.7 px Gaussian's weight 2 px out is 1.7 %, and 3 × 3 is ~2× faster.
-        size = 3 if p.smooth_px <= 0.8 else 2 * int(np.ceil(3 * p.smooth_px)) + 1
-        return np.asarray(cv2.GaussianBlur(img, (size, size), p.smooth_px), dtype=np.uint8)
+        return np.asarray(cv2.GaussianBlur(img, (0, 0), p.smooth_px), dtype=np.uint8)
 
     for k in range(1, len(frames) - 1):
         raw = np.ascontiguousarray(frames[k], dtype=np.uint8)
