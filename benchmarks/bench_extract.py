@@ -14,6 +14,7 @@ from shapely.geometry import LineString
 from tan_gis.features.extract import extract_features
 from tan_gis.features.roads import road_graph_from_mask
 from tan_gis.imagery import GeoImage, read_image
+from tan_gis.imagery.classify import CLASSES
 from tan_gis.metrics import score_roads
 from tan_gis.sim.io import write_world
 from tan_gis.sim.world import WorldSpec
@@ -60,6 +61,40 @@ def _scores(
             f"{label}; {img.shape[1]} × {img.shape[0]} px, 1 core, CPU time",
         )
     )
+
+
+def _hysteresis_ablation(rows: list[dict[str, object]], img: GeoImage, truth: gpd.GeoDataFrame) -> None:
+    """The road mask's skeleton lines with and without the linear support's hysteresis (same
+    classification, context and other parameters), to show what the hysteresis adds."""
+    import dataclasses
+
+    from tan_gis import settings
+    from tan_gis.features.extract import road_mask
+    from tan_gis.imagery.classify import classify_unsupervised
+    from tan_gis.imagery.morphology import RoadMaskParams, content_context
+
+    work = img.resampled(settings.extract_work_gsd_m)
+    cls = classify_unsupervised(work)
+    ctx = content_context({name: cls.fraction(k) for k, name in enumerate(CLASSES)})
+    p = RoadMaskParams.for_context(ctx)
+    for label, params in (("with", p), ("without", dataclasses.replace(p, support_grow_slack=0.0))):
+        mask, _ = road_mask(work, cls, ctx, params=params)
+        sg = road_graph_from_mask(mask, work.gsd_m)
+        lines = [
+            LineString(np.column_stack(work.pixel_to_xy(d["path"][:, 0], d["path"][:, 1])))
+            for _, _, d in sg.graph.edges(data=True)
+            if len(d["path"]) > 1
+        ]
+        s = score_roads(gpd.GeoDataFrame(geometry=lines, crs=work.crs), truth.to_crs(work.crs), buffer_m=2.0)
+        rows.append(
+            row(
+                "roads, SpaceNet Vegas",
+                f"road mask skeleton, {label} support hysteresis: quality @ 2 m",
+                s.quality,
+                "",
+                f"real 11-bit grey tile, 0.3 m; {ctx.kind} context, slack {params.support_grow_slack}",
+            )
+        )
 
 
 def _deepglobe(rows: list[dict[str, object]]) -> None:
@@ -126,6 +161,7 @@ def _run() -> list[dict[str, object]]:
         _scores(
             rows, "roads, SpaceNet Vegas", img, truth, "real 11-bit grey tile, 0.3 m, 9 labelled centrelines"
         )
+        _hysteresis_ablation(rows, img, truth)
     with tempfile.TemporaryDirectory() as tmp:
         files = write_world(WorldSpec(size_m=1200.0, gsd_m=1.0, seed=11), tmp, n_movers=0)
         for epoch in (1, 2):

@@ -69,21 +69,31 @@ class FeatureSet:
 
 
 def road_mask(
-    image: GeoImage, cls: Classification, context: Context | None = None
+    image: GeoImage,
+    cls: Classification,
+    context: Context | None = None,
+    *,
+    params: RoadMaskParams | None = None,
 ) -> tuple[NDArray[np.bool_], Context]:
-    """Binary road mask: adaptive threshold of the road membership, closing, directional
-    opening and component shape filtering, with parameters chosen by the scene context."""
-    mask, ctx, _ = _road_mask(image, cls, context)
+    """Binary road mask: adaptive threshold of the road membership, closing, linear support
+    (with hysteresis in urban scenes), directional opening and component shape filtering, with
+    parameters chosen by the scene context (or ``params``, e.g. for an ablation).
+
+    Returns the ``(rows, cols)`` bool mask on ``image``'s pixels and the scene context."""
+    mask, ctx, _ = _road_mask(image, cls, context, params)
     return mask, ctx
 
 
 def _road_mask(
-    image: GeoImage, cls: Classification, context: Context | None = None
+    image: GeoImage,
+    cls: Classification,
+    context: Context | None = None,
+    params: RoadMaskParams | None = None,
 ) -> tuple[NDArray[np.bool_], Context, NDArray[np.bool_]]:
     """:func:`road_mask` and the mask's skeleton."""
     fractions = {name: cls.fraction(k) for k, name in enumerate(CLASSES)}
     ctx = context or content_context(fractions)
-    p = RoadMaskParams.for_context(ctx)
+    p = params or RoadMaskParams.for_context(ctx)
     mu = np.asarray(
         cv2.GaussianBlur(cls.memberships[..., ROAD], (0, 0), max(0.5 / image.gsd_m, 0.5)), dtype=np.float32
     )

@@ -186,16 +186,15 @@ def linear_support_with_seeds(
             rk |= (_weighted(sf, sn, min_along) >= 1e-3) & narrow
             if rw is not None and grow_min_along is not None:
                 rw |= (_weighted(sf, sn, grow_min_along) >= 1e-3) & narrow
-        for r_, acc in ((rk, keep), (rw, weak)):
-            if r_ is not None and acc is not None:
-                back = cv2.warpAffine(
-                    r_.view(np.uint8),
-                    m,
-                    (w, h),
-                    flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
-                    borderValue=0,
-                )
-                acc |= back.astype(bool)
+        # full and weak support back in one warp, as bits 0 and 1 of one 8-bit image
+        code = rk.view(np.uint8) if rw is None else rk.view(np.uint8) | (rw.view(np.uint8) << 1)
+        back = np.asarray(
+            cv2.warpAffine(code, m, (w, h), flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP, borderValue=0),
+            dtype=np.uint8,
+        )
+        keep |= (back & 1).astype(bool)
+        if weak is not None:
+            weak |= back > 1
     strong = keep
     if weak is not None and keep.any():
         # hysteresis: the weakly supported groups of cells that hold a fully supported cell
