@@ -111,6 +111,9 @@ class RegistrationParams:
         Refuse when fits as good as the best (robust cost within ``min_cost_margin``) end up to
         this far from it but within ``distinct_m`` (metres): the frame's lines slide along the
         DB's in a flat valley, whatever the Jacobian's covariance says.
+    min_line_samples : int
+        No fix from fewer line samples than this (300 m of road or shore at 2 m): a short
+        stretch fits some place by chance.
     polish_max_m : float
         The accepted fit is polished on exact distances to the DB lines
         (:func:`~tan_gis.matching.lines.polish_lines`) and the polish kept when it moves the
@@ -133,6 +136,7 @@ class RegistrationParams:
     cost_floor_m2: float = 0.25
     min_db_explained: float = 0.1
     max_basin_spread_m: float = 2.0
+    min_line_samples: int = 150
     polish_max_m: float = 1.0
 
 
@@ -331,6 +335,14 @@ def register_features(
                 reasons.append(f"{name}: {why}")
     if hypothesis is None:
         return FailedRegistration("; ".join(reasons) or "no usable features", tuple(modules), details=details)
+    if len(samples) < p.min_line_samples:
+        # a short stretch of road fits somewhere by chance (Vegas: 90 samples fitted 15 m off)
+        return FailedRegistration(
+            f"too little line evidence to verify a fix: {len(samples)} line samples in the frame "
+            f"({p.min_line_samples} needed, {p.sample_step_m:g} m apart)",
+            tuple(modules),
+            details=details,
+        )
     # Fine stage on all line evidence, for each hypothesis; the fine fit arbitrates between
     # hypotheses the coarse stage could not tell apart.
     modules.append("refine")

@@ -10,6 +10,7 @@ import pytest
 import shapely
 from pyproj import CRS
 from shapely.geometry import LineString, Point
+from shapely.ops import substring
 
 from tan_gis.matching.intersections import IntersectionSet, match_intersections
 from tan_gis.matching.lines import (
@@ -127,7 +128,7 @@ def _frame_layers(lines: list[LineString]) -> dict[str, gpd.GeoDataFrame]:
 
 def test_single_straight_road_is_refused() -> None:
     road = LineString([(C[0] - 500, C[1]), (C[0] + 500, C[1])])
-    frame = [LineString([(C[0] - 120, C[1] - 10), (C[0] + 120, C[1] - 10)])]
+    frame = [LineString([(C[0] - 200, C[1] - 10), (C[0] + 200, C[1] - 10)])]
     out = register_features(_frame_layers(frame), _region([road]), C, sigma_h_m=30.0, sigma_yaw_deg=3.0)
     assert isinstance(out, FailedRegistration) and not out
     assert "ambiguous" in out.reason or "one direction" in out.reason
@@ -191,10 +192,10 @@ def test_refine_cost_is_lower_at_the_truth(rng: np.random.Generator) -> None:
 
 
 def _two_places(wiggle_m: float) -> tuple[list[LineString], list[LineString]]:
-    """The curvy roads within 100 m of the truth, and a copy 250 m east whose vertices are
+    """The curvy roads within 120 m of the truth, and a copy 250 m east whose vertices are
     displaced by up to ``wiggle_m`` (a shorter-wavelength wiggle than a rigid motion can
     absorb): every frame sample still lies within 2 m of both, but the copy fits looser."""
-    window = Point(C).buffer(100.0)
+    window = Point(C).buffer(120.0)
     near = [g.intersection(window) for g in _curvy_roads() if g.intersects(window)]
     parts = [p for g in near for p in shapely.get_parts(g) if p.length > 20]
     copy = []
@@ -316,3 +317,16 @@ def test_polish_recovers_the_correction_on_exact_distances() -> None:
     assert fit.inliers == len(frame) and fit.cost_m2 < 0.01 * len(frame)
     assert np.isfinite(fit.covariance).all() and np.sqrt(fit.covariance[1, 1]) < 0.5
     assert polish_lines(frame[:5], db, start) is None
+
+
+def test_a_short_stretch_of_road_is_not_enough() -> None:
+    db = _curvy_roads()
+    window = Point(C).buffer(150.0)
+    full = [LineString(_inverse(TRUE).apply(np.asarray(g.intersection(window).coords))) for g in db[:2]]
+    out = register_features(_frame_layers(full), _region(db), C, sigma_h_m=40.0, sigma_yaw_deg=3.0)
+    assert not isinstance(out, FailedRegistration), out
+    short = [substring(g, 0.0, 80.0) for g in full]  # 2 × 80 m of road
+    n = len(sample_lines(short, 2.0))
+    assert 20 <= n < 150
+    out = register_features(_frame_layers(short), _region(db), C, sigma_h_m=40.0, sigma_yaw_deg=3.0)
+    assert isinstance(out, FailedRegistration) and "too little line evidence" in out.reason, out
