@@ -167,3 +167,20 @@ def test_model_of_an_uncalibrated_camera_beats_the_nominal_one_in_expectation():
         tilt = np.degrees(np.hypot(*t.position_ned_m[:2]) / SPEC.altitude_m)
         b.append(np.hypot(np.degrees(true0.magnitude()), tilt))
     assert np.mean(a) < np.mean(b), (np.mean(a), np.mean(b))
+
+
+def test_wide_search_radius_follows_the_slant_range_and_the_solved_cameras(world):
+    """The pass-2 radius of an unsolved camera is 3.5 σ of what is still unknown, clipped."""
+    from tan_gis.wami.pipeline import wide_search_radius_m
+
+    _, sc, _ = world
+    cam, pose = sc.nominal_rig.cameras[CAM], sc.recorded_poses[0]
+    r5 = wide_search_radius_m(cam, pose, height_m=0.0, n_solved=5, max_m=500.0, min_m=1.0)
+    r1 = wide_search_radius_m(cam, pose, height_m=0.0, n_solved=1, max_m=500.0, min_m=1.0)
+    # 0.3° × √(1 + 1/5) × 3.5 over a slant range of at least the 2 km altitude: ≥ 40 m
+    assert 40.0 < r5 < 80.0
+    assert r1 == pytest.approx(r5 * np.sqrt(2.0 / 1.2), rel=1e-6)
+    higher = dataclasses.replace(pose, alt_m=pose.alt_m + 2000.0)
+    assert wide_search_radius_m(cam, higher, height_m=0.0, n_solved=5, max_m=500.0, min_m=1.0) > 1.8 * r5
+    assert wide_search_radius_m(cam, pose, height_m=0.0, n_solved=5, max_m=20.0, min_m=1.0) == 20.0
+    assert wide_search_radius_m(cam, pose, height_m=0.0, n_solved=5, max_m=500.0, min_m=90.0) == 90.0

@@ -20,6 +20,7 @@ from tan_gis._errors import ValidationError
 from tan_gis.camera.ground import pixel_to_ground
 from tan_gis.camera.rig import CameraRig
 from tan_gis.frames.crs import metric_crs_for
+from tan_gis.frames.geodetic import geodetic_to_ecef
 from tan_gis.frames.pose import Pose
 from tan_gis.progress import ProgressCallback, report
 from tan_gis.wami.calibrate import Correspondences, Solution, solve_rig
@@ -35,6 +36,7 @@ __all__ = [
     "gcp_correspondences",
     "geocode_sigma_m",
     "geocode_tracks",
+    "wide_search_radius_m",
 ]
 
 logger = logging.getLogger(__name__)
@@ -224,18 +226,42 @@ def auto_calibrate(
         {"pass": 1, "frames": int(first.frame.nunique()), "points": len(obs1), "dropped_cameras": dropped}
     )
     fine = replace(p, search_m=fine_search_m)
-    is_trusted = trusted[frames.camera_index.to_numpy(int)]
+    cam_of = frames.camera_index.to_numpy(int)
+    is_trusted = trusted[cam_of]
     wide = [c.name for c, t in zip(rig.cameras, trusted, strict=True) if not t]
-    obs2 = Correspondences.concat(
-        [
+    parts = [
+        _correspondences(
+            frames[is_trusted], read, rig, sol.correction, poses, feats, fine, progress, "wami_match_fine"
+        )
+    ]
+    radii: dict[str, float] = {}
+    for i in np.nonzero(~trusted)[0]:
+        rows = frames[cam_of == i]
+        if len(rows) == 0:
+            continue
+        radius = wide_search_radius_m(
+            rig.cameras[int(i)],
+            apply_to_pose(poses[int(rows.frame.iloc[0])], sol.correction.position_ned_m),
+            height_m=float(np.median(feats.intersections_lla[:, 2])) if len(feats.intersections_lla) else 0.0,
+            n_solved=int(trusted.sum()),
+            max_m=p.search_m,
+            min_m=fine_search_m,
+        )
+        radii[rig.cameras[int(i)].name] = round(radius, 1)
+        parts.append(
             _correspondences(
-                frames[is_trusted], read, rig, sol.correction, poses, feats, fine, progress, "wami_match_fine"
-            ),
-            _correspondences(
-                frames[~is_trusted], read, rig, sol.correction, poses, feats, p, progress, "wami_match_wide"
-            ),
-        ]
-    )
+                rows,
+                read,
+                rig,
+                sol.correction,
+                poses,
+                feats,
+                replace(p, search_m=radius),
+                progress,
+                "wami_match_wide",
+            )
+        )
+    obs2 = Correspondences.concat(parts)
     if len(obs2) < 6:
         raise ValidationError(f"automatic calibration: only {len(obs2)} correspondences in the fine pass")
     sol2 = solve_rig(rig, poses, obs2, initial=sol.correction)
@@ -252,11 +278,44 @@ def auto_calibrate(
             "frames": int(frames.frame.nunique()),
             "points": int(sol2.inliers.sum()),
             "wide_search_cameras": wide,
+            "wide_search_radius_m": radii,
             "dropped_cameras": dropped2,
             "uncalibrated_cameras": uncal,
         }
     )
     return AutoResult(sol2, obs2, passes)
+
+
+def wide_search_radius_m(
+    camera: Any,
+    pose: Pose,
+    *,
+    height_m: float,
+    n_solved: int,
+    max_m: float,
+    min_m: float,
+    k: float = 3.5,
+    mount_sigma_deg: float = MOUNT_PRIOR_SIGMA_DEG,
+) -> float:
+    """Search radius (metres) for a camera that pass 1 could not solve, once the shared bias is known.
+
+    Its prediction is then off by its own mount error against the mean of the ``n_solved``
+    solved cameras' (see :func:`tan_gis.wami.model.mark_uncalibrated`): 1-σ per axis
+    ``σ √(1 + 1/n_solved)`` radians times the slant range to the ground at the image centre.
+    The radius is ``k`` of those σ (3.5 σ holds 99.8 % of a circular 2-D normal), clipped to
+    ``[min_m, max_m]``. A radius sized by what is still unknown, not the pass-1 radius: over a
+    street grid a search wider than half a block period finds the grid shifted by one block as
+    a second, equally good match and is refused (at 1.5 km and 1.5 m GSD that left 3 of 6
+    cameras uncalibrated).
+    """
+    c = ((camera.width - 1) / 2.0, (camera.height - 1) / 2.0)
+    g = pixel_to_ground(camera, pose, [c], height_m=height_m)
+    xyz = geodetic_to_ecef(g[:, 0], g[:, 1], g[:, 2])[0]
+    slant = float(np.linalg.norm(xyz - pose.position_ecef))
+    if not np.isfinite(slant):
+        return max_m
+    sigma = np.radians(mount_sigma_deg) * np.sqrt(1.0 + 1.0 / max(n_solved, 1)) * slant
+    return float(np.clip(k * sigma, min_m, max_m))
 
 
 def geocode_sigma_m(
