@@ -322,35 +322,46 @@ def test_register_frames(qgis_app, refdb: dict, tmp_path: Path) -> None:  # type
 )
 @pytest.mark.skipif(bool(_register_available(["wami"])), reason=_register_available(["wami"]) or "ok")
 def test_wami_simulate_calibrate_correct(qgis_app, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
-    from qgis.core import QgsProcessingException
+    """The quick demo's WAMI scenario through the toolbox: calibration succeeds, movers move."""
+    from qgis.core import QgsVectorLayer
 
-    sim = run("simulatewami", {"SEED": 1, "FRAMES": 3, "ALTITUDE_M": 1500.0, "GSD_M": 6.0, "MOVERS": 10,
+    sim = run("simulatewami", {"SEED": 0, "FRAMES": 5, "ALTITUDE_M": 1500.0, "GSD_M": 1.5, "MOVERS": 25,
                                "OUTPUT": str(tmp_path / "wami ü")})  # fmt: skip
     folder = Path(sim["OUTPUT"])
     assert (folder / "rig.json").is_file() and (folder / "nav.csv").is_file()
-    assert len(list((folder / "frames").glob("*.png"))) == 18
+    assert len(list((folder / "frames").glob("*.png"))) == 30
     db = run(
         "dbbuild", {"VECTORS": [str(folder / "world" / "vectors.gpkg")], "OUTPUT": str(tmp_path / "ref.gpkg")}
     )
-    out = tmp_path / "rig_corrected.json"
-    try:
-        cal = run("wamicalibrate", {"INPUT": str(folder), "DB": db["OUTPUT"], "OUTPUT": str(out)})
-        assert json.loads(Path(cal["OUTPUT"]).read_text())
-    except QgsProcessingException as e:  # on this tiny scenario the automatic pass may find no DB features
-        assert "tan wami calibrate failed" in str(e) and not out.exists()
-    # the nominal rig gives the uncorrected baseline: movers and tracks layers, MovingPandas columns
-    movers = tmp_path / "movers.gpkg"
-    try:
-        cor = run(
-            "wamicorrect", {"INPUT": str(folder), "RIG": str(folder / "rig.json"), "OUTPUT": str(movers)}
+    cal = run(
+        "wamicalibrate", {"INPUT": str(folder), "DB": db["OUTPUT"], "OUTPUT": str(tmp_path / "rig c.json")}
+    )
+    rig = json.loads(Path(cal["OUTPUT"]).read_text())
+    flags = rig["wami_correction"]["calibrated"]
+    assert len(flags) == 6 and any(flags.values()), flags
+    assert sorted(rig["calibration_report"]["uncalibrated_cameras"]) == sorted(
+        k for k, v in flags.items() if not v
+    )
+    layers = {}
+    for name, rig_file in (("nominal", folder / "rig.json"), ("corrected", Path(cal["OUTPUT"]))):
+        out = run(
+            "wamicorrect",
+            {"INPUT": str(folder), "RIG": str(rig_file), "OUTPUT": str(tmp_path / f"{name}.gpkg")},
         )
-    except QgsProcessingException as e:  # with 3 small frame sets the detector may find no movers
-        assert "no mover detections" in str(e) and not movers.exists()
-        return
-    _, fields = layer_fields(cor["MOVERS"])
-    assert {"time_s", "time", "track_id", "camera_id", "sigma_m", "raw_x", "raw_y"} <= fields
-    _, fields = layer_fields(cor["TRACKS"])
-    assert "mean_speed_mps" in fields
+        n, fields = layer_fields(out["MOVERS"])
+        assert n > 0 and {"time_s", "time", "track_id", "camera_id", "sigma_m", "raw_x", "raw_y"} <= fields
+        _, fields = layer_fields(out["TRACKS"])
+        assert "mean_speed_mps" in fields
+        layers[name] = QgsVectorLayer(out["MOVERS"], name, "ogr")
+    # the nominal rig leaves the movers where they were detected; the corrected one moves them
+    # (the scenario's geo-coding errors are tens of metres), and calibrated cameras are trusted more
+    for name, moved in (("nominal", False), ("corrected", True)):
+        shifts = [f.geometry().asPoint().distance(f["raw_x"], f["raw_y"]) for f in layers[name].getFeatures()]
+        assert (min(shifts) > 1.0) if moved else (max(shifts) < 1e-6), (name, shifts[:5])
+    calibrated = [f["sigma_m"] for f in layers["corrected"].getFeatures() if flags[f["camera_id"]]]
+    nominal = [f["sigma_m"] for f in layers["nominal"].getFeatures()]
+    if calibrated:
+        assert max(calibrated) < min(nominal), (calibrated[:5], nominal[:5])
 
 
 # ---- progress, cancel, styled loading ----------------------------------------------------------
