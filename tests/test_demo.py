@@ -134,7 +134,7 @@ def test_deterministic(demo_dir: Path, tmp_path: Path) -> None:
         for db in s["reference_db"].values():
             db.pop("seconds")
         for reg in s["registration"].values():
-            reg.pop("ms_per_frame")
+            reg.pop("ms_per_frame"), reg.pop("features_ms_per_frame"), reg.pop("association_ms_per_frame")
         s["navigation"].pop("seconds_simulate"), s["navigation"].pop("seconds_navigate")
         s["wami"].pop("seconds")
     assert a == b
@@ -157,6 +157,9 @@ def test_registration_stage(demo_dir: Path) -> None:
     s = json.loads((demo_dir / "summary.json").read_text())["registration"]["vector"]
     assert s["registered"] >= 3 and s["false_fixes_over_5m"] == 0  # of 4 frames, priors 30-60 m off
     assert s["median_error_m"] < 3.0
+    # the time split is measured, not copied: each part positive and within the total
+    for part in ("features_ms_per_frame", "association_ms_per_frame"):
+        assert 0 < s[part] <= 1.05 * s["ms_per_frame"] + 50, part
     fixes = gpd.read_file(demo_dir / "fixes_vector_db.gpkg", layer="fixes")
     assert len(fixes) == s["frames"] and fixes.crs.to_epsg() == 4326
 

@@ -86,7 +86,7 @@ def registration_stage(
     paths: dict[str, Path] = {}
     for name, db_path in dbs.items():
         db = ReferenceDB.open(db_path)
-        rows, errors, times = [], [], []
+        rows, errors, times, split = [], [], [], []
         for k, r in enumerate(truth.itertuples()):
             report(progress, "register", k / len(truth), f"{name} DB: frame {k + 1}/{len(truth)}")
             x, y = to_projected(r.lat_deg, r.lon_deg, db.crs)
@@ -107,6 +107,8 @@ def registration_stage(
                 seed=seed,
             )
             times.append(time.perf_counter() - t)
+            timing = res.details.get("timing", {})
+            split.append((timing.get("features_ms", np.nan), timing.get("association_ms", np.nan)))
             row = fix_row(r.file, res)
             if res:
                 ex, ey = to_projected(row["lat_deg"], row["lon_deg"], db.crs)
@@ -123,6 +125,11 @@ def registration_stage(
             "max_error_m": float(np.max(errors)) if errors else None,
             "false_fixes_over_5m": int(sum(e > 5.0 for e in errors)),
             "ms_per_frame": round(1000.0 * float(np.median(times)), 1),
+            # of which rectification + extraction, and association + refinement (medians)
+            "features_ms_per_frame": round(float(np.nanmedian([s[0] for s in split])), 1) if split else None,
+            "association_ms_per_frame": round(float(np.nanmedian([s[1] for s in split])), 1)
+            if split
+            else None,
             "prior_error_m": "30-60",
         }
     return {"paths": paths, "summary": summary}
