@@ -148,21 +148,34 @@ def road_mask(
     if not feats.lines_lla:
         return mask
     sizes = np.array([len(a) for a in feats.lines_lla])
-    px = world_to_pixel(camera, pose, np.vstack(feats.lines_lla))
-    starts = np.r_[0, np.cumsum(sizes)[:-1]]
+    px = (world_to_pixel(camera, pose, np.vstack(feats.lines_lla)) + 0.5) * scale - 0.5
+    # Per line, its finite points only (a line partly behind the camera keeps the rest), lines of
+    # fewer than 2 points and lines wholly more than 50 px outside the frame dropped; all of it
+    # by segment reductions over the stacked points, then one cv2.polylines call per thickness.
+    # (A Python loop per DB line cost 0.1 s per 2048² frame at 5 km.) Drawing order does not
+    # matter: anti-aliased coverage of the same colour composes commutatively.
+    finite = np.all(np.isfinite(px), axis=1)
+    line = np.repeat(np.arange(sizes.size), sizes)[finite]
+    p = px[finite]
+    counts = np.bincount(line, minlength=sizes.size)
+    has = counts > 0
+    if not has.any():
+        return mask
+    starts = np.r_[0, np.cumsum(counts)[:-1]][has]
+    lo = np.full((sizes.size, 2), np.inf)
+    hi = np.full((sizes.size, 2), -np.inf)
+    lo[has] = np.minimum.reduceat(p, starts, axis=0)
+    hi[has] = np.maximum.reduceat(p, starts, axis=0)
+    keep = (counts >= 2) & (hi[:, 0] >= -50) & (hi[:, 1] >= -50) & (lo[:, 0] <= w + 50) & (lo[:, 1] <= h + 50)
     shift = 4
-    for s, n, wm in zip(starts, sizes, feats.widths_m, strict=True):
-        p = px[s : s + n]
-        ok = np.all(np.isfinite(p), axis=1)
-        p = p[ok]
-        if len(p) < 2:
-            continue
-        p = (p + 0.5) * scale - 0.5
-        if p[:, 0].max() < -50 or p[:, 1].max() < -50 or p[:, 0].min() > w + 50 or p[:, 1].min() > h + 50:
-            continue
-        thick = max(1, round(wm / gsd_m * scale))
-        pts = np.round(p * (1 << shift)).astype(np.int32)
-        cv2.polylines(mask, [pts], False, 255, thickness=thick, lineType=cv2.LINE_AA, shift=shift)
+    pts = np.round(p * (1 << shift)).astype(np.int32)
+    parts = np.split(pts, np.cumsum(counts)[:-1])
+    thick = np.maximum(1, np.round(np.asarray(feats.widths_m, dtype=float) / gsd_m * scale)).astype(int)
+    for t in np.unique(thick[keep]):
+        sel = np.nonzero(keep & (thick == t))[0]
+        cv2.polylines(
+            mask, [parts[i] for i in sel], False, 255, thickness=int(t), lineType=cv2.LINE_AA, shift=shift
+        )
     return mask
 
 
