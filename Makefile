@@ -26,7 +26,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
 
 lint: $(STAMP)
-	$(BIN)/ruff check tan_gis tests benchmarks examples
+	$(BIN)/ruff check tan_gis tests benchmarks examples qgis_plugin docs
 	$(BIN)/mypy
 
 clean:

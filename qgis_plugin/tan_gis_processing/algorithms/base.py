@@ -47,6 +47,7 @@ from qgis.core import (
 
 from ..tan_runner import TanRun, checked_executable, run_tan
 
+
 def _styles_dir() -> Path:
     """The QML styles: ``styles/`` inside the installed plugin (``make plugin-zip`` puts them
     there), else ``tan_gis/styles`` of the source checkout the plugin is run from (one copy of
