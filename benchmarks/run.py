@@ -110,6 +110,17 @@ are simulated, because no public WAMI data set fits here.
 """
 
 
+def _benchmark_names(listed: str, known: set[str]) -> list[str]:
+    """Split a "Rows of a, b, c re-measured" list back into benchmark names (names may hold
+    commas, e.g. "roads, SpaceNet Vegas": the longest known names are taken first)."""
+    out, rest = [], listed
+    for name in sorted(known, key=len, reverse=True):
+        if f"{name}, " in f"{rest}, ":
+            out.append(name)
+            rest = f"{rest}, ".replace(f"{name}, ", "", 1).rstrip(", ")
+    return out + ([rest] if rest.strip() else [])
+
+
 def merge_rows(table: Path) -> Path:
     """Replace, in results.md, the rows of every benchmark present in ``table`` (the table an
     ``--only`` run printed) by that table's rows, and say when they were measured."""
@@ -128,8 +139,17 @@ def merge_rows(table: Path) -> Path:
         for line in old
         if line.startswith("|") and not (is_row(line) and line.split("|")[1].strip() in names)
     ]
-    head = [line for line in old if not line.startswith("|") and line.strip()]
+
+    def superseded(line: str) -> bool:  # an earlier merge's note about rows replaced now
+        if not (line.startswith("Rows of ") and " re-measured by a separate run on " in line):
+            return False
+        listed = line[len("Rows of ") :].split(" re-measured by a separate run on ")[0]
+        return set(_benchmark_names(listed, names)) <= names
+
+    head = [line for line in old if not line.startswith("|") and line.strip() and not superseded(line)]
     when = stamp.replace("Written by `make bench` on ", "").split(";")[0]
+    if not when:
+        raise SystemExit(f"{table}: no 'Written by `make bench` on …' line to date its rows")
     head.append(f"Rows of {', '.join(sorted(names))} re-measured by a separate run on {when}.")
     target.write_text("\n\n".join(head) + "\n\n" + "\n".join([*body, *rows]) + "\n", encoding="utf-8")
     return target
