@@ -121,9 +121,10 @@ def _benchmark_names(listed: str, known: set[str]) -> list[str]:
     return out + ([rest] if rest.strip() else [])
 
 
-def merge_rows(table: Path) -> Path:
-    """Replace, in results.md, the rows of every benchmark present in ``table`` (the table an
-    ``--only`` run printed) by that table's rows, and say when they were measured."""
+def merge_rows(table: Path, target: Path | None = None) -> Path:
+    """Replace, in ``target`` (default ``results.md``), the rows of every benchmark present in
+    ``table`` (the table an ``--only`` run printed) by that table's rows, and say when they
+    were measured; earlier notes about rows replaced now are dropped."""
     new = table.read_text(encoding="utf-8").splitlines()
     stamp = next((line for line in new if line.startswith("Written by")), "")
 
@@ -132,7 +133,7 @@ def merge_rows(table: Path) -> Path:
 
     rows = [line for line in new if is_row(line)]
     names = {line.split("|")[1].strip() for line in rows}
-    target = HERE / "results.md"
+    target = HERE / "results.md" if target is None else target
     old = target.read_text(encoding="utf-8").splitlines()
     body = [
         line
