@@ -76,6 +76,12 @@ class MatchParams:
         grey levels, with the road mask as template. Removes the large-scale contrast of land
         cover (forest, water, fields) that dilutes the correlation of frames with few roads
         (the 5 km footprints); 0 keeps plain grey levels.
+    coarse_crop_m : float
+        The whole-frame template of the coarse search is the frame less a border of
+        ``max(search_m, coarse_crop_m)``: a small search radius (pass 2's 15 m) keeps the template
+        of a wide one and only restricts the shifts tried. A template grown to almost the whole
+        frame correlates far lower (0.07–0.12 instead of ~0.4 on the quick demo's frames, at the
+        right shift) and failed the score test in every camera but one.
     """
 
     search_m: float = 120.0
@@ -88,6 +94,7 @@ class MatchParams:
     coarse_gsd_m: float = 2.0
     default_width_m: float = 7.0
     tophat_m: float = 0.0
+    coarse_crop_m: float = 120.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -278,13 +285,17 @@ def frame_correspondences(
     scale = min(1.0, gsd / p.coarse_gsd_m)
     m_small = road_mask(camera, pose, feats, gsd, scale).astype(np.float32)
     small = cv2.resize(img, (m_small.shape[1], m_small.shape[0]), interpolation=cv2.INTER_AREA)
-    s = int(np.ceil(p.search_m / (gsd / scale)))
-    if m_small.shape[0] <= 2 * s + 8 or m_small.shape[1] <= 2 * s + 8:
-        return empty
-    tmpl = np.abs(polarity - m_small[s:-s, s:-s])
+    cell = gsd / scale
+    s = int(np.ceil(p.search_m / cell))
+    b = max(s, int(np.ceil(p.coarse_crop_m / cell)))  # template border (see MatchParams)
+    if m_small.shape[0] <= 2 * b + 8 or m_small.shape[1] <= 2 * b + 8:
+        b = s  # a frame too small for the border: the template of its own radius
+        if m_small.shape[0] <= 2 * s + 8 or m_small.shape[1] <= 2 * s + 8:
+            return empty
+    tmpl = np.abs(polarity - m_small[b:-b, b:-b])
     if float(tmpl.std()) < 1.0:
         return empty
-    sc = cv2.matchTemplate(small, tmpl, cv2.TM_CCOEFF_NORMED)
+    sc = cv2.matchTemplate(small, tmpl, cv2.TM_CCOEFF_NORMED)[b - s : b + s + 1, b - s : b + s + 1]
     c0, r0, best, second = _peak(sc, max(3.0, p.template_m / 4 / (gsd / scale)))
     if best < p.min_score * 0.5 or second > 0.97 * best:
         logger.info("camera %s frame %d: no coarse match (score %.2f)", camera.name, frame_index, best)
