@@ -478,12 +478,48 @@ def refine_lines(
         x0, y0 = moved.min(axis=0) - margin_m
         x1, y1 = moved.max(axis=0) + margin_m
         field = distance_field(db, (x0, y0, x1, y1), res, max_m=clip_m)
+    dist_field = field
+    return _rigid_fit(
+        pts,
+        start,
+        lambda q: dist_field.sample(q, clip_m),
+        f_scale_m=f_scale_m,
+        inlier_m=inlier_m,
+        correlation_m=correlation_m,
+        step_m=step_m,
+        clip_m=clip_m,
+        sigma_floor_m=res / 2,
+        max_iter=max_iter,
+    )
+
+
+def _rigid_fit(
+    pts: NDArray[np.float64],
+    start: Rigid2D,
+    residual: Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], ...]],
+    *,
+    f_scale_m: float,
+    inlier_m: float,
+    correlation_m: float,
+    step_m: float,
+    clip_m: float,
+    sigma_floor_m: float,
+    max_iter: int,
+) -> LineFit:
+    """The rigid fit shared by :func:`refine_lines` and :func:`polish_lines`.
+
+    ``residual(q)`` gives, for moved samples ``q`` ``(N, 2)``, the truncated distances ``r``
+    ``(N,)`` and their gradient ``(gx, gy)`` with respect to ``q``; the chain rule through the
+    rotation about ``(start.cx, start.cy)`` gives the Jacobian in (θ, tx, ty). Cauchy
+    Levenberg–Marquardt from ``start``, then the covariance ``s² (JᵀJ)⁻¹`` (``s²`` the inliers'
+    mean squared residual, floored at ``sigma_floor_m²``, inflated by ``correlation_m / step_m``).
+    """
     cx, cy = start.cx, start.cy
     d = pts - (cx, cy)
 
     def fun(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         q = Rigid2D(p[0], p[1], p[2], cx, cy).apply(pts)
-        r, gx, gy = field.sample(q, clip_m)
+        r, gx, gy = residual(q)
         c, s = np.cos(p[0]), np.sin(p[0])
         dth = gx * (-s * d[:, 0] - c * d[:, 1]) + gy * (c * d[:, 0] - s * d[:, 1])
         return r, np.column_stack([dth, gx, gy])
@@ -499,7 +535,7 @@ def refine_lines(
     s2 = float(np.mean(r[inl] ** 2)) if inl.any() else float(np.mean(r**2))
     try:
         cov = np.asarray(
-            np.linalg.inv(J.T @ J) * max(s2, (res / 2) ** 2) * max(correlation_m / step_m, 1.0), dtype=float
+            np.linalg.inv(J.T @ J) * max(s2, sigma_floor_m**2) * max(correlation_m / step_m, 1.0), dtype=float
         )
     except np.linalg.LinAlgError:
         cov = np.full((3, 3), np.inf)
@@ -560,38 +596,28 @@ def polish_lines(
         return None
     nrm = np.column_stack([-tan[:, 1], tan[:, 0]])
     tree = cKDTree(xy)
-    cx, cy = start.cx, start.cy
-    d = pts - (cx, cy)
 
-    def fun(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        q = Rigid2D(p[0], p[1], p[2], cx, cy).apply(pts)
+    def residual(q: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
         dist, k = tree.query(q, distance_upper_bound=clip_m + spacing_m)
         near = np.isfinite(dist)
         k = np.where(near, k, 0)
         e = np.einsum("ij,ij->i", q - xy[k], nrm[k])
         r = np.where(near, np.minimum(np.abs(e), clip_m), clip_m)
         g = np.where((near & (np.abs(e) < clip_m))[:, None], np.sign(e)[:, None] * nrm[k], 0.0)
-        c, s = np.cos(p[0]), np.sin(p[0])
-        dth = g[:, 0] * (-s * d[:, 0] - c * d[:, 1]) + g[:, 1] * (c * d[:, 0] - s * d[:, 1])
-        return r, np.column_stack([dth, g[:, 0], g[:, 1]])
+        return r, g[:, 0], g[:, 1]
 
-    p0 = np.array([start.theta_rad, start.tx, start.ty])
-    x, r, jac = _cauchy_lm(fun, p0, f_scale_m, max_iter)
-    z = (r / f_scale_m) ** 2
-    jac = jac * np.sqrt(np.maximum((1.0 - z) / (1.0 + z) ** 2, np.finfo(float).eps))[:, None]
-    inl = r < inlier_m
-    J = jac[inl]
-    s2 = float(np.mean(r[inl] ** 2)) if inl.any() else float(np.mean(r**2))
-    try:
-        cov = np.asarray(
-            np.linalg.inv(J.T @ J) * max(s2, (spacing_m / 2) ** 2) * max(correlation_m / step_m, 1.0),
-            dtype=float,
-        )
-    except np.linalg.LinAlgError:
-        cov = np.full((3, 3), np.inf)
-    fit = Rigid2D(float(x[0]), float(x[1]), float(x[2]), cx, cy)
-    cost = float(np.sum(np.minimum(r, clip_m) ** 2))
-    return LineFit(fit, cov, float(np.sqrt(s2)), int(inl.sum()), len(pts), cost)
+    return _rigid_fit(
+        pts,
+        start,
+        residual,
+        f_scale_m=f_scale_m,
+        inlier_m=inlier_m,
+        correlation_m=correlation_m,
+        step_m=step_m,
+        clip_m=clip_m,
+        sigma_floor_m=spacing_m / 2,
+        max_iter=max_iter,
+    )
 
 
 @dataclass(frozen=True)
