@@ -160,13 +160,20 @@ def search_lines(
     exclusion_m: float = 15.0,
     top_k: int = 5,
     refine_yaw: bool = True,
+    coarse_res: float = 4.0,
 ) -> LineHypothesis | None:
     """Coarse search of rotation (± ``yaw_range_deg`` about ``centre``) and translation
     (within ``radius_m``) aligning frame line samples ``(N, 2)`` to DB lines.
 
-    With ``refine_yaw`` the whole translation range is searched at every other heading step
-    and the steps in between only around the best ``2 top_k`` places (half the correlations);
-    ``background`` then comes from the whole-range headings.
+    The score of a motion is the mean DB-line proximity ``exp(-d² / 2 sigma_m²)`` (``d`` the
+    distance on a ``res`` grid) at the moved samples. With ``refine_yaw`` (default) the search
+    is a two-level pyramid: at every other heading step, the whole translation range on the
+    proximity averaged over ``coarse_res`` cells (a template correlation, ``cv2.matchTemplate``;
+    a quarter of the cells at 4 m); then, around the best ``2 top_k`` places, the exact ``res``
+    scores at that heading and the two next to it, over the shifts within ``coarse_res`` of the
+    coarse place (gathered at the samples' cells, no correlation). ``background`` is the median
+    of the coarse level. ``refine_yaw=False`` correlates every heading at ``res`` over the whole
+    range (the exhaustive reference, about 8 times slower).
 
     Returns None when there is nothing to match (no samples, or no DB line near).
     """
@@ -182,36 +189,40 @@ def search_lines(
     dm = distance_map(db, bounds, res, max_m=6 * sigma_m)
     prox = np.exp(-(dm.dist**2) / (2 * sigma_m**2)).astype(np.float32)
     n_yaw = max(int(np.floor(yaw_range_deg / yaw_step_deg)), 0)
-    peaks: list[tuple[float, Rigid2D]] = []
-    background: list[float] = []
-    win = max(3, int(round(exclusion_m / res)) | 1)
     r2 = radius_m**2
+    f = max(int(round(coarse_res / res)), 1) if refine_yaw else 1
+    if f > 1:  # the proximity averaged over f × f cells (the coarse level)
+        hc, wc = prox.shape[0] // f, prox.shape[1] // f
+        level = prox[: hc * f, : wc * f].reshape(hc, f, wc, f).mean(axis=(1, 3))
+    else:
+        level = prox
+    lres = res * f
 
-    def template(k: int) -> tuple[NDArray[np.float32], float, float]:
-        """The frame samples rotated by heading step ``k`` as a count raster, and the image
-        cell (u0, v0) where its origin sits at zero translation."""
+    def cells(k: int, cell: float) -> tuple[NDArray[np.intp], NDArray[np.intp], float, float]:
+        """Cells (col, row) of the samples rotated by heading step ``k`` relative to their
+        bounding box's top-left, and the grid cell (u0, v0) of that corner at zero shift."""
         q = Rigid2D(np.radians(k * yaw_step_deg), 0.0, 0.0, cx, cy).apply(pts)
         qx0, qy1 = q[:, 0].min(), q[:, 1].max()
-        tc = np.floor((q[:, 0] - qx0) / res).astype(int)
-        tr = np.floor((qy1 - q[:, 1]) / res).astype(int)
+        tc = np.floor((q[:, 0] - qx0) / cell).astype(np.intp)
+        tr = np.floor((qy1 - q[:, 1]) / cell).astype(np.intp)
+        return tc, tr, (qx0 - dm.x0) / cell, (dm.y1 - qy1) / cell
+
+    peaks: list[tuple[float, Rigid2D]] = []
+    background: list[float] = []
+    win = max(3, int(round(exclusion_m / lres)) | 1)
+    step = 2 if refine_yaw else 1
+    for k in range(-n_yaw, n_yaw + 1):
+        if k % step:
+            continue
+        tc, tr, u0, v0 = cells(k, lres)
         tpl = np.zeros((tr.max() + 1, tc.max() + 1), np.float32)
         np.add.at(tpl, (tr, tc), 1.0)
-        return tpl, (qx0 - dm.x0) / res, (dm.y1 - qy1) / res
-
-    # Coarse to fine in heading: every other step over the whole translation range, then the
-    # steps in between only around the best places (a 1° error moves the frame's edge by 2.6 m
-    # at 150 m, within the 3 m proximity scale, so the coarse steps do not miss a place).
-    coarse = 2 if refine_yaw else 1
-    for k in range(-n_yaw, n_yaw + 1):
-        if k % coarse:
+        if tpl.shape[0] >= level.shape[0] or tpl.shape[1] >= level.shape[1]:
             continue
-        tpl, u0, v0 = template(k)
-        if tpl.shape[0] >= prox.shape[0] or tpl.shape[1] >= prox.shape[1]:
-            continue
-        resp = cv2.matchTemplate(prox, tpl, cv2.TM_CCORR) / len(pts)
-        # Template placed at image cell (u, v): shift of the template's origin from where it is.
-        sx = (np.arange(resp.shape[1]) - u0) * res  # per column
-        sy = -(np.arange(resp.shape[0]) - v0) * res  # per row
+        resp = cv2.matchTemplate(level, tpl, cv2.TM_CCORR) / len(pts)
+        # Template placed at grid cell (u, v): shift of the template's origin from where it is.
+        sx = (np.arange(resp.shape[1]) - u0) * lres  # per column
+        sy = -(np.arange(resp.shape[0]) - v0) * lres  # per row
         inside = sx[None, :] ** 2 + sy[:, None] ** 2 <= r2
         if not inside.any():
             continue
@@ -225,13 +236,13 @@ def search_lines(
         for i in top:
             r, c = rr[i], cc[i]
             peaks.append(
-                (
-                    float(resp[r, c]),
-                    Rigid2D(np.radians(k * yaw_step_deg), float(sx[c]), float(sy[r]), cx, cy),
-                )
+                (float(resp[r, c]), Rigid2D(np.radians(k * yaw_step_deg), float(sx[c]), float(sy[r]), cx, cy))
             )
-    if coarse > 1 and peaks:
-        # the skipped headings, each around the best coarse places (± half the exclusion)
+    if refine_yaw and peaks:
+        # The fine level, around the best coarse places: exact scores at ``res`` over the
+        # shifts within one coarse cell (+ 1 fine cell), at the coarse heading and the two
+        # next to it (a 1° error moves the frame's edge by 2.6 m at 150 m, within the 3 m
+        # proximity scale, so the coarse headings do not miss a place).
         peaks.sort(key=lambda p: -p[0])
         places: list[tuple[float, Rigid2D]] = []
         for sc, rig in peaks:
@@ -239,34 +250,37 @@ def search_lines(
                 places.append((sc, rig))
                 if len(places) == 2 * top_k:
                     break
-        half = max(int(round(exclusion_m / 2 / res)), 1)
-        cache: dict[int, tuple[NDArray[np.float32], float, float]] = {}
+        w = f + 1
+        off = np.arange(-w, w + 1)
+        grid_u, grid_v = np.meshgrid(off, off)
+        du, dv = grid_u.ravel(), grid_v.ravel()
+        cache: dict[int, tuple[NDArray[np.intp], NDArray[np.intp], float, float]] = {}
+        peaks = []
+        rows, cols = prox.shape
         for _, rig in places:
             k0 = int(round(np.degrees(rig.theta_rad) / yaw_step_deg))
-            for k in (k0 - 1, k0 + 1):
+            for k in (k0 - 1, k0, k0 + 1):
                 if abs(k) > n_yaw:
                     continue
                 if k not in cache:
-                    cache[k] = template(k)
-                tpl, u0, v0 = cache[k]
-                uc, vc = int(round(u0 + rig.tx / res)), int(round(v0 - rig.ty / res))
-                ua, va = max(uc - half, 0), max(vc - half, 0)
-                ub = min(uc + half + tpl.shape[1], prox.shape[1])
-                vb = min(vc + half + tpl.shape[0], prox.shape[0])
-                if vb - va < tpl.shape[0] or ub - ua < tpl.shape[1]:
+                    cache[k] = cells(k, res)
+                tc, tr, u0, v0 = cache[k]
+                u = int(round(u0 + rig.tx / res)) + du  # (S,) candidate placements
+                v = int(round(v0 - rig.ty / res)) + dv
+                sx, sy = (u - u0) * res, -(v - v0) * res
+                ok = (sx**2 + sy**2 <= r2) & (u >= 0) & (v >= 0)
+                ok &= (u + tc.max() < cols) & (v + tr.max() < rows)
+                if not ok.any():
                     continue
-                resp = cv2.matchTemplate(prox[va:vb, ua:ub], tpl, cv2.TM_CCORR) / len(pts)
-                sx = (ua + np.arange(resp.shape[1]) - u0) * res
-                sy = -(va + np.arange(resp.shape[0]) - v0) * res
-                resp[sx[None, :] ** 2 + sy[:, None] ** 2 > r2] = 0.0
-                r, c = np.unravel_index(int(np.argmax(resp)), resp.shape)
-                if resp[r, c] > 0:
-                    peaks.append(
-                        (
-                            float(resp[r, c]),
-                            Rigid2D(np.radians(k * yaw_step_deg), float(sx[c]), float(sy[r]), cx, cy),
-                        )
+                u, v, sx, sy = u[ok], v[ok], sx[ok], sy[ok]
+                score = prox[v[:, None] + tr[None, :], u[:, None] + tc[None, :]].mean(axis=1)
+                j = int(np.argmax(score))
+                peaks.append(
+                    (
+                        float(score[j]),
+                        Rigid2D(np.radians(k * yaw_step_deg), float(sx[j]), float(sy[j]), cx, cy),
                     )
+                )
     if not peaks:
         return None
     # one hypothesis per place: non-maximum suppression across headings by translation
@@ -391,6 +405,7 @@ def _cauchy_lm(
     p0: NDArray[np.float64],
     f_scale: float,
     max_iter: int,
+    tol_m: float = 1e-3,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Levenberg–Marquardt on a Cauchy-robust sum, by iteratively reweighted Gauss–Newton steps.
 
@@ -398,7 +413,10 @@ def _cauchy_lm(
     and a residual that costs ~0.1 ms to evaluate, and scipy's trust-region machinery cost
     ~20 ms per fit (about 0.5 ms of bookkeeping per evaluation), most of the registration's
     time. The minimised cost is the same (``f² log(1 + (r/f)²)``); a step is accepted only when
-    that cost falls. Returns the parameters, the residuals and the raw Jacobian at the end.
+    that cost falls; it stops when the next step would move the translation by less than
+    ``tol_m`` and the rotation by less than ``tol_m`` / 200 m (rad: ``tol_m`` at 200 m from
+    the centre), or no longer lowers the cost. Returns the parameters, the residuals and the
+    raw Jacobian at the end.
     """
 
     def rho(r: NDArray[np.float64]) -> float:
@@ -414,13 +432,18 @@ def _cauchy_lm(
         A = Jw.T @ J
         g = Jw.T @ r
         diag = np.maximum(np.diag(A), 1e-12)
-        accepted = False
+        accepted = converged = False
         for _ in range(8):
             try:
                 step = np.linalg.solve(A + lam * np.diag(diag), -g)
             except np.linalg.LinAlgError:
                 lam *= 10.0
                 continue
+            # a step below the tolerance is not worth an evaluation (damped steps that the
+            # cost refuses at the bottom of the basin were half of all evaluations)
+            converged = abs(step[0]) < tol_m / 200.0 and np.hypot(step[1], step[2]) < tol_m
+            if converged:
+                break
             pn = p + step
             rn, Jn = fun(pn)
             cn = rho(rn)
@@ -428,13 +451,12 @@ def _cauchy_lm(
                 accepted = True
                 break
             lam *= 4.0
-        if not accepted:
+        if converged or not accepted:
             break
-        done = abs(step[0]) < 1e-7 and np.hypot(step[1], step[2]) < 1e-3
         small = cost - cn <= 1e-9 * max(cost, 1.0)
         p, r, J, cost = pn, rn, Jn, cn
         lam = max(lam / 3.0, 1e-9)
-        if done or small:
+        if small:
             break
     return p, r, J
 
@@ -453,6 +475,7 @@ def refine_lines(
     clip_m: float = 3.0,
     field: DistanceField | None = None,
     max_iter: int = 30,
+    tol_m: float = 1e-3,
 ) -> LineFit | None:
     """Robust chamfer alignment of frame samples to DB lines from ``start``.
 
@@ -465,7 +488,8 @@ def refine_lines(
     The covariance is ``s² (JᵀJ)⁻¹`` with ``s²`` the inliers' mean squared residual, inflated by
     ``correlation_m / step_m`` because neighbouring samples along a line share their error; ``J``
     is the inliers' Jacobian scaled for the loss as ``scipy.optimize.least_squares`` scales it.
-    At most ``max_iter`` Levenberg–Marquardt steps. Returns None with fewer than 10 samples.
+    At most ``max_iter`` Levenberg–Marquardt steps, stopping when a step moves less than
+    ``tol_m`` metres. Returns None with fewer than 10 samples.
     """
     pts = np.asarray(frame_xy, dtype=float)
     if len(pts) < 10:
@@ -490,6 +514,7 @@ def refine_lines(
         clip_m=clip_m,
         sigma_floor_m=res / 2,
         max_iter=max_iter,
+        tol_m=tol_m,
     )
 
 
@@ -505,6 +530,7 @@ def _rigid_fit(
     clip_m: float,
     sigma_floor_m: float,
     max_iter: int,
+    tol_m: float = 1e-3,
 ) -> LineFit:
     """The rigid fit shared by :func:`refine_lines` and :func:`polish_lines`.
 
@@ -525,7 +551,7 @@ def _rigid_fit(
         return r, np.column_stack([dth, gx, gy])
 
     p0 = np.array([start.theta_rad, start.tx, start.ty])
-    x, r, jac = _cauchy_lm(fun, p0, f_scale_m, max_iter)
+    x, r, jac = _cauchy_lm(fun, p0, f_scale_m, max_iter, tol_m)
     # scaled as scipy's least_squares scales it for its loss: rows beyond the Cauchy scale
     # carry (almost) no curvature into the covariance
     z = (r / f_scale_m) ** 2

@@ -155,6 +155,9 @@ def _line_geoms(layers: dict[str, Any]) -> list[shapely.Geometry]:
 
 
 WIDE_CLIP_M = 8.0
+WIDE_TOL_M = 0.05  # the wide stage stops at 5 cm steps, the tight one at 1 cm
+TIGHT_TOL_M = 0.01
+SAME_BASIN_M = 0.5  # wide-stage ends closer than this share one tight fit
 FIELD_MARGIN_M = 40.0
 FIELD_RES_M = 0.5
 
@@ -186,15 +189,39 @@ def _refine(
     start: Rigid2D,
     step_m: float,
     fields: list[DistanceField] | None = None,
+    done: list[tuple[Rigid2D, LineFit]] | None = None,
 ) -> LineFit | None:
-    """Wide basin (distances truncated at 8 m), then tight (3 m), from ``start``."""
+    """Wide basin (distances truncated at 8 m), then tight (3 m), from ``start``.
+
+    ``done`` memoises the fits of one frame by the end of their wide stage: a start whose wide
+    stage ends within ``SAME_BASIN_M`` of an earlier one's (a basin probe that rolls back into
+    the winner's basin, two coarse peaks of one place) gets the earlier tight fit, not a new one.
+    """
     field = _field_for(samples, db_lines, start, [] if fields is None else fields)
     if field is None:
         return None
-    wide = refine_lines(samples, db_lines, start, step_m=step_m, clip_m=WIDE_CLIP_M, field=field)
+    wide = _wide(samples, start, step_m, field)
     if wide is None:
         return None
-    return refine_lines(samples, db_lines, wide.correction, step_m=step_m, field=field)
+    for w, f in done or []:
+        if (
+            np.hypot(w.tx - wide.tx, w.ty - wide.ty) < SAME_BASIN_M
+            and abs(w.theta_rad - wide.theta_rad) < 1e-3
+        ):
+            return f
+    fit = refine_lines(samples, db_lines, wide, step_m=step_m, field=field, tol_m=TIGHT_TOL_M)
+    if fit is not None and done is not None:
+        done.append((wide, fit))
+    return fit
+
+
+def _wide(samples: np.ndarray, start: Rigid2D, step_m: float, field: DistanceField) -> Rigid2D | None:
+    """The wide-basin stage (distances truncated at 8 m) on every other sample, to 5 cm: it
+    only has to bring the fit into the tight stage's basin (half the samples, a third of the
+    iterations of a fit to 1 mm)."""
+    sub = samples[::2]
+    wide = refine_lines(sub, [], start, step_m=2 * step_m, clip_m=WIDE_CLIP_M, field=field, tol_m=WIDE_TOL_M)
+    return None if wide is None else wide.correction
 
 
 def register_features(
@@ -348,8 +375,9 @@ def register_features(
     modules.append("refine")
     fits: list[tuple[LineFit, float]] = []
     fields: list[DistanceField] = []  # shared by the fits that fall on the same ground
+    memo: list[tuple[Rigid2D, LineFit]] = []  # fits by where their wide stage ended
     for start in hypothesis:
-        f = _refine(samples, db_lines, start, p.sample_step_m, fields)
+        f = _refine(samples, db_lines, start, p.sample_step_m, fields, memo)
         if f is not None:
             fits.append((f, float(np.hypot(f.correction.tx - start.tx, f.correction.ty - start.ty))))
     if not fits:
@@ -364,7 +392,7 @@ def register_features(
         for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
             c0 = fit.correction
             start = Rigid2D(c0.theta_rad, c0.tx + dx * p.probe_m, c0.ty + dy * p.probe_m, c0.cx, c0.cy)
-            f = _refine(samples, db_lines, start, p.sample_step_m, fields)
+            f = _refine(samples, db_lines, start, p.sample_step_m, fields, memo)
             if f is not None:
                 rivals.append(f)
     distinct = [
