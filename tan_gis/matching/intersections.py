@@ -98,6 +98,45 @@ def _branch_rotation(fa: NDArray[np.float64], da: NDArray[np.float64], tol: floa
     return None if best is None else best[0]
 
 
+def _branch_rotations(
+    frame_az: tuple[NDArray[np.float64], ...],
+    db_az: tuple[NDArray[np.float64], ...],
+    fi: NDArray[np.intp],
+    dj: NDArray[np.intp],
+    tol: float,
+) -> NDArray[np.float64]:
+    """:func:`_branch_rotation` of many (frame ``fi[k]``, DB ``dj[k]``) pairs at once, NaN where
+    there is none: the pairs are grouped by their branch counts and each group is one array
+    operation over (pair, trial rotation, frame branch, DB branch) — the per-pair loop was most
+    of the intersection module's time (~3000 pairs per frame in a town)."""
+    out = np.full(len(fi), np.nan)
+    if len(fi) == 0:
+        return out
+    nf = np.array([len(frame_az[i]) for i in range(len(frame_az))], dtype=int)[fi]
+    nd = np.array([len(db_az[j]) for j in range(len(db_az))], dtype=int)[dj]
+    ok = (nf > 0) & (nd >= nf) & (nd <= nf + 1)
+    for a, b in {(int(x), int(y)) for x, y in zip(nf[ok], nd[ok], strict=True)}:
+        sel = np.flatnonzero(ok & (nf == a) & (nd == b))
+        F = np.stack([frame_az[i] for i in fi[sel]])  # (P, a)
+        D = np.stack([db_az[j] for j in dj[sel]])  # (P, b)
+        delta = _wrap(D[:, None, :] - F[:, :, None]).reshape(len(sel), a * b)  # (P, K)
+        diff = np.abs(
+            _wrap(F[:, None, :, None] + delta[:, :, None, None] - D[:, None, None, :])
+        )  # (P, K, a, b)
+        nearest = diff.argmin(axis=3)  # (P, K, a)
+        dmin = diff.min(axis=3)
+        distinct = (nearest[..., :, None] == nearest[..., None, :]).sum(axis=(-1, -2)) == a
+        valid = distinct & (dmin.max(axis=2) <= tol)
+        Dn = np.take_along_axis(D[:, None, :], nearest, axis=2)  # (P, K, a)
+        refined = delta + _wrap(Dn - F[:, None, :] - delta[:, :, None]).mean(axis=2)
+        err = np.abs(_wrap(F[:, None, :] + refined[:, :, None] - Dn)).mean(axis=2)
+        err = np.where(valid, err, np.inf)
+        k = err.argmin(axis=1)
+        best = refined[np.arange(len(sel)), k]
+        out[sel] = np.where(np.isfinite(err[np.arange(len(sel)), k]), best, np.nan)
+    return out
+
+
 def _fit_rigid(a: NDArray[np.float64], b: NDArray[np.float64], centre: tuple[float, float]) -> Rigid2D:
     """Least-squares rotation + translation taking points ``a`` to ``b`` (2D Kabsch)."""
     ca, cb = a.mean(axis=0), b.mean(axis=0)
@@ -132,17 +171,13 @@ def match_intersections(
     if len(frame) < min_polygon or len(db) < min_polygon:
         return None, None
     # 1. candidates: within the radius, branches compatible under a rotation within the yaw range
-    cand_f, cand_d, cand_rot = [], [], []
     d2 = ((frame.xy[:, None, :] - db.xy[None, :, :]) ** 2).sum(-1)
-    for i, j in zip(*np.nonzero(d2 <= radius_m**2), strict=True):
-        rot = _branch_rotation(frame.azimuths[i], db.azimuths[j], branch_tol_deg)
-        if rot is not None and abs(rot) <= yaw_range_deg + branch_tol_deg:
-            cand_f.append(i)
-            cand_d.append(j)
-            cand_rot.append(rot)
-    if len(cand_f) < min_polygon:
+    pi, pj = np.nonzero(d2 <= radius_m**2)
+    rots = _branch_rotations(frame.azimuths, db.azimuths, pi, pj, branch_tol_deg)
+    keep = np.isfinite(rots) & (np.abs(rots) <= yaw_range_deg + branch_tol_deg)
+    if np.count_nonzero(keep) < min_polygon:
         return None, None
-    cf, cd, cr = np.array(cand_f), np.array(cand_d), np.array(cand_rot)
+    cf, cd, cr = pi[keep], pj[keep], rots[keep]
     fa, da = frame.xy[cf], db.xy[cd]
     # 2. consistent pairs of candidates (vectorised over all pairs)
     a, b = np.triu_indices(len(cf), k=1)

@@ -171,7 +171,7 @@ def search_lines(
     proximity averaged over ``coarse_res`` cells (a template correlation, ``cv2.matchTemplate``;
     a quarter of the cells at 4 m); then, around the best ``2 top_k`` places, the exact ``res``
     scores at that heading and the two next to it, over the shifts within ``coarse_res`` of the
-    coarse place (gathered at the samples' cells, no correlation). ``background`` is the median
+    coarse place (± 2 cells at 2 m; gathered at the samples' cells, no correlation). ``background`` is the median
     of the coarse level. ``refine_yaw=False`` correlates every heading at ``res`` over the whole
     range (the exhaustive reference, about 8 times slower).
 
@@ -240,7 +240,7 @@ def search_lines(
             )
     if refine_yaw and peaks:
         # The fine level, around the best coarse places: exact scores at ``res`` over the
-        # shifts within one coarse cell (+ 1 fine cell), at the coarse heading and the two
+        # shifts within one coarse cell, at the coarse heading and the two
         # next to it (a 1° error moves the frame's edge by 2.6 m at 150 m, within the 3 m
         # proximity scale, so the coarse headings do not miss a place).
         peaks.sort(key=lambda p: -p[0])
@@ -250,13 +250,13 @@ def search_lines(
                 places.append((sc, rig))
                 if len(places) == 2 * top_k:
                     break
-        w = f + 1
-        off = np.arange(-w, w + 1)
+        off = np.arange(-f, f + 1)
         grid_u, grid_v = np.meshgrid(off, off)
         du, dv = grid_u.ravel(), grid_v.ravel()
         cache: dict[int, tuple[NDArray[np.intp], NDArray[np.intp], float, float]] = {}
         peaks = []
         rows, cols = prox.shape
+        flat = prox.ravel()
         for _, rig in places:
             k0 = int(round(np.degrees(rig.theta_rad) / yaw_step_deg))
             for k in (k0 - 1, k0, k0 + 1):
@@ -273,7 +273,7 @@ def search_lines(
                 if not ok.any():
                     continue
                 u, v, sx, sy = u[ok], v[ok], sx[ok], sy[ok]
-                score = prox[v[:, None] + tr[None, :], u[:, None] + tc[None, :]].mean(axis=1)
+                score = np.take(flat, (v * cols + u)[:, None] + (tr * cols + tc)[None, :]).mean(axis=1)
                 j = int(np.argmax(score))
                 peaks.append(
                     (
@@ -687,14 +687,27 @@ class LineEvidence:
 def _dist_at(
     targets: list[shapely.Geometry], xy: NDArray[np.float64], res: float, clip_m: float
 ) -> NDArray[np.float64]:
-    """Distance (clipped) of points ``(N, 2)`` to the nearest of ``targets``, via a distance map
-    over the points' bounds."""
+    """Distance (clipped at ``clip_m``) of points ``(N, 2)`` to the nearest of ``targets``:
+    to their vertices after densifying them every ``res`` metres (at most ``res`` / 2 too far
+    on a line), by a ``scipy.spatial.cKDTree`` query — only the targets near the points are
+    densified, and no raster is drawn (a distance map over the footprint cost ~5 ms)."""
     if len(xy) == 0:
         return np.empty(0)
     x0, y0 = xy.min(axis=0) - clip_m - res
     x1, y1 = xy.max(axis=0) + clip_m + res
-    dm = distance_map(targets, (x0, y0, x1, y1), res, max_m=clip_m)
-    return np.minimum(dm.sample(xy, outside_m=clip_m), clip_m)
+    arr = np.asarray([g for g in targets if g is not None and not g.is_empty], dtype=object)
+    if len(arr):
+        poly = np.isin(shapely.get_type_id(arr), (3, 6))
+        arr[poly] = shapely.boundary(arr[poly])
+        arr = shapely.clip_by_rect(arr, x0, y0, x1, y1)
+        arr = arr[~shapely.is_empty(arr)]
+    if len(arr) == 0:
+        return np.full(len(xy), clip_m)
+    verts = shapely.get_coordinates(shapely.segmentize(arr, res))
+    if len(verts) == 0:
+        return np.full(len(xy), clip_m)
+    dist, _ = cKDTree(verts).query(xy, distance_upper_bound=clip_m)
+    return np.minimum(dist, clip_m)
 
 
 def line_evidence(

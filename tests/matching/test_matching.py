@@ -12,8 +12,14 @@ from pyproj import CRS
 from shapely.geometry import LineString, Point
 from shapely.ops import substring
 
-from tan_gis.matching.intersections import IntersectionSet, match_intersections
+from tan_gis.matching.intersections import (
+    IntersectionSet,
+    _branch_rotation,
+    _branch_rotations,
+    match_intersections,
+)
 from tan_gis.matching.lines import (
+    _dist_at,
     distance_field,
     distance_map,
     line_evidence,
@@ -128,7 +134,7 @@ def _frame_layers(lines: list[LineString]) -> dict[str, gpd.GeoDataFrame]:
 
 def test_single_straight_road_is_refused() -> None:
     road = LineString([(C[0] - 500, C[1]), (C[0] + 500, C[1])])
-    frame = [LineString([(C[0] - 200, C[1] - 10), (C[0] + 200, C[1] - 10)])]
+    frame = [LineString([(C[0] - 300, C[1] - 10), (C[0] + 300, C[1] - 10)])]
     out = register_features(_frame_layers(frame), _region([road]), C, sigma_h_m=30.0, sigma_yaw_deg=3.0)
     assert isinstance(out, FailedRegistration) and not out
     assert "ambiguous" in out.reason or "one direction" in out.reason
@@ -207,15 +213,24 @@ def _two_places(wiggle_m: float) -> tuple[list[LineString], list[LineString]]:
     return parts + copy, frame
 
 
+# The two-places frames have ~170 samples (240 m of road), under the default evidence floor:
+# these tests are about the arbitration, so they lower the floor.
+SMALL = RegistrationParams(min_line_samples=150)
+
+
 def test_equal_inliers_but_a_looser_fit_is_not_a_rival() -> None:
     db, frame = _two_places(1.0)
-    out = register_features(_frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0)
+    out = register_features(
+        _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=SMALL
+    )
     assert not isinstance(out, FailedRegistration), out
     corr, details = out
     assert np.hypot(corr.tx - TRUE.tx, corr.ty - TRUE.ty) < 0.5
     assert max(f["cost_m2"] for f in details["fits"]) > 3 * details["refine"]["cost_m2"]
     # counting inliers alone (the rule before the robust cost) calls it ambiguous
-    inliers_only = RegistrationParams(min_rival_cost_ratio=float("inf"), min_cost_margin=0.0)
+    inliers_only = RegistrationParams(
+        min_rival_cost_ratio=float("inf"), min_cost_margin=0.0, min_line_samples=150
+    )
     out = register_features(
         _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=inliers_only
     )
@@ -224,7 +239,9 @@ def test_equal_inliers_but_a_looser_fit_is_not_a_rival() -> None:
 
 def test_an_exact_copy_elsewhere_is_ambiguous() -> None:
     db, frame = _two_places(0.0)
-    out = register_features(_frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0)
+    out = register_features(
+        _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=SMALL
+    )
     assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason
 
 
@@ -232,9 +249,11 @@ def test_near_perfect_fits_at_two_places_are_ambiguous() -> None:
     # A copy 250 m east that leaves every sample 0.2–0.4 m off: without the noise floor its cost
     # is many times the exact fit's and the fix would be taken; both are near-perfect fits.
     db, frame = _two_places(0.4)
-    out = register_features(_frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0)
+    out = register_features(
+        _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=SMALL
+    )
     assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason, out
-    no_floor = RegistrationParams(cost_floor_m2=0.0)
+    no_floor = RegistrationParams(cost_floor_m2=0.0, min_line_samples=150)
     out = register_features(
         _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=no_floor
     )
@@ -302,6 +321,37 @@ def test_coarse_to_fine_headings_find_the_full_search_s_place(rng: np.random.Gen
     assert np.hypot(fast.correction.tx - full.correction.tx, fast.correction.ty - full.correction.ty) < 1e-6
 
 
+def test_vectorised_branch_rotations_match_the_per_pair_search() -> None:
+    # random branch sets, and DB copies of the frame's rotated by 30° with 5° noise (so that many
+    # pairs are compatible): the array version finds the same pairs and the same rotations
+    rng = np.random.default_rng(0)
+    fa = tuple(np.sort(rng.uniform(0, 360, rng.integers(1, 5))) for _ in range(40))
+    da = tuple(np.sort(rng.uniform(0, 360, rng.integers(1, 6))) for _ in range(40))
+    da = da + tuple((f + rng.normal(0, 5, len(f)) + 30) % 360 for f in fa)
+    fi, dj = (g.ravel() for g in np.meshgrid(np.arange(len(fa)), np.arange(len(da)), indexing="ij"))
+    fast = _branch_rotations(fa, da, fi, dj, 15.0)
+    slow = np.array(
+        [
+            np.nan if (r := _branch_rotation(fa[i], da[j], 15.0)) is None else r
+            for i, j in zip(fi, dj, strict=True)
+        ]
+    )
+    assert np.isfinite(slow).sum() > 40
+    assert np.array_equal(np.isfinite(fast), np.isfinite(slow))
+    assert np.allclose(fast[np.isfinite(fast)], slow[np.isfinite(slow)], atol=1e-9)
+
+
+def test_line_evidence_distances_are_exact_to_half_the_densification() -> None:
+    # KD-tree distances to lines densified every 0.5 m: within 0.25 m of the exact distance,
+    # clipped at 3 m, and the clip for points with nothing near
+    lines = [LineString([(0, 0), (100, 0)]), LineString([(50, -40), (50, 40)])]
+    xy = np.array([[10.0, 1.0], [50.3, 20.0], [70.0, -2.5], [20.0, 30.0], [80.0, 0.0]])
+    exact = np.minimum(shapely.distance(shapely.points(xy), shapely.MultiLineString(lines)), 3.0)
+    got = _dist_at(lines, xy, 0.5, 3.0)
+    assert np.all(np.abs(got - exact) <= 0.25 + 1e-9) and got[3] == 3.0
+    assert np.all(_dist_at([], xy, 0.5, 3.0) == 3.0)
+
+
 def test_polish_recovers_the_correction_on_exact_distances() -> None:
     # DB vertices on a 0.5 m lattice (a DB drawn from a 0.5 m orthophoto); noise-free frame
     # samples; a start 0.4 m and 0.2° off: the polish lands within centimetres of the truth.
@@ -327,6 +377,6 @@ def test_a_short_stretch_of_road_is_not_enough() -> None:
     assert not isinstance(out, FailedRegistration), out
     short = [substring(g, 0.0, 80.0) for g in full]  # 2 × 80 m of road
     n = len(sample_lines(short, 2.0))
-    assert 20 <= n < 150
+    assert 20 <= n < RegistrationParams().min_line_samples
     out = register_features(_frame_layers(short), _region(db), C, sigma_h_m=40.0, sigma_yaw_deg=3.0)
     assert isinstance(out, FailedRegistration) and "too little line evidence" in out.reason, out
