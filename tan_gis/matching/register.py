@@ -81,7 +81,10 @@ class RegistrationParams:
     max_refine_shift_m : float
         The fine stage may move a hypothesis by at most this much.
     max_sigma_h_m : float
-        Refuse fixes whose horizontal 1-σ exceeds this (a degenerate, one-direction alignment).
+        Refuse fixes whose horizontal 1-σ exceeds this, metres: a degenerate, one-direction
+        alignment, or one pinned only weakly (5 → 0.8 m after a fix of world seed 11, same
+        epoch, that claimed 1.0 m and was 25 m off along its road; right fixes on the benchmark
+        worlds and the Vegas tile claim 0.1–0.67 m).
     min_inlier_fraction : float
         Fraction of the frame's line samples within 2 m of a DB line after the fine stage.
     max_rival_fraction : float
@@ -112,10 +115,13 @@ class RegistrationParams:
         this far from it but within ``distinct_m`` (metres): the frame's lines slide along the
         DB's in a flat valley, whatever the Jacobian's covariance says.
     min_line_samples : int
-        No fix from fewer line samples than this (500 m of road or shore at 2 m): a short
-        stretch fits some place by chance (150 → 250 after a 186-sample frame of held-out
-        seed 5, other season, fitted 200 m off with 183 inliers; the smallest right fix on the
-        benchmark worlds has 305 samples).
+        No fix from fewer line samples than this (300 m of road or shore at 2 m): a short
+        stretch fits some place by chance.
+    min_samples_per_radius : float
+        ... nor from fewer than this many samples per metre of search radius: the wider the
+        search, the more places a short stretch fits by chance (a 186-sample frame of world
+        seed 5, other season, searched over 282 m, fitted 200 m off with 183 inliers; right
+        fixes on the benchmark worlds have 1.5 samples per metre of radius or more).
     polish_max_m : float
         The accepted fit is polished on exact distances to the DB lines
         (:func:`~tan_gis.matching.lines.polish_lines`) and the polish kept when it moves the
@@ -127,7 +133,7 @@ class RegistrationParams:
     min_line_distinctiveness: float = 1.0
     min_line_score: float = 0.25
     max_refine_shift_m: float = 8.0
-    max_sigma_h_m: float = 5.0
+    max_sigma_h_m: float = 0.8
     min_inlier_fraction: float = 0.3
     max_rival_fraction: float = 0.9
     min_rival_cost_ratio: float = 1.5
@@ -138,7 +144,8 @@ class RegistrationParams:
     cost_floor_m2: float = 0.25
     min_db_explained: float = 0.1
     max_basin_spread_m: float = 2.0
-    min_line_samples: int = 250
+    min_line_samples: int = 150
+    min_samples_per_radius: float = 1.0
     polish_max_m: float = 1.0
 
 
@@ -364,11 +371,12 @@ def register_features(
                 reasons.append(f"{name}: {why}")
     if hypothesis is None:
         return FailedRegistration("; ".join(reasons) or "no usable features", tuple(modules), details=details)
-    if len(samples) < p.min_line_samples:
+    need = max(p.min_line_samples, int(np.ceil(p.min_samples_per_radius * radius)))
+    if len(samples) < need:
         # a short stretch of road fits somewhere by chance (Vegas: 90 samples fitted 15 m off)
         return FailedRegistration(
             f"too little line evidence to verify a fix: {len(samples)} line samples in the frame "
-            f"({p.min_line_samples} needed, {p.sample_step_m:g} m apart)",
+            f"({need} needed for a {radius:.0f} m search, {p.sample_step_m:g} m apart)",
             tuple(modules),
             details=details,
         )

@@ -213,9 +213,10 @@ def _two_places(wiggle_m: float) -> tuple[list[LineString], list[LineString]]:
     return parts + copy, frame
 
 
-# The two-places frames have ~170 samples (240 m of road), under the default evidence floor:
-# these tests are about the arbitration, so they lower the floor.
-SMALL = RegistrationParams(min_line_samples=150)
+# The two-places frames have ~170 samples (340 m of road) for a 300 m search, under the default
+# evidence floor per metre of search radius: these tests are about the arbitration, so they
+# lower it.
+SMALL = RegistrationParams(min_samples_per_radius=0.0)
 
 
 def test_equal_inliers_but_a_looser_fit_is_not_a_rival() -> None:
@@ -229,7 +230,7 @@ def test_equal_inliers_but_a_looser_fit_is_not_a_rival() -> None:
     assert max(f["cost_m2"] for f in details["fits"]) > 3 * details["refine"]["cost_m2"]
     # counting inliers alone (the rule before the robust cost) calls it ambiguous
     inliers_only = RegistrationParams(
-        min_rival_cost_ratio=float("inf"), min_cost_margin=0.0, min_line_samples=150
+        min_rival_cost_ratio=float("inf"), min_cost_margin=0.0, min_samples_per_radius=0.0
     )
     out = register_features(
         _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=inliers_only
@@ -253,7 +254,7 @@ def test_near_perfect_fits_at_two_places_are_ambiguous() -> None:
         _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=SMALL
     )
     assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason, out
-    no_floor = RegistrationParams(cost_floor_m2=0.0, min_line_samples=150)
+    no_floor = RegistrationParams(cost_floor_m2=0.0, min_samples_per_radius=0.0)
     out = register_features(
         _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=no_floor
     )
@@ -379,4 +380,9 @@ def test_a_short_stretch_of_road_is_not_enough() -> None:
     n = len(sample_lines(short, 2.0))
     assert 20 <= n < RegistrationParams().min_line_samples
     out = register_features(_frame_layers(short), _region(db), C, sigma_h_m=40.0, sigma_yaw_deg=3.0)
+    assert isinstance(out, FailedRegistration) and "too little line evidence" in out.reason, out
+    # the full frame is enough for a 120 m search, not for one wider than it has samples
+    n_full = len(sample_lines(full, 2.0))
+    wide = (n_full + 30) / 3.0  # search radius = 3 σ > n_full metres
+    out = register_features(_frame_layers(full), _region(db), C, sigma_h_m=wide, sigma_yaw_deg=3.0)
     assert isinstance(out, FailedRegistration) and "too little line evidence" in out.reason, out
