@@ -215,8 +215,8 @@ def search_lines(
         if k % step:
             continue
         tc, tr, u0, v0 = cells(k, lres)
-        tpl = np.zeros((tr.max() + 1, tc.max() + 1), np.float32)
-        np.add.at(tpl, (tr, tc), 1.0)
+        shape = (int(tr.max()) + 1, int(tc.max()) + 1)
+        tpl = np.bincount(tr * shape[1] + tc, minlength=shape[0] * shape[1]).astype(np.float32).reshape(shape)
         if tpl.shape[0] >= level.shape[0] or tpl.shape[1] >= level.shape[1]:
             continue
         resp = cv2.matchTemplate(level, tpl, cv2.TM_CCORR) / len(pts)
@@ -543,12 +543,21 @@ def _rigid_fit(
     cx, cy = start.cx, start.cy
     d = pts - (cx, cy)
 
+    dx, dy = np.ascontiguousarray(d[:, 0]), np.ascontiguousarray(d[:, 1])
+    q = np.empty((len(pts), 2))
+    jac_out = np.empty((len(pts), 3))
+
     def fun(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        q = Rigid2D(p[0], p[1], p[2], cx, cy).apply(pts)
-        r, gx, gy = residual(q)
+        # the motion of Rigid2D.apply written out (this runs ~15 times per fit)
         c, s = np.cos(p[0]), np.sin(p[0])
-        dth = gx * (-s * d[:, 0] - c * d[:, 1]) + gy * (c * d[:, 0] - s * d[:, 1])
-        return r, np.column_stack([dth, gx, gy])
+        rx, ry = c * dx - s * dy, s * dx + c * dy  # rotated offsets from the centre
+        q[:, 0] = rx + (cx + p[1])
+        q[:, 1] = ry + (cy + p[2])
+        r, gx, gy = residual(q)
+        jac_out[:, 0] = gy * rx - gx * ry  # d/dθ of the rotated point, dotted with the gradient
+        jac_out[:, 1] = gx
+        jac_out[:, 2] = gy
+        return r, jac_out.copy()
 
     p0 = np.array([start.theta_rad, start.tx, start.ty])
     x, r, jac = _cauchy_lm(fun, p0, f_scale_m, max_iter, tol_m)
