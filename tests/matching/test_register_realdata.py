@@ -1,0 +1,62 @@
+"""Registration of frames rendered over the real SpaceNet Vegas tile against its labelled
+centrelines (a vector-only DB), under ../shared/data (skipped when absent)."""
+
+from __future__ import annotations
+
+import geopandas as gpd
+import numpy as np
+import pytest
+from affine import Affine
+
+from tan_gis.camera import PinholeCamera
+from tan_gis.frames import Pose
+from tan_gis.frames.crs import to_projected
+from tan_gis.imagery import ArraySource, GeoImage, read_image
+from tan_gis.matching import register_frame
+from tan_gis.refdb.build import layers_from_vectors
+from tan_gis.refdb.query import Region
+from tan_gis.sim.render import render_frame
+from tests.conftest import shared_file
+
+pytestmark = pytest.mark.realdata
+
+# Two of the benchmark's Vegas frames (benchmarks/bench_register.py, rng 3): the truth and a
+# prior 20–40 m and 2–5° off, σ_h 20 m, σ_yaw 5°.
+FRAMES = [
+    (
+        Pose(36.140214358725686, -115.23183627212953, 150.0, 0.0, 0.0, 0.5364300631810215),
+        Pose(36.14055335579352, -115.23195913010582, 150.0, 0.0, 0.0, -1.3237099164756105),
+    ),
+    (
+        Pose(36.13999407888271, -115.2316642608594, 150.0, 0.0, 0.0, 347.1687795219407),
+        Pose(36.13983678343607, -115.23191757782807, 150.0, 0.0, 0.0, 351.8743671532669),
+    ),
+]
+
+
+def test_vegas_frames_register_to_the_labelled_centrelines() -> None:
+    tif = shared_file("spacenet_vegas_gray/road_mask_input.tif")
+    labels = shared_file("spacenet_vegas_gray/sample_roads_for_masking.geojson")
+    img = read_image(tif)
+    grey = np.clip(img.grey * 255, 0, 255).astype(np.uint8)
+    src = ArraySource(np.stack([grey] * 3), img.transform, img.crs, valid=img.valid)
+    roads = gpd.read_file(labels).to_crs(img.crs)
+    region = Region.from_layers(layers_from_vectors(crs=img.crs, source="labels", roads=roads[["geometry"]]))
+    cam = PinholeCamera(640, 480, 500.0, 500.0, 319.5, 239.5, name="uav_small")
+    errors = []
+    for truth, prior in FRAMES:
+        fr = render_frame(src, cam, truth, height_m=0.0)
+        frame = GeoImage(fr.image.astype(np.float32) / 255.0, fr.valid, Affine.identity(), None, 1.0, "frame")
+        res = register_frame(frame, cam, prior, region, sigma_h_m=20.0, sigma_yaw_deg=5.0, height_m=0.0)
+        assert "timing" in res.details
+        if not res:
+            assert res.reason  # a refusal says why
+            continue
+        tx, ty = to_projected(truth.lat_deg, truth.lon_deg, img.crs)
+        fx, fy = to_projected(res.lat_deg, res.lon_deg, img.crs)
+        err = float(np.hypot(fx - tx, fy - ty))
+        # never a false fix, and the claimed σ is not wildly optimistic
+        assert err <= 5.0, (err, res.details.get("refine"))
+        assert err <= 6.0 * max(res.sigma_h_m, 0.3) + 1.0, (err, res.sigma_h_m)
+        errors.append(err)
+    assert errors, "neither frame registered (both did when the test was written)"
