@@ -167,7 +167,9 @@ WIDE_CLIP_M = 8.0
 WIDE_TOL_M = 0.05  # the wide stage stops at 5 cm steps, the tight one at 1 cm
 TIGHT_TOL_M = 0.01
 SAME_BASIN_M = 0.5  # wide-stage ends closer than this share one tight fit
-FIELD_MARGIN_M = 40.0
+FIELD_MARGIN_M = (
+    32.0  # a basin probe 15 m off still has the 16 m a fit needs (was 40 m: same fits, 8 % more cells)
+)
 FIELD_RES_M = 0.5
 
 
