@@ -171,6 +171,9 @@ FIELD_MARGIN_M = (
     32.0  # a basin probe 15 m off still has the 16 m a fit needs (was 40 m: same fits, 8 % more cells)
 )
 FIELD_RES_M = 0.5
+POLISH_SPACING_M = (
+    0.5  # DB resampling of the polish (distances across the local direction: exact on straight stretches)
+)
 
 
 def _field_for(
@@ -509,7 +512,9 @@ def register_features(
     if p.polish_max_m > 0:
         # the accepted fit once more on distances to the DB lines themselves (no raster bias);
         # it only refines the position: every decision above was taken on the raster fit
-        pol = polish_lines(samples, db_lines, fit.correction, step_m=p.sample_step_m)
+        pol = polish_lines(
+            samples, db_lines, fit.correction, step_m=p.sample_step_m, spacing_m=POLISH_SPACING_M
+        )
         if pol is not None:
             dm = float(np.hypot(pol.correction.tx - fit.correction.tx, pol.correction.ty - fit.correction.ty))
             details["refine"]["polished_m"] = dm
