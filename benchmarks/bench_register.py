@@ -85,9 +85,10 @@ def _ours(
     cam: PinholeCamera,
     region_of: Any,
     crs: Any,
-    split: list[tuple[float, float]] | None = None,
+    split: list[tuple[float, float, float, float]] | None = None,
 ) -> tuple[list[float | None], list[float]]:
-    """Register every case; ``split`` collects (features, association) seconds per frame."""
+    """Register every case; ``split`` collects (features, association) seconds per frame, wall
+    then CPU."""
     errs: list[float | None] = []
     times: list[float] = []
     for c in cases:
@@ -98,7 +99,14 @@ def _ours(
         times.append(time.perf_counter() - t)
         tm = res.details.get("timing", {})
         if split is not None and tm:
-            split.append((tm["features_ms"] / 1000.0, tm["association_ms"] / 1000.0))
+            split.append(
+                (
+                    tm["features_ms"] / 1000.0,
+                    tm["association_ms"] / 1000.0,
+                    tm["features_cpu_ms"] / 1000.0,
+                    tm["association_cpu_ms"] / 1000.0,
+                )
+            )
         if res:
             ex, ey = to_projected(res.lat_deg, res.lon_deg, crs)
             errs.append(float(np.hypot(ex - c.truth_xy[0], ey - c.truth_xy[1])))
@@ -244,16 +252,24 @@ def _world(rows: list[dict[str, object]], tmp: Path) -> None:
             )
         bench = f"registration, world, {label}"
         for name, region_of in (("ours, vector DB", vec_of), ("ours, imagery DB (epoch 1)", img_of)):
-            split: list[tuple[float, float]] = []
+            split: list[tuple[float, float, float, float]] = []
             _report(rows, bench, name, *_ours(cases, cam, region_of, crs, split), data)
             if split:
-                f_s, a_s = np.median(np.asarray(split), axis=0)
+                f_s, a_s, f_c, a_c = np.median(np.asarray(split), axis=0)
                 d = data + "; median, 1 process"
                 rows.append(
                     row(bench, f"{name}: time per frame, rectification + extraction", 1000 * f_s, "ms", d)
                 )
                 rows.append(
                     row(bench, f"{name}: time per frame, association + refinement", 1000 * a_s, "ms", d)
+                )
+                # CPU time: the machine is shared, and wall time counts other processes' turns
+                d = data + "; median CPU time (time.process_time), 1 process"
+                rows.append(
+                    row(bench, f"{name}: CPU per frame, rectification + extraction", 1000 * f_c, "ms", d)
+                )
+                rows.append(
+                    row(bench, f"{name}: CPU per frame, association + refinement", 1000 * a_c, "ms", d)
                 )
         _report(
             rows,

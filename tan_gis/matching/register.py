@@ -565,9 +565,12 @@ def register_frame(
     -------
     Registration or FailedRegistration
         Either carries ``details["timing"]``: ``features_ms`` (rectification and extraction) and
-        ``association_ms`` (association, fine stage and checks), milliseconds.
+        ``association_ms`` (association, fine stage and checks), wall milliseconds, and the same
+        as process CPU time, ``features_cpu_ms`` and ``association_cpu_ms`` (on a shared machine
+        the wall time also counts other processes' turns).
     """
     t0 = time.perf_counter()
+    c0 = time.process_time()
     report(progress, "register", 0.0, "rectifying the frame")
     try:
         rect = rectify_frame(frame, camera, prior, height_m=height_m, dem=dem, crs=region.crs)
@@ -583,7 +586,7 @@ def register_frame(
         )
     except ValueError:
         view = None
-    t_features = time.perf_counter()
+    t_features, c_features = time.perf_counter(), time.process_time()
     report(progress, "register", 0.6, "associating with the DB")
     out = register_features(
         dict(fs.layers),
@@ -596,10 +599,15 @@ def register_frame(
         time_budget_s=time_budget_s,
         footprint=view,
     )
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     ms = 1000.0 * (t1 - t0)
     # where the time goes: rectification + extraction, association + fine stage
-    timing = {"features_ms": 1000.0 * (t_features - t0), "association_ms": 1000.0 * (t1 - t_features)}
+    timing = {
+        "features_ms": 1000.0 * (t_features - t0),
+        "association_ms": 1000.0 * (t1 - t_features),
+        "features_cpu_ms": 1000.0 * (c_features - c0),
+        "association_cpu_ms": 1000.0 * (c1 - c_features),
+    }
     if isinstance(out, FailedRegistration):
         report(progress, "register", 1.0, f"no fix: {out.reason}")
         return FailedRegistration(out.reason, out.modules, ms, {**out.details, "timing": timing})

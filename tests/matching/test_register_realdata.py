@@ -48,7 +48,9 @@ def test_vegas_frames_register_to_the_labelled_centrelines() -> None:
         fr = render_frame(src, cam, truth, height_m=0.0)
         frame = GeoImage(fr.image.astype(np.float32) / 255.0, fr.valid, Affine.identity(), None, 1.0, "frame")
         res = register_frame(frame, cam, prior, region, sigma_h_m=20.0, sigma_yaw_deg=5.0, height_m=0.0)
-        assert "timing" in res.details
+        assert {"features_ms", "association_ms", "features_cpu_ms", "association_cpu_ms"} <= set(
+            res.details["timing"]
+        )
         if not res:
             assert res.reason  # a refusal says why
             continue
