@@ -169,7 +169,7 @@ def search_lines(
     distance on a ``res`` grid) at the moved samples. With ``refine_yaw`` (default) the search
     is a two-level pyramid: at every other heading step, the whole translation range on the
     proximity averaged over ``coarse_res`` cells (a template correlation, ``cv2.matchTemplate``;
-    a quarter of the cells at 4 m); then, around the best ``2 top_k`` places, the exact ``res``
+    a quarter of the cells at 4 m); then, around the best ``top_k + 1`` places, the exact ``res``
     scores at that heading and the two next to it, over the shifts within ``coarse_res`` of the
     coarse place (± 2 cells at 2 m; gathered at the samples' cells, no correlation). ``background`` is the median
     of the coarse level. ``refine_yaw=False`` correlates every heading at ``res`` over the whole
@@ -248,7 +248,7 @@ def search_lines(
         for sc, rig in peaks:
             if all(np.hypot(rig.tx - o.tx, rig.ty - o.ty) > exclusion_m for _, o in places):
                 places.append((sc, rig))
-                if len(places) == 2 * top_k:
+                if len(places) == top_k + 1:
                     break
         off = np.arange(-f, f + 1)
         grid_u, grid_v = np.meshgrid(off, off)
