@@ -14,12 +14,12 @@ from numpy.typing import NDArray
 from sklearn.ensemble import RandomForestClassifier
 
 from tan_gis._errors import FileFormatError, ValidationError
-from tan_gis.imagery.classify import CLASSES, OTHER, ROAD, Classification, pixel_features
+from tan_gis.imagery.classify import CLASSES, FEATURES_RGB, OTHER, ROAD, Classification, pixel_features
 from tan_gis.imagery.raster import GeoImage
 
 __all__ = ["SupervisedRoadClassifier", "load_model", "save_model", "training_features"]
 
-MODEL_VERSION = 1
+MODEL_VERSION = 2  # 2: ridge, coherence and relative-colour features
 
 #: Types a model file may contain; anything else in a file is refused before it is loaded.
 _ALLOWED_TYPES = {
@@ -39,19 +39,89 @@ _ALLOWED_TYPES = {
 }
 
 
+def _hessian_eigenvalues(L: NDArray[np.float32], sigma_px: float) -> tuple[NDArray[np.float32], ...]:
+    """Eigenvalues ``(larger, smaller)`` of the Hessian of ``L`` ``(rows, cols)`` smoothed by a
+    Gaussian of ``sigma_px``, scale-normalised (× σ²): a bright ridge (a dirt track on dark
+    fields) has a strongly negative smaller one, a dark ridge a strongly positive larger one.
+
+    Hand-written with OpenCV (Gaussian, then 3 × 3 Sobel second derivatives) rather than
+    ``skimage.feature.hessian_matrix``: the same quantity in float32, several times faster.
+    """
+    g = cv2.GaussianBlur(L, (0, 0), sigma_px)
+    dxx = cv2.Sobel(g, cv2.CV_32F, 2, 0, ksize=3)
+    dyy = cv2.Sobel(g, cv2.CV_32F, 0, 2, ksize=3)
+    dxy = cv2.Sobel(g, cv2.CV_32F, 1, 1, ksize=3)
+    half_trace = 0.5 * (dxx + dyy)
+    root = 0.5 * np.sqrt((dxx - dyy) ** 2 + 4.0 * dxy * dxy)
+    s2 = np.float32(sigma_px * sigma_px)
+    return (
+        np.asarray((half_trace + root) * s2, dtype=np.float32),
+        np.asarray((half_trace - root) * s2, dtype=np.float32),
+    )
+
+
+def _coherence(L: NDArray[np.float32], sigma_px: float) -> NDArray[np.float32]:
+    """Gradient-orientation coherence ``(λ1 − λ2) / (λ1 + λ2)`` of the structure tensor of
+    ``L`` integrated over a Gaussian of ``sigma_px``, in [0, 1]: 1 where all gradients are
+    parallel (the two edges of a road), near 0 on isotropic texture (crops, scrub, roofs).
+
+    Hand-written with OpenCV for the same reason as :func:`_hessian_eigenvalues`.
+    """
+    gx = cv2.Sobel(L, cv2.CV_32F, 1, 0, ksize=3)
+    gy = cv2.Sobel(L, cv2.CV_32F, 0, 1, ksize=3)
+    jxx = cv2.GaussianBlur(gx * gx, (0, 0), sigma_px)
+    jyy = cv2.GaussianBlur(gy * gy, (0, 0), sigma_px)
+    jxy = cv2.GaussianBlur(gx * gy, (0, 0), sigma_px)
+    return np.asarray(np.sqrt((jxx - jyy) ** 2 + 4.0 * jxy * jxy) / (jxx + jyy + 1e-3), dtype=np.float32)
+
+
+#: Scales (metres) of the ridge (Hessian) and orientation-coherence features.
+RIDGE_SCALES_M = (1.0, 2.0, 3.5)
+COHERENCE_SCALES_M = (2.0, 5.0)
+
+
 def training_features(image: GeoImage) -> tuple[NDArray[np.float32], tuple[str, ...]]:
-    """Features for the supervised model: :func:`pixel_features` plus multi-scale context
-    (texture and local mean at 4 m and 10 m), ``(rows, cols, F)``."""
+    """Features for the supervised model, ``(rows, cols, F)`` float32, and their names.
+
+    - :func:`pixel_features` (colour or grey tone, texture), the tone and colour (L, a, b, or
+      the grey tone) *relative to the scene*: minus their median over the image's valid
+      pixels. Absolute tone and colour are left out: a model trained on an ochre desert
+      village then sees a green field scene's track as brighter than its surroundings, as it
+      is, rather than as a colour it never saw (a forest splits on absolute values first);
+    - multi-scale context: local mean minus tone and texture at 4 m and 10 m;
+    - ridge strength: the two scale-normalised Hessian eigenvalues of the tone at 1, 2 and
+      3.5 m (roads are bright or dark ridges of their width);
+    - gradient-orientation coherence at 2 m and 5 m (a road's two edges are parallel, the
+      texture of fields and villages is not).
+
+    Measured (``benchmarks/bench_extract.py``, DeepGlobe leave-one-out, images 104 / 113 /
+    343): the ridge, coherence and relative-colour features raise the per-pixel ROC AUC on the
+    left-out image from 0.82 / 0.75 / 0.64 to 0.87 / 0.87 / 0.89, and the mean quality of the
+    road mask's centrelines from 0.038 to 0.093.
+    """
     base, names = pixel_features(image)
-    L = image.grey * 100.0
-    extra, extra_names = [], []
+    L = np.ascontiguousarray(image.grey, dtype=np.float32) * np.float32(100.0)
+    extra: list[NDArray[np.float32]] = []
+    extra_names: list[str] = []
     for metres in (4.0, 10.0):
         k = max(3, int(round(metres / image.gsd_m)) | 1)
         mean = cv2.blur(L, (k, k))
         sq = cv2.blur(L * L, (k, k))
         extra += [mean - L, np.sqrt(np.clip(sq - mean * mean, 0, None))]
         extra_names += [f"context_{metres:g}m", f"texture_{metres:g}m"]
-    return np.dstack([base, *extra]).astype(np.float32), (*names, *extra_names)
+    for metres in RIDGE_SCALES_M:
+        hi, lo = _hessian_eigenvalues(L, metres / image.gsd_m)
+        extra += [hi, lo]
+        extra_names += [f"ridge_hi_{metres:g}m", f"ridge_lo_{metres:g}m"]
+    for metres in COHERENCE_SCALES_M:
+        extra.append(_coherence(L, metres / image.gsd_m))
+        extra_names.append(f"coherence_{metres:g}m")
+    n_rel = 3 if names == FEATURES_RGB else 1  # L, a, b or the grey tone
+    med = np.median(base[image.valid][:, :n_rel], axis=0) if image.valid.any() else np.zeros(n_rel)
+    relative = [base[..., i] - np.float32(med[i]) for i in range(n_rel)]
+    rel_names = [f"{names[i]}_relative" for i in range(n_rel)]
+    planes = [*relative, *np.moveaxis(base[..., n_rel:], -1, 0), *extra]
+    return np.dstack(planes).astype(np.float32, copy=False), (*rel_names, *names[n_rel:], *extra_names)
 
 
 @dataclass
