@@ -246,7 +246,11 @@ def label_clusters(centres: NDArray[np.float64], names: tuple[str, ...]) -> NDAr
 
     1. **road**: smooth (texture below the median cluster's) and of mid to dark tone (L between
        the 15th and 65th percentile of cluster tones), and not darker than its surroundings by
-       more than 12 (which marks shadows and tree crowns);
+       more than 12 (which marks shadows and tree crowns) — and of the clusters that pass,
+       only the smoothest: roads are a few per cent of a scene, one cluster already holds
+       more pixels than them, and a second one admitted by the tone window is pavement, roofs
+       or yards (SpaceNet Vegas, FCM seeds 0–5: the seeds with two road clusters scored 0.17–0.22,
+       those with one 0.50–0.57);
     2. **vegetation**: dark (L below the 30th percentile) and textured;
     3. **urban**: bright (L above the 75th percentile);
     4. **bare**: the rest of the smooth clusters; **other**: the rest.
@@ -281,9 +285,13 @@ def label_clusters(centres: NDArray[np.float64], names: tuple[str, ...]) -> NDAr
     L, tex, ctx = c["L"], c["texture"], c["context"]
     t_med = max(float(np.median(tex)), 1.5 * float(tex.min()))
     l15, l30, l65, l75 = np.percentile(L, [15, 30, 65, 75])
+    road_like = (tex <= t_med) & (l15 <= L) & (L <= l65) & (ctx < 12)
+    road = int(np.argmin(np.where(road_like, tex, np.inf))) if road_like.any() else -1
     for k in range(n):
-        if tex[k] <= t_med and l15 <= L[k] <= l65 and ctx[k] < 12:
+        if k == road:
             out[k] = ROAD
+        elif road_like[k]:
+            out[k] = URBAN  # smooth paved surfaces and roofs of a road's tone
         elif L[k] < l30 and tex[k] > t_med:
             out[k] = VEGETATION
         elif L[k] > l75:
