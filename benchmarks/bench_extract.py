@@ -97,6 +97,28 @@ def _hysteresis_ablation(rows: list[dict[str, object]], img: GeoImage, truth: gp
         )
 
 
+def _seed_spread(rows: list[dict[str, object]], img: GeoImage, truth: gpd.GeoDataFrame) -> None:
+    """Quality of the unsupervised chain over FCM seeds 0–4 (the default is seed 0): how much
+    of the Vegas figure is the clustering's initialisation."""
+    q = [
+        score_roads(
+            extract_features(img, seed=s).layers["road_centrelines"], truth.to_crs(img.crs), buffer_m=2.0
+        ).quality
+        for s in range(5)
+    ]
+    data = "real 11-bit grey tile, 0.3 m; FCM seeds 0–4 (default 0)"
+    for name, value in (("min", min(q)), ("median", float(np.median(q))), ("max", max(q))):
+        rows.append(
+            row(
+                "roads, SpaceNet Vegas",
+                f"unsupervised chain over 5 seeds: {name} quality @ 2 m",
+                value,
+                "",
+                data,
+            )
+        )
+
+
 def _deepglobe(rows: list[dict[str, object]]) -> None:
     """Leave-one-out on the three DeepGlobe pairs: supervised (trained on the other two) vs
     unsupervised vs baseline, truth = the skeleton of the labelled mask (plain images, 0.5 m)."""
@@ -162,6 +184,7 @@ def _run() -> list[dict[str, object]]:
             rows, "roads, SpaceNet Vegas", img, truth, "real 11-bit grey tile, 0.3 m, 9 labelled centrelines"
         )
         _hysteresis_ablation(rows, img, truth)
+        _seed_spread(rows, img, truth)
     with tempfile.TemporaryDirectory() as tmp:
         files = write_world(WorldSpec(size_m=1200.0, gsd_m=1.0, seed=11), tmp, n_movers=0)
         for epoch in (1, 2):
