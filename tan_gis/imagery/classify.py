@@ -130,13 +130,16 @@ class FuzzyCMeans:
         mu, sd = X.mean(axis=0), X.std(axis=0)
         self.scale_ = (mu, np.where(sd > 1e-9, sd, 1.0))
         Z = self._z(X)
-        # k-means++ initialisation
+        # k-means++ initialisation; the squared distance to the nearest centre so far is kept
+        # and lowered by each new centre (the same values as recomputing it against all of
+        # them, in k instead of k²/2 passes)
         centres = [Z[rng.integers(Z.shape[0])]]
+        d2 = ((Z - centres[0]) ** 2).sum(-1)
         for _ in range(1, self.n_clusters):
-            d2 = np.min(((Z[:, None, :] - np.asarray(centres)[None]) ** 2).sum(-1), axis=1)
             centres.append(
                 Z[rng.choice(Z.shape[0], p=d2 / d2.sum())] if d2.sum() > 0 else Z[rng.integers(Z.shape[0])]
             )
+            np.minimum(d2, ((Z - centres[-1]) ** 2).sum(-1), out=d2)
         # The iterations run in float32 on reformulated products, samples as columns (numpy's
         # reductions and broadcasts along a short axis are slow): squared distances
         # |z|² + |c|² − 2 z·c as ONE matrix product of the centres augmented with [|c|², 1] and
