@@ -342,9 +342,17 @@ class Classification:
 
 
 def classify_unsupervised(
-    image: GeoImage, *, n_clusters: int = 8, seed: int = 0, retries: int = 2
+    image: GeoImage, *, n_clusters: int = 8, seed: int = 0, retries: int = 2, tol: float = 1e-4
 ) -> Classification:
     """Fuzzy C-Means on :func:`pixel_features`, clusters named by :func:`label_clusters`.
+
+    ``tol`` is the fit's stopping rule (:attr:`FuzzyCMeans.tol`, in standard deviations of
+    the features). Measured with 1e-2 instead of 1e-4 (``benchmarks/bench_extract.py``, one
+    core): classification of the 1024 × 768 world crop 114 → 94 ms CPU, whole chain 604 →
+    577 ms; Wiedemann quality unchanged on the seed-11 world (0.332 → 0.331, 0.405 → 0.404)
+    but APLS 0.29 → 0.24 and 0.21 → 0.17, and SpaceNet Vegas 0.57 → 0.53 (median over FCM
+    seeds 0–4 0.51 → 0.53): 0.1 % of the labels change, and the road network's connections
+    notice. So the default stays 1e-4.
 
     Roads cover a few per cent of most scenes, so with few clusters asphalt can end up inside a
     mixed cluster and no cluster is named road. Then the clustering is repeated with 1.5× and
@@ -357,7 +365,7 @@ def classify_unsupervised(
     valid = image.valid.reshape(-1)
     for attempt in range(retries + 1):
         k = int(round(n_clusters * (1.0 + 0.5 * attempt)))
-        fcm = FuzzyCMeans(n_clusters=k, seed=seed).fit(X, valid=valid)
+        fcm = FuzzyCMeans(n_clusters=k, seed=seed, tol=tol).fit(X, valid=valid)
         classes = label_clusters(fcm.centres, names)
         if ROAD in classes:
             break
