@@ -147,13 +147,19 @@ def _deepglobe(rows: list[dict[str, object]]) -> None:
         ]
         return gpd.GeoDataFrame(geometry=geoms, crs=local)
 
+    from sklearn.metrics import roc_auc_score
+
     q: dict[str, list[float]] = {"supervised": [], "unsupervised": [], "Otsu baseline": []}
+    auc: list[float] = []
     for t in range(3):
         clf = SupervisedRoadClassifier().fit(
             [imgs[i] for i in range(3) if i != t], [masks[i] for i in range(3) if i != t]
         )
         truth = lines(masks[t], imgs[t])
-        sup_mask, _ = road_mask(imgs[t], clf.classify(imgs[t]))
+        sup = clf.classify(imgs[t])
+        pick = np.random.default_rng(0).choice(masks[t].size, 100_000, replace=False)
+        auc.append(roc_auc_score(masks[t].reshape(-1)[pick], sup.memberships[..., 0].reshape(-1)[pick]))
+        sup_mask, _ = road_mask(imgs[t], sup)
         unsup = extract_features(imgs[t]).layers["road_centrelines"]
         for name, pred in (
             ("supervised", lines(sup_mask, imgs[t])),
@@ -161,6 +167,16 @@ def _deepglobe(rows: list[dict[str, object]]) -> None:
             ("Otsu baseline", otsu_baseline(imgs[t])),
         ):
             q[name].append(score_roads(pred, truth).quality if len(pred) else 0.0)
+    for k, value in zip(ids, auc, strict=True):
+        rows.append(
+            row(
+                "roads, DeepGlobe",
+                f"supervised, image {k}: per-pixel ROC AUC of the road probability",
+                value,
+                "",
+                "trained on the other two pairs; 100 000 random pixels",
+            )
+        )
     for name, vals in q.items():
         rows.append(
             row(

@@ -96,8 +96,8 @@ def training_features(image: GeoImage) -> tuple[NDArray[np.float32], tuple[str, 
 
     Measured (``benchmarks/bench_extract.py``, DeepGlobe leave-one-out, images 104 / 113 /
     343): the ridge, coherence and relative-colour features raise the per-pixel ROC AUC on the
-    left-out image from 0.82 / 0.75 / 0.64 to 0.87 / 0.87 / 0.89, and the mean quality of the
-    road mask's centrelines from 0.038 to 0.093.
+    left-out image from 0.82 / 0.75 / 0.64 to 0.86 / 0.87 / 0.88, and the mean quality of the
+    road mask's centrelines from 0.038 to 0.090 (Otsu baseline 0.002).
     """
     base, names = pixel_features(image)
     L = np.ascontiguousarray(image.grey, dtype=np.float32) * np.float32(100.0)
