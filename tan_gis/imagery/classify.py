@@ -130,13 +130,16 @@ class FuzzyCMeans:
         mu, sd = X.mean(axis=0), X.std(axis=0)
         self.scale_ = (mu, np.where(sd > 1e-9, sd, 1.0))
         Z = self._z(X)
-        # k-means++ initialisation
+        # k-means++ initialisation; the squared distance to the nearest centre so far is kept
+        # and lowered by each new centre (the same values as recomputing it against all of
+        # them, in k instead of k²/2 passes)
         centres = [Z[rng.integers(Z.shape[0])]]
+        d2 = ((Z - centres[0]) ** 2).sum(-1)
         for _ in range(1, self.n_clusters):
-            d2 = np.min(((Z[:, None, :] - np.asarray(centres)[None]) ** 2).sum(-1), axis=1)
             centres.append(
                 Z[rng.choice(Z.shape[0], p=d2 / d2.sum())] if d2.sum() > 0 else Z[rng.integers(Z.shape[0])]
             )
+            np.minimum(d2, ((Z - centres[-1]) ** 2).sum(-1), out=d2)
         # The iterations run in float32 on reformulated products, samples as columns (numpy's
         # reductions and broadcasts along a short axis are slow): squared distances
         # |z|² + |c|² − 2 z·c as ONE matrix product of the centres augmented with [|c|², 1] and
@@ -246,7 +249,11 @@ def label_clusters(centres: NDArray[np.float64], names: tuple[str, ...]) -> NDAr
 
     1. **road**: smooth (texture below the median cluster's) and of mid to dark tone (L between
        the 15th and 65th percentile of cluster tones), and not darker than its surroundings by
-       more than 12 (which marks shadows and tree crowns);
+       more than 12 (which marks shadows and tree crowns) — and of the clusters that pass,
+       only the smoothest: roads are a few per cent of a scene, one cluster already holds
+       more pixels than them, and a second one admitted by the tone window is pavement, roofs
+       or yards (SpaceNet Vegas, FCM seeds 0–5: the seeds with two road clusters scored 0.17–0.22,
+       those with one 0.50–0.57);
     2. **vegetation**: dark (L below the 30th percentile) and textured;
     3. **urban**: bright (L above the 75th percentile);
     4. **bare**: the rest of the smooth clusters; **other**: the rest.
@@ -281,9 +288,13 @@ def label_clusters(centres: NDArray[np.float64], names: tuple[str, ...]) -> NDAr
     L, tex, ctx = c["L"], c["texture"], c["context"]
     t_med = max(float(np.median(tex)), 1.5 * float(tex.min()))
     l15, l30, l65, l75 = np.percentile(L, [15, 30, 65, 75])
+    road_like = (tex <= t_med) & (l15 <= L) & (L <= l65) & (ctx < 12)
+    road = int(np.argmin(np.where(road_like, tex, np.inf))) if road_like.any() else -1
     for k in range(n):
-        if tex[k] <= t_med and l15 <= L[k] <= l65 and ctx[k] < 12:
+        if k == road:
             out[k] = ROAD
+        elif road_like[k]:
+            out[k] = URBAN  # smooth paved surfaces and roofs of a road's tone
         elif L[k] < l30 and tex[k] > t_med:
             out[k] = VEGETATION
         elif L[k] > l75:
@@ -331,9 +342,17 @@ class Classification:
 
 
 def classify_unsupervised(
-    image: GeoImage, *, n_clusters: int = 8, seed: int = 0, retries: int = 2
+    image: GeoImage, *, n_clusters: int = 8, seed: int = 0, retries: int = 2, tol: float = 1e-4
 ) -> Classification:
     """Fuzzy C-Means on :func:`pixel_features`, clusters named by :func:`label_clusters`.
+
+    ``tol`` is the fit's stopping rule (:attr:`FuzzyCMeans.tol`, in standard deviations of
+    the features). Measured with 1e-2 instead of 1e-4 (``benchmarks/bench_extract.py``, one
+    core): classification of the 1024 × 768 world crop 114 → 94 ms CPU, whole chain 604 →
+    577 ms; Wiedemann quality unchanged on the seed-11 world (0.332 → 0.331, 0.405 → 0.404)
+    but APLS 0.29 → 0.24 and 0.21 → 0.17, and SpaceNet Vegas 0.57 → 0.53 (median over FCM
+    seeds 0–4 0.51 → 0.53): 0.1 % of the labels change, and the road network's connections
+    notice. So the default stays 1e-4.
 
     Roads cover a few per cent of most scenes, so with few clusters asphalt can end up inside a
     mixed cluster and no cluster is named road. Then the clustering is repeated with 1.5× and
@@ -346,7 +365,7 @@ def classify_unsupervised(
     valid = image.valid.reshape(-1)
     for attempt in range(retries + 1):
         k = int(round(n_clusters * (1.0 + 0.5 * attempt)))
-        fcm = FuzzyCMeans(n_clusters=k, seed=seed).fit(X, valid=valid)
+        fcm = FuzzyCMeans(n_clusters=k, seed=seed, tol=tol).fit(X, valid=valid)
         classes = label_clusters(fcm.centres, names)
         if ROAD in classes:
             break
