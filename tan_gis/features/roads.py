@@ -10,6 +10,7 @@ import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import splev, splprep
+from scipy.spatial import cKDTree
 from skimage.morphology import skeletonize
 
 from tan_gis.features.skeleton import SkeletonGraph, prune_spurs, skeleton_graph
@@ -33,6 +34,7 @@ def road_graph_from_mask(
     merge_m: float = 14.0,
     gap_m: float = 30.0,
     gap_cone_deg: float = 20.0,
+    gap_to_side: bool = False,
     skeleton: NDArray[np.bool_] | None = None,
 ) -> SkeletonGraph:
     """Skeletonise a road mask, build its graph, prune spurs shorter than ``spur_m`` metres,
@@ -46,86 +48,249 @@ def road_graph_from_mask(
     prune_spurs(sg, spur_m / gsd_m)
     _merge_close_junctions(sg, merge_m / gsd_m)
     if gap_m > 0:
-        join_gaps(sg, gap_m / gsd_m, cone_deg=gap_cone_deg, fit_px=12.0 / gsd_m)
+        join_gaps(sg, gap_m / gsd_m, cone_deg=gap_cone_deg, fit_px=12.0 / gsd_m, to_side=gap_to_side)
     _refine_junctions(sg, fit_px=12.0 / gsd_m)
     return sg
 
 
-def join_gaps(sg: SkeletonGraph, max_px: float, *, cone_deg: float = 20.0, fit_px: float = 24.0) -> int:
+def join_gaps(
+    sg: SkeletonGraph,
+    max_px: float,
+    *,
+    cone_deg: float = 20.0,
+    fit_px: float = 24.0,
+    to_side: bool = False,
+    side_min_angle_deg: float = 30.0,
+    side_min_detour: float = 4.0,
+) -> int:
     """Connect dangling road ends across gaps (a tree over the road, a car, a shadow).
 
     Each end looks along its own direction — extrapolated from a line fitted to its last
-    ``fit_px`` pixels — within a cone of ``cone_deg`` and ``max_px`` pixels for another dangling
-    end that faces back (both see each other inside their cones, and their directions are within
-    45° of opposite). The nearest such pairs are joined first with a straight edge; each end is
-    joined at most once, and ends already connected through the network are left alone.
-    Returns the number of joins.
+    ``fit_px`` pixels — within a cone of ``cone_deg`` and ``max_px`` pixels.
+
+    1. **End to end**: another dangling end that faces back (both see each other inside their
+       cones, and their directions are within 45° of opposite). The nearest such pairs are
+       joined first with a straight edge; each end is joined at most once, and ends already
+       connected through the network are left alone.
+    2. **End to side** (``to_side``): an end left over looks for the nearest pixel of another
+       edge's centreline inside its cone (a KD-tree over the edges' interior pixels), hit at
+       least ``side_min_angle_deg`` away from the edge's own direction there (across the road,
+       not glancing along a parallel one). The edge is split at that pixel into a new
+       T-junction and the end joined to it — unless the network already connects the two
+       within ``side_min_detour`` times the gap (the end's own road curving back; its own
+       edge is a candidate like any other, at the distance along it).
+
+    Parameters
+    ----------
+    sg : SkeletonGraph
+        Modified in place (pixel coordinates, col/row).
+    max_px, fit_px : float
+        Search distance and branch-fit length, pixels.
+    cone_deg, side_min_angle_deg : float
+        Half-angle of the search cone; smallest angle between an end's direction and the
+        direction of the edge it joins onto, degrees.
+    side_min_detour : float
+        An end and a side hit connected through the network by less than this many times
+        their distance are not joined.
+
+    Returns
+    -------
+    int
+        The number of joins (both kinds).
     """
     G = sg.graph
-    ends = [n for n in G.nodes if G.degree(n) == 1]
-    if len(ends) < 2:
+    ends = sorted(n for n in G.nodes if G.degree(n) == 1)
+    if not ends:
         return 0
-    pos = {n: np.asarray(G.nodes[n]["xy"], dtype=float) for n in ends}
-    out = {}
-    for n in ends:
-        lines = branch_directions(sg, n, fit_px)
-        if lines:
-            out[n] = -lines[0][1]  # away from the road, into the gap
+    owner, _, dirs = _branch_lines(sg, ends, fit_px)
+    keys = [ends[i] for i in owner.tolist()]  # every end has one branch
+    pos = np.array([G.nodes[n]["xy"] for n in keys], dtype=float).reshape(-1, 2)
+    out = -dirs  # away from the road, into the gap
     cos_cone, cos_face = math.cos(math.radians(cone_deg)), math.cos(math.radians(45.0))
-    candidates = []
-    keys = sorted(out)
-    for i, a in enumerate(keys):
-        for b in keys[i + 1 :]:
-            v = pos[b] - pos[a]
-            dist = float(np.hypot(*v))
-            if dist == 0 or dist > max_px:
-                continue
-            u = v / dist
-            if (
-                np.dot(out[a], u) >= cos_cone
-                and np.dot(out[b], -u) >= cos_cone
-                and np.dot(out[a], -out[b]) >= cos_face
-            ):
-                candidates.append((dist, a, b))
     joined: set[int] = set()
     n_joins = 0
-    for _, a, b in sorted(candidates):
-        if a in joined or b in joined or nx.has_path(G, a, b):
+    if len(keys) >= 2:
+        # all pairs at once: (E, E) distances and cone tests, upper triangle only
+        v = pos[None, :, :] - pos[:, None, :]  # v[i, j] = pos_j − pos_i
+        dist = np.hypot(v[..., 0], v[..., 1])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            u = v / dist[..., None]
+        ok = (
+            np.triu(np.ones_like(dist, dtype=bool), 1)
+            & (dist > 0)
+            & (dist <= max_px)
+            & (np.einsum("ik,ijk->ij", out, u) >= cos_cone)
+            & (np.einsum("jk,ijk->ij", out, -u) >= cos_cone)
+            & (out @ -out.T >= cos_face)
+        )
+        ii, jj = np.nonzero(ok)
+        for k in np.lexsort((jj, ii, dist[ii, jj])).tolist():
+            a, b = keys[int(ii[k])], keys[int(jj[k])]
+            if a in joined or b in joined or nx.has_path(G, a, b):
+                continue
+            G.add_edge(a, b, path=np.vstack([pos[ii[k]], pos[jj[k]]]))
+            joined.update((a, b))
+            n_joins += 1
+    if to_side:
+        left = [i for i, n in enumerate(keys) if n not in joined]
+        if left:
+            n_joins += _join_to_sides(
+                sg,
+                [keys[i] for i in left],
+                pos[left],
+                out[left],
+                max_px,
+                cos_cone,
+                math.cos(math.radians(side_min_angle_deg)),
+                side_min_detour,
+            )
+    return n_joins
+
+
+def _join_to_sides(
+    sg: SkeletonGraph,
+    ends: list[int],
+    pos: NDArray[np.float64],
+    out: NDArray[np.float64],
+    max_px: float,
+    cos_cone: float,
+    cos_glance: float,
+    min_detour: float,
+) -> int:
+    """The end-to-side step of :func:`join_gaps`: ``ends`` at ``pos`` ``(E, 2)`` looking along
+    unit ``out`` ``(E, 2)``. Candidates are found in one KD-tree query over every edge's
+    interior pixels and tested as arrays; only the accepted joins (a few) are applied one by
+    one, as each splits an edge."""
+    G = sg.graph
+    edges = [(u, v, k, d["path"]) for u, v, k, d in G.edges(keys=True, data=True) if len(d["path"]) > 2]
+    if not edges:
+        return 0
+    lens = np.array([len(p) for *_, p in edges])
+    P = np.concatenate([p for *_, p in edges])
+    eid = np.repeat(np.arange(len(edges)), lens)
+    first = np.concatenate([[0], np.cumsum(lens)[:-1]])
+    idx = np.arange(len(P)) - first[eid]  # index along the edge's path
+    inner = (idx > 0) & (idx < lens[eid] - 1)  # the end points are nodes
+    # local direction of the edge at each pixel: central difference over ±2 pixels
+    lo = first[eid] + np.maximum(idx - 2, 0)
+    hi = first[eid] + np.minimum(idx + 2, lens[eid] - 1)
+    tan = P[hi] - P[lo]
+    tan /= np.maximum(np.hypot(tan[:, 0], tan[:, 1]), 1e-9)[:, None]
+    cand = np.flatnonzero(inner)
+    tree = cKDTree(P[cand])
+    hits = tree.query_ball_point(pos, r=max_px)
+    n_hit = np.array([len(h) for h in hits])
+    if n_hit.sum() == 0:
+        return 0
+    e_of = np.repeat(np.arange(len(ends)), n_hit)
+    q = cand[np.concatenate([np.asarray(h, dtype=np.int64) for h in hits])]
+    v = P[q] - pos[e_of]
+    dist = np.hypot(v[:, 0], v[:, 1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ok = (
+            (dist > 0)
+            & ((v * out[e_of]).sum(axis=1) >= cos_cone * dist)
+            & (np.abs((tan[q] * out[e_of]).sum(axis=1)) <= cos_glance)
+        )
+    if not ok.any():
+        return 0
+    e_of, q, dist = e_of[ok], q[ok], dist[ok]
+    # the nearest hit of each end (ties: lowest pixel index)
+    order = np.lexsort((q, dist, e_of))
+    e_of, q, dist = e_of[order], q[order], dist[order]
+    firsts = np.concatenate([[True], e_of[1:] != e_of[:-1]])
+    e_of, q, dist = e_of[firsts], q[firsts], dist[firsts]
+    # the hit pixels, as coordinates: a split edge's pieces are found again by them
+    pieces: dict[tuple[int, int, int], list[tuple[int, int, int]]] = {}
+    next_node = max(G.nodes) + 1
+    n_joins = 0
+    for k in np.argsort(dist, kind="stable").tolist():
+        a = ends[int(e_of[k])]
+        if G.degree(a) != 1:
             continue
-        G.add_edge(a, b, path=np.vstack([pos[a], pos[b]]))
-        joined.update((a, b))
+        hit = P[q[k]]
+        found = _edge_holding(G, pieces, edges[int(eid[q[k]])][:3], hit)
+        if found is None:
+            continue
+        (u, v_, key), i = found
+        path = G.edges[u, v_, key]["path"]
+        d_gap = float(dist[k])
+        along = float(np.sum(np.hypot(*np.diff(path[: i + 1], axis=0).T)))
+        total = along + float(np.sum(np.hypot(*np.diff(path[i:], axis=0).T)))
+        if nx.has_path(G, a, u):
+            cutoff = min_detour * d_gap
+            reach = nx.single_source_dijkstra_path_length(G, a, cutoff=cutoff, weight=_edge_length)
+            via = min(reach.get(u, np.inf) + along, reach.get(v_, np.inf) + total - along)
+            if via < cutoff:
+                continue
+        m = next_node
+        next_node += 1
+        G.remove_edge(u, v_, key)
+        G.add_node(m, xy=(float(hit[0]), float(hit[1])))
+        k1 = G.add_edge(u, m, path=path[: i + 1].copy())
+        k2 = G.add_edge(m, v_, path=path[i:].copy())
+        G.add_edge(a, m, path=np.vstack([G.nodes[a]["xy"], hit]))
+        pieces[(u, v_, key)] = [(u, m, k1), (m, v_, k2)]
         n_joins += 1
     return n_joins
+
+
+def _edge_holding(
+    G: nx.MultiGraph,
+    pieces: dict[tuple[int, int, int], list[tuple[int, int, int]]],
+    edge: tuple[int, int, int],
+    xy: NDArray[np.float64],
+) -> tuple[tuple[int, int, int], int] | None:
+    """The current edge (possibly a piece of a split ``edge``) whose path holds ``xy`` as an
+    interior point, and the point's index on it; None when it is now a node."""
+    todo = [edge]
+    while todo:
+        e = todo.pop()
+        if e in pieces:
+            todo.extend(pieces[e])
+            continue
+        if not G.has_edge(*e):
+            continue
+        path = G.edges[e]["path"]
+        at = np.flatnonzero((path[1:-1] == xy).all(axis=1))
+        if at.size:
+            return e, int(at[0]) + 1
+    return None
+
+
+def _edge_length(u: int, v: int, data: dict[int, dict[str, NDArray[np.float64]]]) -> float:
+    """Dijkstra weight of a multigraph hop: the shortest parallel edge's path length, px."""
+    return min(float(np.sum(np.hypot(*np.diff(d["path"], axis=0).T))) for d in data.values())
 
 
 def _merge_close_junctions(sg: SkeletonGraph, max_px: float) -> None:
     """Contract edges shorter than ``max_px`` between two junctions (one pass over the
     candidates, each checked again when its turn comes, as earlier merges change the graph)."""
     G = sg.graph
+    deg = dict(G.degree())
     candidates = [
         (u, v)
         for u, v, d in G.edges(data=True)
-        if u != v
-        and G.degree(u) >= 3
-        and G.degree(v) >= 3
-        and float(np.sum(np.hypot(*np.diff(d["path"], axis=0).T))) <= max_px
+        if u != v and deg[u] >= 3 and deg[v] >= 3 and _length(d["path"]) <= max_px
     ]
     for u, v in candidates:
         if u not in G or v not in G or not G.has_edge(u, v) or G.degree(u) < 3 or G.degree(v) < 3:
             continue
         k, d = next((k, d) for k, d in G.get_edge_data(u, v).items())
-        if float(np.sum(np.hypot(*np.diff(d["path"], axis=0).T))) > max_px:
+        if _length(d["path"]) > max_px:
             continue
         mid = 0.5 * (np.asarray(G.nodes[u]["xy"]) + np.asarray(G.nodes[v]["xy"]))
         G.remove_edge(u, v, k)
         for _, w, dd in list(G.edges(v, data=True)):
-            path = dd["path"] if np.allclose(dd["path"][0], G.nodes[v]["xy"]) else dd["path"][::-1]
+            path = dd["path"] if _close(dd["path"][0], G.nodes[v]["xy"]) else dd["path"][::-1]
             G.add_edge(u, u if w == v else w, path=np.vstack([mid, path[1:]]))
         G.remove_node(v)
         G.nodes[u]["xy"] = (float(mid[0]), float(mid[1]))
         for _, _, dd in G.edges(u, data=True):
             p = dd["path"]
-            if np.hypot(*(p[0] - mid)) < np.hypot(*(p[-1] - mid)):
+            if math.hypot(p[0, 0] - mid[0], p[0, 1] - mid[1]) < math.hypot(
+                p[-1, 0] - mid[0], p[-1, 1] - mid[1]
+            ):
                 p[0] = mid
             else:
                 p[-1] = mid
@@ -135,70 +300,161 @@ def branch_directions(
     sg: SkeletonGraph, n: int, fit_px: float
 ) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
     """(point, unit direction away from the node) of a line fitted to the first ``fit_px``
-    pixels of each branch of node ``n`` (pixel coordinates)."""
-    G = sg.graph
-    xy = np.asarray(G.nodes[n]["xy"])
-    out = []
-    for _, _, d in G.edges(n, data=True):
-        p = d["path"]
-        if np.hypot(*(p[-1] - xy)) < np.hypot(*(p[0] - xy)):
-            p = p[::-1]
-        seg = np.hypot(*np.diff(p, axis=0).T)
-        cum = np.concatenate([[0.0], np.cumsum(seg)])
-        # skip the first pixels (the skeleton bends into the junction), fit the next stretch
-        sel = p[(cum >= min(0.25 * fit_px, 0.5 * cum[-1])) & (cum <= fit_px)]
-        if len(sel) < 2:
-            sel = p[: max(2, len(p))]
-        c = sel.mean(axis=0)
-        out.append((c, _principal_direction(sel - c, sel[-1] - sel[0])))
-    return out
+    pixels of each branch of node ``n`` (pixel coordinates, col/row; both ``(2,)`` float).
+
+    The first pixels of a branch — a quarter of ``fit_px``, at most half the branch — are
+    skipped (the skeleton bends into the junction); a branch too short for two points is fitted
+    whole. One node at a time; :func:`intersections_from_graph` and the graph stage fit every
+    node's branches in one vectorised pass (the same arithmetic)."""
+    _, centres, dirs = _branch_lines(sg, [n], fit_px)
+    return [(centres[i], dirs[i]) for i in range(len(centres))]
 
 
-def _principal_direction(centred: NDArray[np.float64], towards: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Unit major axis of centred 2-D points ``(K, 2)``, pointing along ``towards``.
+def _branch_lines(
+    sg: SkeletonGraph, nodes: list[int], fit_px: float
+) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`branch_directions` of many nodes at once, as arrays over their B branches.
 
-    The first right singular vector of the points, in closed form from their 2 × 2 scatter
-    matrix (the angle ½ atan2(2 Sxy, Sxx − Syy)): a 2 × 2 eigenproblem, where ``np.linalg.svd``
-    costs ~50 µs per call in overhead. Degenerate sets (all points equal) give (1, 0), as the
-    SVD does.
+    Returns ``owner`` (B,) int (the branch's node as an index into ``nodes``), ``centre``
+    (B, 2) and unit ``direction`` (B, 2), pixels, in the order of ``nodes`` and of each node's
+    edges in the graph. The branch paths are oriented
+    away from their node and concatenated; the arc lengths, point selections and 2 × 2 scatter
+    matrices are sums per branch (``np.bincount``), replacing a Python loop of small numpy
+    calls per branch (about 150 µs each).
     """
-    sxx, sxy, syy = (
-        float(np.dot(centred[:, 0], centred[:, 0])),
-        float(np.dot(centred[:, 0], centred[:, 1])),
-        float(np.dot(centred[:, 1], centred[:, 1])),
-    )
-    phi = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
-    direction = np.array([math.cos(phi), math.sin(phi)])
-    if direction[0] * towards[0] + direction[1] * towards[1] < 0:
-        direction = -direction
-    return direction
+    G = sg.graph
+    owner: list[int] = []
+    paths: list[NDArray[np.float64]] = []
+    for j, n in enumerate(nodes):
+        xy = G.nodes[n]["xy"]
+        for _, _, d in G.edges(n, data=True):
+            p = d["path"]
+            if math.hypot(p[-1, 0] - xy[0], p[-1, 1] - xy[1]) < math.hypot(p[0, 0] - xy[0], p[0, 1] - xy[1]):
+                p = p[::-1]
+            owner.append(j)
+            paths.append(p)
+    B = len(paths)
+    if B == 0:
+        return np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros((0, 2))
+    lens = np.array([len(p) for p in paths])
+    P = np.concatenate(paths).astype(float, copy=False)
+    bid = np.repeat(np.arange(B), lens)
+    first = np.concatenate([[0], np.cumsum(lens)[:-1]])
+    step = np.zeros(len(P))
+    step[1:] = np.hypot(*np.diff(P, axis=0).T)
+    step[first] = 0.0
+    cum = np.cumsum(step)
+    cum -= cum[first][bid]
+    total = cum[first + lens - 1]
+    lo = np.minimum(0.25 * fit_px, 0.5 * total)
+    sel = (cum >= lo[bid]) & (cum <= fit_px)
+    short = np.bincount(bid[sel], minlength=B) < 2
+    sel |= short[bid]  # too few points: the whole branch
+    idx = np.flatnonzero(sel)
+    b = bid[idx]
+    cnt = np.bincount(b, minlength=B).astype(float)
+    c = np.column_stack([np.bincount(b, P[idx, j], minlength=B) for j in (0, 1)]) / cnt[:, None]
+    z = P[idx] - c[b]
+    sxx = np.bincount(b, z[:, 0] * z[:, 0], minlength=B)
+    sxy = np.bincount(b, z[:, 0] * z[:, 1], minlength=B)
+    syy = np.bincount(b, z[:, 1] * z[:, 1], minlength=B)
+    # the major axis in closed form (½ atan2(2 Sxy, Sxx − Syy)), pointing from the branch's
+    # first selected point to its last; degenerate sets give (1, 0), as the SVD does
+    phi = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
+    direction = np.column_stack([np.cos(phi), np.sin(phi)])
+    start = np.searchsorted(b, np.arange(B), side="left")
+    stop = np.searchsorted(b, np.arange(B), side="right") - 1
+    towards = P[idx[stop]] - P[idx[start]]
+    direction[(direction * towards).sum(axis=1) < 0] *= -1.0
+    return np.asarray(owner, dtype=np.int64), c, direction
 
 
 def _refine_junctions(sg: SkeletonGraph, fit_px: float) -> None:
+    """Re-place every junction (3+ branches), in node order, at the least-squares intersection
+    of its branch lines, unless that moves it more than ``fit_px`` (parallel-ish branches) or
+    the lines are degenerate.
+
+    A junction's lines depend on the junctions re-placed before it only through a short branch
+    to one of them (its moved far end inside the fitted stretch): all junctions are solved at
+    once (2 × 2 systems in closed form) on the graph as it is, and only those with such a
+    neighbour that has already moved are solved again, one at a time, on the graph as it then
+    is — the result of the one-by-one loop, without its per-junction cost.
+    """
     G = sg.graph
-    for n in list(G.nodes):
-        if G.degree(n) < 3:
-            continue
-        lines = branch_directions(sg, n, fit_px)
-        # least squares over the lines' distances P_i (x − c_i), P_i = I − d_i d_iᵀ:
-        # Σ P_i = k I − Dᵀ D and Σ P_i c_i = Σ c_i − Dᵀ (d_i · c_i), as array sums
-        Cs = np.array([c for c, _ in lines])
-        Ds = np.array([d for _, d in lines])
-        A = len(lines) * np.eye(2) - Ds.T @ Ds
-        b = Cs.sum(axis=0) - Ds.T @ (Ds * Cs).sum(axis=1)
-        if abs(np.linalg.det(A)) < 1e-6:
-            continue
-        new = np.linalg.solve(A, b)
-        old = np.asarray(G.nodes[n]["xy"])
-        if np.hypot(*(new - old)) > fit_px:  # parallel-ish branches: keep the skeleton's node
-            continue
-        G.nodes[n]["xy"] = (float(new[0]), float(new[1]))
-        for _, _, d in G.edges(n, data=True):
-            p = d["path"]
-            if np.hypot(*(p[0] - old)) <= np.hypot(*(p[-1] - old)):
-                p[0] = new
-            else:
-                p[-1] = new
+    nodes = [n for n in G.nodes if G.degree(n) >= 3]
+    if not nodes:
+        return
+    new_xy, ok = _junction_fixes(sg, nodes, fit_px)
+    # a branch to another junction whose far end could lie in the fitted stretch once that
+    # junction moves (by ≤ fit_px): its length then ≤ 2 fit_px (a margin of 2 px for rounding)
+    rank = {n: j for j, n in enumerate(nodes)}
+    earlier: dict[int, list[int]] = {}
+    for u, v, d in G.edges(data=True):
+        if u != v and u in rank and v in rank and _length(d["path"]) <= 2.0 * fit_px + 2.0:
+            a, b = (u, v) if rank[u] < rank[v] else (v, u)
+            earlier.setdefault(b, []).append(a)
+    moved: set[int] = set()
+    for j, n in enumerate(nodes):
+        if any(m in moved for m in earlier.get(n, ())):
+            one, one_ok = _junction_fixes(sg, [n], fit_px)
+            if one_ok[0]:
+                _move_node(sg, n, one[0])
+                moved.add(n)
+        elif ok[j]:
+            _move_node(sg, n, new_xy[j])
+            moved.add(n)
+
+
+def _length(path: NDArray[np.float64]) -> float:
+    """Length of a ``(K, 2)`` polyline."""
+    return float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+
+
+def _close(a: NDArray[np.float64], b: tuple[float, float]) -> bool:
+    """``np.allclose(a, b)`` for two 2-vectors, in plain floats (a tenth of its cost)."""
+    return all(abs(float(x) - y) <= 1e-8 + 1e-5 * abs(y) for x, y in zip(a, b, strict=True))
+
+
+def _junction_fixes(
+    sg: SkeletonGraph, nodes: list[int], fit_px: float
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Least-squares intersection ``(J, 2)`` of each node's branch lines (pixels), and whether
+    to use it (lines not degenerate, move ≤ ``fit_px``)."""
+    G = sg.graph
+    owner, Cs, Ds = _branch_lines(sg, nodes, fit_px)
+
+    def per(w: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.bincount(owner, w, minlength=len(nodes)).astype(np.float64)
+
+    # least squares over the lines' distances P_i (x − c_i), P_i = I − d_i d_iᵀ:
+    # Σ P_i = k I − Dᵀ D and Σ P_i c_i = Σ c_i − Dᵀ (d_i · c_i), as sums per junction
+    k = per(np.ones(len(owner)))
+    a00 = k - per(Ds[:, 0] * Ds[:, 0])
+    a01 = -per(Ds[:, 0] * Ds[:, 1])
+    a11 = k - per(Ds[:, 1] * Ds[:, 1])
+    dc = (Ds * Cs).sum(axis=1)
+    b0 = per(Cs[:, 0]) - per(Ds[:, 0] * dc)
+    b1 = per(Cs[:, 1]) - per(Ds[:, 1] * dc)
+    det = a00 * a11 - a01 * a01
+    with np.errstate(invalid="ignore", divide="ignore"):
+        new = np.column_stack([(a11 * b0 - a01 * b1) / det, (a00 * b1 - a01 * b0) / det])
+    old = np.array([G.nodes[n]["xy"] for n in nodes], dtype=float).reshape(-1, 2)
+    ok = (np.abs(det) >= 1e-6) & (np.hypot(*(new - old).T) <= fit_px)
+    return new, ok
+
+
+def _move_node(sg: SkeletonGraph, n: int, new: NDArray[np.float64]) -> None:
+    """Move node ``n`` to ``new`` (col, row), with the nearer end of each of its edge paths."""
+    G = sg.graph
+    ox, oy = G.nodes[n]["xy"]
+    x, y = float(new[0]), float(new[1])
+    G.nodes[n]["xy"] = (x, y)
+    for _, _, d in G.edges(n, data=True):
+        p = d["path"]
+        if math.hypot(p[0, 0] - ox, p[0, 1] - oy) <= math.hypot(p[-1, 0] - ox, p[-1, 1] - oy):
+            p[0] = (x, y)
+        else:
+            p[-1] = (x, y)
 
 
 @dataclass(frozen=True)
@@ -219,32 +475,49 @@ def intersections_from_graph(
 ) -> list[Intersection]:
     """Junctions of three or more branches, with branch azimuths and the angles between them.
 
-    ``to_xy(cols, rows) -> (x, y)`` maps pixels to map metres (x east, y north). The sigma is
-    the RMS distance of the branch lines from the junction point plus half a pixel, in metres.
+    ``to_xy(cols, rows) -> (x, y)`` maps pixel arrays to map metres (x east, y north). The
+    sigma is the RMS distance of the branch lines from the junction point plus half a pixel, in
+    metres. Every junction's branches are fitted in one pass and mapped in one ``to_xy`` call.
     """
-    out = []
-    for n in sg.graph.nodes:
-        if sg.graph.degree(n) < 3:
-            continue
-        xy = np.asarray(sg.graph.nodes[n]["xy"])
-        lines = branch_directions(sg, n, fit_m / gsd_m)
-        # the node and a point 10 px along each branch, mapped in one call
-        ex, ey = to_xy(  # type: ignore[operator]
-            np.array([xy[0]] + [xy[0] + d[0] * 10 for _, d in lines]),
-            np.array([xy[1]] + [xy[1] + d[1] * 10 for _, d in lines]),
+    G = sg.graph
+    nodes = [n for n in G.nodes if G.degree(n) >= 3]
+    if not nodes:
+        return []
+    owner, Cs, Ds = _branch_lines(sg, nodes, fit_m / gsd_m)
+    xy = np.array([G.nodes[n]["xy"] for n in nodes], dtype=float).reshape(-1, 2)
+    # the nodes and a point 10 px along each branch, mapped in one call
+    ex, ey = to_xy(  # type: ignore[operator]
+        np.concatenate([xy[:, 0], xy[owner, 0] + Ds[:, 0] * 10]),
+        np.concatenate([xy[:, 1], xy[owner, 1] + Ds[:, 1] * 10]),
+    )
+    J = len(nodes)
+    X, Y = np.asarray(ex[:J], dtype=float), np.asarray(ey[:J], dtype=float)
+    az = np.degrees(np.arctan2(ex[J:] - X[owner], ey[J:] - Y[owner])) % 360.0
+    order = np.lexsort((az, owner))  # by junction, then azimuth
+    az_s, own_s = az[order], owner[order]
+    start = np.searchsorted(own_s, np.arange(J), side="left")
+    stop = np.searchsorted(own_s, np.arange(J), side="right")
+    nxt = np.arange(len(az_s)) + 1
+    last = stop - 1
+    nxt[last] = start  # the last branch of a junction is followed by its first
+    angles = (az_s[nxt] - az_s) % 360.0
+    v = xy[owner] - Cs
+    resid = v - Ds * (Ds * v).sum(axis=1)[:, None]  # (I − d dᵀ)(xy − c) per branch
+    sigma = np.sqrt(np.bincount(owner, (resid * resid).sum(axis=1), minlength=J) / (stop - start))
+    sigma = sigma * gsd_m + 0.5 * gsd_m
+    az_l, ang_l = az_s.tolist(), angles.tolist()
+    return [
+        Intersection(
+            int(n),
+            float(X[j]),
+            float(Y[j]),
+            int(stop[j] - start[j]),
+            tuple(az_l[start[j] : stop[j]]),
+            tuple(ang_l[start[j] : stop[j]]),
+            float(sigma[j]),
         )
-        X, Y = ex[:1], ey[:1]
-        az = [math.degrees(math.atan2(ex[i] - ex[0], ey[i] - ey[0])) % 360.0 for i in range(1, len(ex))]
-        az_sorted = sorted(az)
-        angles = [((az_sorted[(i + 1) % len(az_sorted)] - a) % 360.0) for i, a in enumerate(az_sorted)]
-        v = xy[None, :] - np.array([c for c, _ in lines])
-        Ds = np.array([d for _, d in lines])
-        resid = v - Ds * (Ds * v).sum(axis=1)[:, None]  # (I − d dᵀ)(xy − c) per branch
-        sigma = float(np.sqrt(np.mean((resid * resid).sum(axis=1)))) * gsd_m + 0.5 * gsd_m
-        out.append(
-            Intersection(int(n), float(X[0]), float(Y[0]), len(lines), tuple(az_sorted), tuple(angles), sigma)
-        )
-    return out
+        for j, n in enumerate(nodes)
+    ]
 
 
 @dataclass(frozen=True)

@@ -190,15 +190,21 @@ def _path_length(path: NDArray[np.float64]) -> float:
     return float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
 
 
+def _close(a: NDArray[np.float64], b: tuple[float, float]) -> bool:
+    """``np.allclose(a, b)`` for two 2-vectors, in plain floats (a tenth of its cost)."""
+    return all(abs(float(x) - y) <= 1e-8 + 1e-5 * abs(y) for x, y in zip(a, b, strict=True))
+
+
 def prune_spurs(sg: SkeletonGraph, min_length_px: float, *, rounds: int = 3) -> SkeletonGraph:
     """Remove dead-end edges shorter than ``min_length_px`` (repeatedly), then merge the paths
     through nodes left with two edges."""
     G = sg.graph
     for _ in range(rounds):
+        deg = dict(G.degree())
         spurs = [
             (u, v, k)
             for u, v, k, d in G.edges(keys=True, data=True)
-            if (G.degree(u) == 1) != (G.degree(v) == 1) and _path_length(d["path"]) < min_length_px
+            if (deg[u] == 1) != (deg[v] == 1) and _path_length(d["path"]) < min_length_px
         ]
         if not spurs:
             break
@@ -212,8 +218,9 @@ def prune_spurs(sg: SkeletonGraph, min_length_px: float, *, rounds: int = 3) -> 
         if len(edges) != 2 or any(u == v for u, v, _, _ in edges):
             continue
         (_, a, _, da), (_, b, _, db) = edges
-        pa = da["path"] if np.allclose(da["path"][-1], G.nodes[n]["xy"]) else da["path"][::-1]
-        pb = db["path"] if np.allclose(db["path"][0], G.nodes[n]["xy"]) else db["path"][::-1]
+        xy = G.nodes[n]["xy"]
+        pa = da["path"] if _close(da["path"][-1], xy) else da["path"][::-1]
+        pb = db["path"] if _close(db["path"][0], xy) else db["path"][::-1]
         G.remove_node(n)
         G.add_edge(a, b, path=np.vstack([pa, pb[1:]]))
     return sg
