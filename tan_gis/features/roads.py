@@ -34,13 +34,23 @@ def road_graph_from_mask(
     merge_m: float = 14.0,
     gap_m: float = 30.0,
     gap_cone_deg: float = 20.0,
-    gap_to_side: bool = False,
+    gap_to_side: bool = True,
+    gap_side_m: float = 15.0,
     skeleton: NDArray[np.bool_] | None = None,
 ) -> SkeletonGraph:
     """Skeletonise a road mask, build its graph, prune spurs shorter than ``spur_m`` metres,
     merge junction pairs closer than ``merge_m`` (an X-junction split into two T's by the
-    skeleton), join gaps up to ``gap_m`` (see :func:`join_gaps`; 0 disables), then re-place
-    junctions at the least-squares intersection of their branch lines.
+    skeleton), join gaps up to ``gap_m`` from a dangling end to another end and, with
+    ``gap_to_side``, up to ``gap_side_m`` onto the side of another road (see :func:`join_gaps`;
+    ``gap_m`` 0 disables both), then re-place junctions at the least-squares intersection of
+    their branch lines. Lengths in metres, ``gsd_m`` metres per pixel.
+
+    The side search is shorter than the end-to-end one because it is measured so (benchmark
+    world seed 11 and SpaceNet Vegas, Wiedemann quality at 2 m and the APLS-style score
+    averaged over 10 sampling seeds): at 15 m it changes quality by +0.004 / 0 / +0.0003
+    (Vegas / world epoch 1 / epoch 2) and APLS by 0 / 0 / +0.003; at 18 m world epoch 1 loses
+    0.015 APLS; at 30 m epoch 2 gains 23 junctions, most of them false (fragments of a
+    misclassified field joined to each other).
 
     ``skeleton`` (rows, cols) bool: the mask's skeleton when already computed (e.g. by
     :func:`tan_gis.imagery.morphology.filter_components_with_skeleton`)."""
@@ -48,7 +58,14 @@ def road_graph_from_mask(
     prune_spurs(sg, spur_m / gsd_m)
     _merge_close_junctions(sg, merge_m / gsd_m)
     if gap_m > 0:
-        join_gaps(sg, gap_m / gsd_m, cone_deg=gap_cone_deg, fit_px=12.0 / gsd_m, to_side=gap_to_side)
+        join_gaps(
+            sg,
+            gap_m / gsd_m,
+            cone_deg=gap_cone_deg,
+            fit_px=12.0 / gsd_m,
+            to_side=gap_to_side,
+            side_max_px=min(gap_side_m, gap_m) / gsd_m,
+        )
     _refine_junctions(sg, fit_px=12.0 / gsd_m)
     return sg
 
@@ -62,6 +79,7 @@ def join_gaps(
     to_side: bool = False,
     side_min_angle_deg: float = 30.0,
     side_min_detour: float = 4.0,
+    side_max_px: float | None = None,
 ) -> int:
     """Connect dangling road ends across gaps (a tree over the road, a car, a shadow).
 
@@ -139,7 +157,7 @@ def join_gaps(
                 [keys[i] for i in left],
                 pos[left],
                 out[left],
-                max_px,
+                max_px if side_max_px is None else min(side_max_px, max_px),
                 cos_cone,
                 math.cos(math.radians(side_min_angle_deg)),
                 side_min_detour,
