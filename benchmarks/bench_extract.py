@@ -183,9 +183,9 @@ def _run() -> list[dict[str, object]]:
     for _ in range(5):
         t, c = time.perf_counter(), time.process_time()
         fs = extract_features(crop)
-        runs.append((time.process_time() - c, time.perf_counter() - t, fs.info["timings_s"]))
-    cpu, _, _ = min(runs, key=lambda r: r[0])
-    _, wall, stages = min(runs, key=lambda r: r[1])
+        runs.append((time.process_time() - c, time.perf_counter() - t, fs.info["cpu_s"]))
+    cpu = min(r[0] for r in runs)
+    wall = min(r[1] for r in runs)
     data = "world ortho crop, 1 m, 1 core (OpenCV and BLAS single-threaded), best of 5"
     rows.append(
         row(
@@ -197,16 +197,19 @@ def _run() -> list[dict[str, object]]:
         )
     )
     rows.append(row("extraction time", "1024 × 768 image, whole chain, wall clock", 1000 * wall, "ms", data))
+    stages = runs[0][2]
     assert isinstance(stages, dict)
-    for stage, seconds in stages.items():
+    for stage in stages:
         if stage != "total":
+            # each stage's best CPU time over the runs (one core's work, robust to other jobs)
+            best = min(float(r[2][stage]) for r in runs)  # type: ignore[index]
             rows.append(
                 row(
                     "extraction time",
                     f"1024 × 768 image, stage: {stage}",
-                    1000 * seconds,
+                    1000 * best,
                     "ms",
-                    f"{data}, wall clock of the fastest run",
+                    f"{data}, CPU time of the stage",
                 )
             )
     return rows

@@ -19,10 +19,11 @@ import shapely
 from affine import Affine
 from numpy.typing import NDArray
 from rasterio.features import shapes
-from shapely.geometry import LineString, Point
+from shapely.geometry import Point
 
 from tan_gis import settings
 from tan_gis.features.roads import centreline_spline, intersections_from_graph, road_graph_from_mask
+from tan_gis.features.skeleton import SkeletonGraph
 from tan_gis.imagery.classify import (
     BARE,
     CLASSES,
@@ -196,6 +197,65 @@ def _image_border(image: GeoImage) -> shapely.Geometry:
     return shapely.union_all([frame, *[p.boundary for p in invalid]]).buffer(1.5 * image.gsd_m)
 
 
+_CENTRELINE_COLUMNS = [
+    "start_node",
+    "end_node",
+    "length_m",
+    "curvature_mean",
+    "curvature_max",
+    "spline_nodes",
+    "class",
+    "source",
+    "epoch",
+    "confidence",
+    "geometry",
+]
+
+
+def _centrelines(sg: SkeletonGraph, image: GeoImage, common: dict[str, str]) -> gpd.GeoDataFrame:
+    """The ``road_centrelines`` layer: a B-spline per graph edge (map metres). The pixel paths
+    are mapped in one call and the lines built in one vectorised shapely call; the spline fits
+    stay one per edge (FITPACK's smoothing fit chooses its own knots per curve)."""
+    edges = [(int(u), int(v), d["path"]) for u, v, d in sg.graph.edges(data=True)]
+    if not edges:
+        return gpd.GeoDataFrame(columns=_CENTRELINE_COLUMNS, geometry="geometry", crs=image.crs)
+    allp = np.concatenate([p for *_, p in edges])
+    x, y = image.pixel_to_xy(allp[:, 0], allp[:, 1])
+    xy = np.split(np.column_stack([x, y]), np.cumsum([len(p) for *_, p in edges])[:-1])
+    start, end, cm, cx, nodes_json, samples = [], [], [], [], [], []
+    for (u, v, _), pxy in zip(edges, xy, strict=True):
+        s, nodes, curv = centreline_spline(pxy)
+        if len(s) < 2:
+            continue
+        start.append(u)
+        end.append(v)
+        a = np.abs(curv)
+        cm.append(float(np.mean(a)))
+        cx.append(float(np.max(a)))
+        nodes_json.append(json.dumps(np.round(nodes, 3).tolist()))
+        samples.append(s)
+    if not samples:
+        return gpd.GeoDataFrame(columns=_CENTRELINE_COLUMNS, geometry="geometry", crs=image.crs)
+    lines = shapely.linestrings(
+        np.concatenate(samples), indices=np.repeat(np.arange(len(samples)), [len(s) for s in samples])
+    )
+    return gpd.GeoDataFrame(
+        {
+            "start_node": start,
+            "end_node": end,
+            "length_m": shapely.length(lines),
+            "curvature_mean": cm,
+            "curvature_max": cx,
+            "spline_nodes": nodes_json,
+            "class": "road",
+            **common,
+            "confidence": 0.7,
+        },
+        geometry=lines,
+        crs=image.crs,
+    )[_CENTRELINE_COLUMNS]
+
+
 def extract_features(
     image: GeoImage,
     *,
@@ -233,9 +293,10 @@ def extract_features(
         ``spline_nodes`` JSON, ``start_node``, ``end_node``), ``water_bodies`` (Polygon:
         ``area_m2``, ``perimeter_m``, ``compactness``), ``shorelines`` and
         ``vegetation_edges`` (LineString). Every layer has ``class``, ``source``, ``epoch`` and
-        ``confidence``.
+        ``confidence``. ``info["timings_s"]`` and ``info["cpu_s"]`` give each stage's wall
+        clock and CPU time (seconds).
     """
-    t0 = time.perf_counter()
+    t0 = time.perf_counter(), time.process_time()
     if classification is None:
         image = image.resampled(settings.extract_work_gsd_m if work_gsd_m is None else work_gsd_m)
         d = image.data
@@ -249,14 +310,14 @@ def extract_features(
             image = GeoImage(d[..., :1], image.valid, image.transform, image.crs, image.gsd_m, image.name)
     report(progress, "extract", 0.0, "classifying")
     cls = classification or classify_unsupervised(image, seed=seed)
-    t_cls = time.perf_counter()
+    t_cls = time.perf_counter(), time.process_time()
     report(progress, "extract", 0.3, "road mask")
     mask, ctx, skeleton = _road_mask(image, cls)
-    t_mask = time.perf_counter()
+    t_mask = time.perf_counter(), time.process_time()
     report(progress, "extract", 0.5, "road graph")
     sg = road_graph_from_mask(mask, image.gsd_m, skeleton=skeleton)
     common = {"source": source, "epoch": epoch}
-    t_graph = time.perf_counter()
+    t_graph = time.perf_counter(), time.process_time()
     inter = intersections_from_graph(sg, image.pixel_to_xy, image.gsd_m)
     layers: dict[str, gpd.GeoDataFrame] = {}
     layers["intersections"] = gpd.GeoDataFrame(
@@ -273,46 +334,8 @@ def extract_features(
         geometry=[Point(i.x, i.y) for i in inter],
         crs=image.crs,
     )
-    rows = []
-    for u, v, d in sg.graph.edges(data=True):
-        x, y = image.pixel_to_xy(d["path"][:, 0], d["path"][:, 1])
-        samples, nodes, curv = centreline_spline(np.column_stack([x, y]))
-        if len(samples) < 2:
-            continue
-        line = LineString(samples)
-        rows.append(
-            {
-                "start_node": int(u),
-                "end_node": int(v),
-                "length_m": line.length,
-                "curvature_mean": float(np.mean(np.abs(curv))),
-                "curvature_max": float(np.max(np.abs(curv))),
-                "spline_nodes": json.dumps(np.round(nodes, 3).tolist()),
-                "class": "road",
-                **common,
-                "confidence": 0.7,
-                "geometry": line,
-            }
-        )
-    layers["road_centrelines"] = gpd.GeoDataFrame(
-        rows,
-        geometry="geometry",
-        crs=image.crs,
-        columns=[
-            "start_node",
-            "end_node",
-            "length_m",
-            "curvature_mean",
-            "curvature_max",
-            "spline_nodes",
-            "class",
-            "source",
-            "epoch",
-            "confidence",
-            "geometry",
-        ],
-    )
-    t_roads = time.perf_counter()
+    layers["road_centrelines"] = _centrelines(sg, image, common)
+    t_roads = time.perf_counter(), time.process_time()
     report(progress, "extract", 0.75, "water and vegetation")
     water = _polygons(_clean(cls.labels == WATER, image.gsd_m, 1.0), image, 100.0)
     veg = _polygons(_clean(cls.labels == VEGETATION, image.gsd_m, 1.5), image, 500.0, simplify_px=1.5)
@@ -350,18 +373,22 @@ def extract_features(
         progress,
         "extract",
         1.0,
-        f"{len(inter)} intersections, {len(rows)} centrelines, {len(water)} water bodies",
+        f"{len(inter)} intersections, {len(layers['road_centrelines'])} centrelines, {len(water)} water bodies",
     )
-    t_end = time.perf_counter()
+    t_end = time.perf_counter(), time.process_time()
     info = {
-        # wall-clock seconds per stage (the caller's threads; OpenCV may use several)
-        "timings_s": {
-            "classification": t_cls - t0,
-            "road_mask": t_mask - t_cls,
-            "road_graph": t_graph - t_mask,
-            "intersections_and_centrelines": t_roads - t_graph,
-            "water_and_vegetation": t_end - t_roads,
-            "total": t_end - t0,
+        # seconds per stage: wall clock (the caller's threads; OpenCV may use several) and the
+        # process's CPU time (all its threads; one core's work when OpenCV runs on one)
+        **{
+            key: {
+                "classification": t_cls[i] - t0[i],
+                "road_mask": t_mask[i] - t_cls[i],
+                "road_graph": t_graph[i] - t_mask[i],
+                "intersections_and_centrelines": t_roads[i] - t_graph[i],
+                "water_and_vegetation": t_end[i] - t_roads[i],
+                "total": t_end[i] - t0[i],
+            }
+            for i, key in enumerate(("timings_s", "cpu_s"))
         },
         "context": ctx.kind,
         "fractions": {k: round(v, 4) for k, v in ctx.fractions.items()},

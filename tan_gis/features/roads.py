@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 from dataclasses import dataclass
@@ -587,9 +588,10 @@ def centreline_spline(
     dist = np.concatenate([[0.0], np.cumsum(step)])
     idx = [0]
     thr = math.radians(turn_deg)
+    turn_l, dist_l = turn.tolist(), dist.tolist()  # scalar searches: lists and bisect
     while True:  # the next node: the first sample past another turn_deg or max_gap_m
         last = idx[-1]
-        nxt = min(_first_reaching(turn, last, thr), _first_reaching(dist, last, max_gap_m))
+        nxt = min(_first_reaching(turn_l, last, thr), _first_reaching(dist_l, last, max_gap_m))
         if nxt >= n - 1:
             break
         idx.append(nxt)
@@ -597,13 +599,14 @@ def centreline_spline(
     return samples, samples[idx], curv
 
 
-def _first_reaching(cum: NDArray[np.float64], last: int, step: float) -> int:
+def _first_reaching(cum: list[float], last: int, step: float) -> int:
     """First ``i > last`` with ``cum[i] − cum[last] ≥ step`` (``len(cum)`` if none), for a
     non-decreasing ``cum``: a binary search, then the exact test (monotone in ``i``) settles
-    rounding at the boundary. Replaces a per-sample Python loop."""
+    rounding at the boundary. Replaces a per-sample Python loop; ``bisect`` on a list (what
+    ``np.searchsorted`` gives, side left) costs a tenth of a numpy call per search."""
     n = len(cum)
     base = cum[last]
-    i = max(int(np.searchsorted(cum, base + step, side="left")), last + 1)
+    i = max(bisect.bisect_left(cum, base + step), last + 1)
     while i > last + 1 and cum[i - 1] - base >= step:
         i -= 1
     while i < n and cum[i] - base < step:
