@@ -92,8 +92,7 @@ def _road_mask(
     params: RoadMaskParams | None = None,
 ) -> tuple[NDArray[np.bool_], Context, NDArray[np.bool_]]:
     """:func:`road_mask` and the mask's skeleton."""
-    fractions = {name: cls.fraction(k) for k, name in enumerate(CLASSES)}
-    ctx = context or content_context(fractions)
+    ctx = context or content_context(_class_fractions(cls))
     p = params or RoadMaskParams.for_context(ctx)
     mu = np.asarray(
         cv2.GaussianBlur(cls.memberships[..., ROAD], (0, 0), max(0.5 / image.gsd_m, 0.5)), dtype=np.float32
@@ -125,6 +124,14 @@ def _road_mask(
         mask = seeded[lab]
         skeleton &= mask
     return mask, ctx, skeleton
+
+
+def _class_fractions(cls: Classification) -> dict[str, float]:
+    """``Classification.fraction`` of every class (fraction of the valid pixels labelled so),
+    from one count of the labels instead of a pass over the image per class."""
+    counts = np.bincount(cls.labels.ravel().astype(np.int16) + 1, minlength=len(CLASSES) + 1)[1:]
+    n = int(counts.sum())
+    return {name: float(counts[k] / n) if n else 0.0 for k, name in enumerate(CLASSES)}
 
 
 def _polygons(
@@ -312,7 +319,8 @@ def extract_features(
     cls = classification or classify_unsupervised(image, seed=seed)
     t_cls = time.perf_counter(), time.process_time()
     report(progress, "extract", 0.3, "road mask")
-    mask, ctx, skeleton = _road_mask(image, cls)
+    fractions = _class_fractions(cls)
+    mask, ctx, skeleton = _road_mask(image, cls, content_context(fractions))
     t_mask = time.perf_counter(), time.process_time()
     report(progress, "extract", 0.5, "road graph")
     sg = road_graph_from_mask(mask, image.gsd_m, skeleton=skeleton)
@@ -393,7 +401,7 @@ def extract_features(
         "context": ctx.kind,
         "fractions": {k: round(v, 4) for k, v in ctx.fractions.items()},
         "gsd_m": image.gsd_m,
-        "urban_fraction": cls.fraction(URBAN),
-        "bare_fraction": cls.fraction(BARE),
+        "urban_fraction": fractions[CLASSES[URBAN]],
+        "bare_fraction": fractions[CLASSES[BARE]],
     }
     return FeatureSet(layers, image, mask, ctx, cls, info)
