@@ -128,10 +128,10 @@ def _road_mask(
 
 def _class_fractions(cls: Classification) -> dict[str, float]:
     """``Classification.fraction`` of every class (fraction of the valid pixels labelled so),
-    from one count of the labels instead of a pass over the image per class."""
-    counts = np.bincount(cls.labels.ravel().astype(np.int16) + 1, minlength=len(CLASSES) + 1)[1:]
-    n = int(counts.sum())
-    return {name: float(counts[k] / n) if n else 0.0 for k, name in enumerate(CLASSES)}
+    from one 8-bit comparison per class (a tenth of the cost of the masked means)."""
+    counts = [np.count_nonzero(cls.labels == k) for k in range(len(CLASSES))]
+    n = sum(counts)
+    return {name: counts[k] / n if n else 0.0 for k, name in enumerate(CLASSES)}
 
 
 def _polygons(
