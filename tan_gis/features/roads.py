@@ -35,7 +35,7 @@ def road_graph_from_mask(
     merge_m: float = 14.0,
     gap_m: float = 30.0,
     gap_cone_deg: float = 20.0,
-    gap_to_side: bool = True,
+    gap_to_side: bool = False,
     gap_side_m: float = 15.0,
     skeleton: NDArray[np.bool_] | None = None,
 ) -> SkeletonGraph:
@@ -46,12 +46,14 @@ def road_graph_from_mask(
     ``gap_m`` 0 disables both), then re-place junctions at the least-squares intersection of
     their branch lines. Lengths in metres, ``gsd_m`` metres per pixel.
 
-    The side search is shorter than the end-to-end one because it is measured so (benchmark
-    world seed 11 and SpaceNet Vegas, Wiedemann quality at 2 m and the APLS-style score
-    averaged over 10 sampling seeds): at 15 m it changes quality by +0.004 / 0 / +0.0003
-    (Vegas / world epoch 1 / epoch 2) and APLS by 0 / 0 / +0.003; at 18 m world epoch 1 loses
-    0.015 APLS; at 30 m epoch 2 gains 23 junctions, most of them false (fragments of a
-    misclassified field joined to each other).
+    The side joining is off by default. Measured (benchmark world seed 11 and SpaceNet Vegas,
+    Wiedemann quality at 2 m and the APLS-style score averaged over 10 sampling seeds): at
+    15 m it changes quality by +0.004 / 0 / +0.0003 (Vegas / world epoch 1 / epoch 2) and APLS
+    by 0 / 0 / +0.003 — no measurable gain — while its new T-junctions, placed a little
+    differently by overlapping reference-DB tiles, land in two tiles' cores (a duplicated
+    intersection on the Bali orthophoto, ``tests/test_refdb_realdata.py``); at 18 m world
+    epoch 1 loses 0.015 APLS; at 30 m epoch 2 gains 23 junctions, most of them false
+    (fragments of a misclassified field joined to each other). Hence the shorter side search.
 
     ``skeleton`` (rows, cols) bool: the mask's skeleton when already computed (e.g. by
     :func:`tan_gis.imagery.morphology.filter_components_with_skeleton`)."""

@@ -43,7 +43,7 @@ def test_side_joining_respects_distance_cone_and_angle() -> None:
         nx.number_connected_components(road_graph_from_mask(m, 0.5, gap_m=5.0, gap_to_side=True).graph) == 2
     )
     # nor does a side search of 8 m (the end-to-end search of 30 m has no end to meet)
-    short = road_graph_from_mask(m, 0.5, gap_m=30.0, gap_side_m=8.0)
+    short = road_graph_from_mask(m, 0.5, gap_m=30.0, gap_to_side=True, gap_side_m=8.0)
     assert nx.number_connected_components(short.graph) == 2
     # a road running alongside: the end's cone meets it only at a glancing angle
     p = np.zeros((200, 500), bool)
