@@ -332,7 +332,10 @@ def branch_directions(
 
 
 def _branch_lines(
-    sg: SkeletonGraph, nodes: list[int], fit_px: float
+    sg: SkeletonGraph,
+    nodes: list[int],
+    fit_px: float,
+    reach: dict[str, NDArray[np.float64]] | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
     """:func:`branch_directions` of many nodes at once, as arrays over their B branches.
 
@@ -342,17 +345,23 @@ def _branch_lines(
     away from their node and concatenated; the arc lengths, point selections and 2 × 2 scatter
     matrices are sums per branch (``np.bincount``), replacing a Python loop of small numpy
     calls per branch (about 150 µs each).
+
+    ``reach``, when given, is filled with per-branch ``far`` (the node at the other end),
+    ``total`` (path length, px) and ``inner`` (points fitted when the branch is long, not
+    counting its far end): what decides whether the fit depends on the far end's position.
     """
     G = sg.graph
     owner: list[int] = []
+    far: list[int] = []
     paths: list[NDArray[np.float64]] = []
     for j, n in enumerate(nodes):
         xy = G.nodes[n]["xy"]
-        for _, _, d in G.edges(n, data=True):
+        for _, m, d in G.edges(n, data=True):
             p = d["path"]
             if math.hypot(p[-1, 0] - xy[0], p[-1, 1] - xy[1]) < math.hypot(p[0, 0] - xy[0], p[0, 1] - xy[1]):
                 p = p[::-1]
             owner.append(j)
+            far.append(m)
             paths.append(p)
     B = len(paths)
     if B == 0:
@@ -371,6 +380,13 @@ def _branch_lines(
     sel = (cum >= lo[bid]) & (cum <= fit_px)
     short = np.bincount(bid[sel], minlength=B) < 2
     sel |= short[bid]  # too few points: the whole branch
+    if reach is not None:
+        last = np.zeros(len(P), dtype=bool)
+        last[first + lens - 1] = True
+        inner = (cum >= 0.25 * fit_px) & (cum <= fit_px) & ~last
+        reach["far"] = np.asarray(far, dtype=np.float64)
+        reach["total"] = total
+        reach["inner"] = np.bincount(bid[inner], minlength=B).astype(np.float64)
     idx = np.flatnonzero(sel)
     b = bid[idx]
     cnt = np.bincount(b, minlength=B).astype(float)
@@ -395,35 +411,38 @@ def _refine_junctions(sg: SkeletonGraph, fit_px: float) -> None:
     of its branch lines, unless that moves it more than ``fit_px`` (parallel-ish branches) or
     the lines are degenerate.
 
-    A junction's lines depend on the junctions re-placed before it only through a short branch
-    to one of them (its moved far end inside the fitted stretch): all junctions are solved at
+    A junction's lines depend on the junctions re-placed before it only through a branch to
+    one of them whose moved far end can enter the fitted stretch: all junctions are solved at
     once (2 × 2 systems in closed form) on the graph as it is, and only those with such a
-    neighbour that has already moved are solved again, one at a time, on the graph as it then
-    is — the result of the one-by-one loop, without its per-junction cost.
+    branch to a neighbour that has already moved are solved again, one at a time, on the graph
+    as it then is — the result of the one-by-one loop, without its per-junction cost.
     """
     G = sg.graph
     nodes = [n for n in G.nodes if G.degree(n) >= 3]
     if not nodes:
         return
-    new_xy, ok = _junction_fixes(sg, nodes, fit_px)
-    # a branch to another junction whose far end could lie in the fitted stretch once that
-    # junction moves (by ≤ fit_px): its length then ≤ 2 fit_px (a margin of 2 px for rounding)
-    rank = {n: j for j, n in enumerate(nodes)}
-    earlier: dict[int, list[int]] = {}
-    for u, v, d in G.edges(data=True):
-        if u != v and u in rank and v in rank and _length(d["path"]) <= 2.0 * fit_px + 2.0:
-            a, b = (u, v) if rank[u] < rank[v] else (v, u)
-            earlier.setdefault(b, []).append(a)
-    moved: set[int] = set()
+    reach: dict[str, NDArray[np.float64]] = {}
+    new_xy, ok = _junction_fixes(sg, nodes, fit_px, reach)
+    # A branch's fit depends on its far end only through the points it selects: not when the
+    # branch stays longer than fit_px whatever the far end's move δ (length − δ > fit_px: the
+    # far end is not selected and the skipped stretch is a quarter of fit_px) and the inner
+    # points alone are enough (≥ 2, no fallback to the whole branch)
+    far = reach["far"].astype(np.int64).tolist()
+    total, inner = reach["total"].tolist(), reach["inner"].tolist()
+    by_node: dict[int, list[int]] = {}
+    for b, j in enumerate(reach["owner"].astype(np.int64).tolist()):
+        by_node.setdefault(j, []).append(b)
+    moved: dict[int, float] = {}  # node → how far it moved, px
     for j, n in enumerate(nodes):
-        if any(m in moved for m in earlier.get(n, ())):
+        if any(
+            far[b] != n and far[b] in moved and (total[b] - moved[far[b]] <= fit_px or inner[b] < 2)
+            for b in by_node.get(j, ())
+        ):
             one, one_ok = _junction_fixes(sg, [n], fit_px)
             if one_ok[0]:
-                _move_node(sg, n, one[0])
-                moved.add(n)
+                moved[n] = _move_node(sg, n, one[0])
         elif ok[j]:
-            _move_node(sg, n, new_xy[j])
-            moved.add(n)
+            moved[n] = _move_node(sg, n, new_xy[j])
 
 
 def _length(path: NDArray[np.float64]) -> float:
@@ -437,12 +456,18 @@ def _close(a: NDArray[np.float64], b: tuple[float, float]) -> bool:
 
 
 def _junction_fixes(
-    sg: SkeletonGraph, nodes: list[int], fit_px: float
+    sg: SkeletonGraph,
+    nodes: list[int],
+    fit_px: float,
+    reach: dict[str, NDArray[np.float64]] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """Least-squares intersection ``(J, 2)`` of each node's branch lines (pixels), and whether
-    to use it (lines not degenerate, move ≤ ``fit_px``)."""
+    to use it (lines not degenerate, move ≤ ``fit_px``); ``reach`` as in :func:`_branch_lines`,
+    plus ``owner``."""
     G = sg.graph
-    owner, Cs, Ds = _branch_lines(sg, nodes, fit_px)
+    owner, Cs, Ds = _branch_lines(sg, nodes, fit_px, reach)
+    if reach is not None:
+        reach["owner"] = owner.astype(np.float64)
 
     def per(w: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.bincount(owner, w, minlength=len(nodes)).astype(np.float64)
@@ -464,8 +489,9 @@ def _junction_fixes(
     return new, ok
 
 
-def _move_node(sg: SkeletonGraph, n: int, new: NDArray[np.float64]) -> None:
-    """Move node ``n`` to ``new`` (col, row), with the nearer end of each of its edge paths."""
+def _move_node(sg: SkeletonGraph, n: int, new: NDArray[np.float64]) -> float:
+    """Move node ``n`` to ``new`` (col, row), with the nearer end of each of its edge paths;
+    returns the distance moved (px)."""
     G = sg.graph
     ox, oy = G.nodes[n]["xy"]
     x, y = float(new[0]), float(new[1])
@@ -476,6 +502,7 @@ def _move_node(sg: SkeletonGraph, n: int, new: NDArray[np.float64]) -> None:
             p[0] = (x, y)
         else:
             p[-1] = (x, y)
+    return math.hypot(x - ox, y - oy)
 
 
 @dataclass(frozen=True)
