@@ -194,6 +194,19 @@ def _clean(mask: NDArray[np.bool_], gsd_m: float, radius_m: float) -> NDArray[np
     return cv2.morphologyEx(m, cv2.MORPH_CLOSE, k).astype(bool)
 
 
+def _outline_lines(
+    polygons: list[shapely.Polygon], border: shapely.Geometry, min_length_m: float
+) -> NDArray[np.object_]:
+    """The polygons' boundaries off the image border, as single lines longer than
+    ``min_length_m`` (in polygon order), from one vectorised difference."""
+    if not polygons:
+        return np.empty(0, dtype=object)
+    parts = shapely.get_parts(
+        shapely.difference(shapely.boundary(np.asarray(polygons, dtype=object)), border)
+    )
+    return np.asarray(parts[shapely.length(parts) > min_length_m], dtype=object)
+
+
 def _image_border(image: GeoImage) -> shapely.Geometry:
     """The edge of the valid image area (boundaries along it are not real feature edges)."""
     rows, cols = image.shape
@@ -309,6 +322,8 @@ def extract_features(
         d = image.data
         if (
             d.shape[2] == 3
+            # a strided sample first: a colour image is told in a fraction of the full test
+            and np.abs(d[::7, ::7, 0] - d[::7, ::7, 1]).max() < 1e-3
             and np.abs(d[..., 0] - d[..., 1]).max() < 1e-3
             and np.abs(d[..., 0] - d[..., 2]).max() < 1e-3
         ):
@@ -360,20 +375,15 @@ def extract_features(
         geometry=water,
         crs=image.crs,
     )
-    shore = [
-        g
-        for p in water
-        for g in shapely.get_parts(p.boundary.difference(border))
-        if g.length > 5 * image.gsd_m
-    ]
+    shore = _outline_lines(water, border, 5 * image.gsd_m)
     layers["shorelines"] = gpd.GeoDataFrame(
-        {"class": "water", **common, "confidence": 0.6, "length_m": [g.length for g in shore]},
+        {"class": "water", **common, "confidence": 0.6, "length_m": shapely.length(shore)},
         geometry=shore,
         crs=image.crs,
     )
-    edges = [g for p in veg for g in shapely.get_parts(p.boundary.difference(border)) if g.length > 10.0]
+    edges = _outline_lines(veg, border, 10.0)
     layers["vegetation_edges"] = gpd.GeoDataFrame(
-        {"class": "vegetation", **common, "confidence": 0.5, "length_m": [g.length for g in edges]},
+        {"class": "vegetation", **common, "confidence": 0.5, "length_m": shapely.length(edges)},
         geometry=edges,
         crs=image.crs,
     )
