@@ -370,11 +370,7 @@ def _branch_lines(
     P = np.concatenate(paths).astype(float, copy=False)
     bid = np.repeat(np.arange(B), lens)
     first = np.concatenate([[0], np.cumsum(lens)[:-1]])
-    step = np.zeros(len(P))
-    step[1:] = np.hypot(*np.diff(P, axis=0).T)
-    step[first] = 0.0
-    cum = np.cumsum(step)
-    cum -= cum[first][bid]
+    cum = _branch_arc_lengths(P, bid, first, lens, fit_px)
     total = cum[first + lens - 1]
     lo = np.minimum(0.25 * fit_px, 0.5 * total)
     sel = (cum >= lo[bid]) & (cum <= fit_px)
@@ -406,6 +402,40 @@ def _branch_lines(
     return np.asarray(owner, dtype=np.int64), c, direction
 
 
+def _branch_arc_lengths(
+    P: NDArray[np.float64],
+    bid: NDArray[np.int64],
+    first: NDArray[np.int64],
+    lens: NDArray[np.int64],
+    fit_px: float,
+) -> NDArray[np.float64]:
+    """Arc length from each branch's start to each of its points ``(N,)``, px, summed exactly
+    as ``np.cumsum`` on the branch alone does (left to right from 0): the point selections
+    compare it with ``fit_px`` and a quarter of it, and skeleton paths of unit steps hit those
+    values exactly, where a cumulative sum over all branches minus an offset would be off by
+    rounding. The first ``2 fit_px + 8`` points of every branch are summed as the rows of one
+    matrix; past them only branches still within ``fit_px`` need exact values (summed one by
+    one; rare), and the others, far beyond ``fit_px``, keep the offset sums (compared with
+    nothing: a branch's total only matters below ``fit_px / 2``)."""
+    B, N = len(lens), len(P)
+    step = np.zeros(N)
+    step[1:] = np.hypot(*np.diff(P, axis=0).T)
+    step[first] = 0.0
+    cum = np.cumsum(step)
+    cum -= cum[first][bid]  # rough: only for points far along long branches
+    T = int(2 * math.ceil(fit_px) + 8)
+    pos = np.arange(N) - first[bid]
+    head = pos < T
+    S = np.zeros((B, T))
+    S[bid[head], pos[head]] = step[head]
+    rows = np.cumsum(S, axis=1)
+    cum[head] = rows[bid[head], pos[head]]
+    for b in np.flatnonzero((lens > T) & (rows[:, -1] <= fit_px)).tolist():
+        s = slice(int(first[b]), int(first[b] + lens[b]))
+        cum[s] = np.cumsum(step[s])  # step[first] is 0: the same left-to-right sum
+    return cum
+
+
 def _refine_junctions(sg: SkeletonGraph, fit_px: float) -> None:
     """Re-place every junction (3+ branches), in node order, at the least-squares intersection
     of its branch lines, unless that moves it more than ``fit_px`` (parallel-ish branches) or
@@ -435,7 +465,7 @@ def _refine_junctions(sg: SkeletonGraph, fit_px: float) -> None:
     moved: dict[int, float] = {}  # node → how far it moved, px
     for j, n in enumerate(nodes):
         if any(
-            far[b] != n and far[b] in moved and (total[b] - moved[far[b]] <= fit_px or inner[b] < 2)
+            far[b] != n and far[b] in moved and (total[b] - moved[far[b]] <= fit_px + 1e-6 or inner[b] < 2)
             for b in by_node.get(j, ())
         ):
             one, one_ok = _junction_fixes(sg, [n], fit_px)
