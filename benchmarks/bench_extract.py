@@ -255,11 +255,14 @@ def _run() -> list[dict[str, object]]:
 
 
 def run() -> list[dict[str, object]]:
-    """All rows, with OpenCV on one thread (BLAS threads: set OMP_NUM_THREADS=1) so that the
-    times are one core's, as the target asks."""
+    """All rows, with OpenCV and BLAS on one thread so that the times are one core's, as the
+    target asks."""
+    from threadpoolctl import threadpool_limits  # scikit-learn's dependency
+
     threads = cv2.getNumThreads()
     cv2.setNumThreads(1)
     try:
-        return _run()
+        with threadpool_limits(limits=1):
+            return _run()
     finally:
         cv2.setNumThreads(threads)
