@@ -55,27 +55,54 @@ def _feature_planes(image: GeoImage) -> tuple[NDArray[np.float32], tuple[str, ..
 
     Band-sequential because every later step works per feature (standardising, the distance
     products of FCM): contiguous planes make those long vector operations instead of strided
-    ones over 3–5 interleaved values (3–5× faster here).
+    ones over 3–5 interleaved values (3–5× faster here). Each feature is written into its
+    plane of one preallocated block by OpenCV (channel mixes as ``cv2.transform``, the Lab
+    channels split straight into their planes), without temporaries or a final stack: 33 →
+    19 ms CPU on a 1024 × 768 colour frame.
     """
     win = max(3, int(round(1.5 / image.gsd_m)) | 1)
-    colour = image.data.shape[2] == 3
+    data = np.ascontiguousarray(image.data, dtype=np.float32)  # one copy when given a view
+    rows, cols, bands = data.shape
+    colour = bands == 3
+    out = np.empty((5 if colour else 3, rows, cols), dtype=np.float32)
+    tmp = np.empty((rows, cols), dtype=np.float32)
     if colour:
-        r, g, b = cv2.split(np.ascontiguousarray(image.data))
-        L = (0.299 * r + 0.587 * g + 0.114 * b).astype(np.float32) * 100.0  # = image.grey * 100
+        # grey tone in 0–100 (= image.grey · 100) and the excess green's numerator and
+        # denominator (2g − r − b, r + g + b + 1e-6), each one pass of cv2.transform
+        L = cv2.transform(data, np.array([[29.9, 58.7, 11.4]], dtype=np.float32))
+        nd = cv2.transform(data, np.array([[-1, 2, -1, 0], [1, 1, 1, 1e-6]], dtype=np.float32))
+        num, den = cv2.split(nd)
+        cv2.divide(num, den, dst=out[3])
+        cv2.split(cv2.cvtColor(data, cv2.COLOR_RGB2Lab), [out[0], out[1], out[2]])
+        texture = out[4]
     else:
-        L = np.ascontiguousarray(image.data[..., 0]) * 100.0
+        L = out[0]
+        np.multiply(data[..., 0], np.float32(100.0), out=L)
+        texture = out[1]
+    # local standard deviation: sqrt(E[L²] − E[L]²) over the window
     mean = cv2.blur(L, (win, win))
-    sq = cv2.blur(L * L, (win, win))
-    sq -= mean * mean
-    texture = np.sqrt(np.maximum(sq, 0.0, out=sq), out=sq)
+    cv2.multiply(L, L, dst=tmp)
+    cv2.blur(tmp, (win, win), dst=tmp)
+    cv2.multiply(mean, mean, dst=mean)
+    cv2.subtract(tmp, mean, dst=tmp)
+    np.maximum(tmp, 0.0, out=tmp)
+    cv2.sqrt(tmp, dst=texture)
     if colour:
-        lab = cv2.cvtColor(np.ascontiguousarray(image.data), cv2.COLOR_RGB2Lab)
-        s = r + g + b + 1e-6
-        exg = (2 * g - r - b) / s
-        return np.stack([*cv2.split(lab), exg, texture]).astype(np.float32, copy=False), FEATURES_RGB
+        return out, FEATURES_RGB
     big = max(3, int(round(6.0 / image.gsd_m)) | 1)
-    context = cv2.blur(L, (big, big)) - L
-    return np.stack([L, texture, context]).astype(np.float32, copy=False), FEATURES_GREY
+    cv2.blur(L, (big, big), dst=out[2])
+    cv2.subtract(out[2], L, dst=out[2])
+    return out, FEATURES_GREY
+
+
+def _sq_dist(Z: NDArray[np.float64], c: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Squared distances ``(n,)`` of the columns of ``Z`` ``(F, n)`` to the point ``c``
+    ``(F,)``, summed plane by plane in feature order (the same float64 values as
+    ``((Z.T - c) ** 2).sum(-1)``, over contiguous planes)."""
+    out = np.square(Z[0] - c[0])
+    for f in range(1, Z.shape[0]):
+        out += np.square(Z[f] - c[f])
+    return out
 
 
 @dataclass
@@ -126,39 +153,56 @@ class FuzzyCMeans:
         rng = np.random.default_rng(self.seed)
         if rows.size > self.sample:
             rows = rows[rng.choice(rows.size, self.sample, replace=False)]
-        X = np.asarray(X[rows], dtype=np.float64)
-        mu, sd = X.mean(axis=0), X.std(axis=0)
+        # the subsample as feature planes (F, n): a column gather of the band-sequential block
+        # when X is its transposed view (as classify_unsupervised passes it), a row gather else
+        Xt = np.asarray(X).T
+        Zt = (Xt[:, rows] if Xt.flags.c_contiguous else Xt.T[rows].T).astype(np.float64)
+        mu, sd = Zt.mean(axis=1), Zt.std(axis=1)
         self.scale_ = (mu, np.where(sd > 1e-9, sd, 1.0))
-        Z = self._z(X)
+        Zt -= self.scale_[0][:, None]
+        Zt /= self.scale_[1][:, None]
+        n = Zt.shape[1]
         # k-means++ initialisation; the squared distance to the nearest centre so far is kept
         # and lowered by each new centre (the same values as recomputing it against all of
-        # them, in k instead of k²/2 passes)
-        centres = [Z[rng.integers(Z.shape[0])]]
-        d2 = ((Z - centres[0]) ** 2).sum(-1)
+        # them, in k instead of k²/2 passes), summed plane by plane over contiguous planes
+        first = int(rng.integers(n))
+        picks = [first]
+        d2 = _sq_dist(Zt, Zt[:, first])
         for _ in range(1, self.n_clusters):
-            centres.append(
-                Z[rng.choice(Z.shape[0], p=d2 / d2.sum())] if d2.sum() > 0 else Z[rng.integers(Z.shape[0])]
-            )
-            np.minimum(d2, ((Z - centres[-1]) ** 2).sum(-1), out=d2)
+            total = d2.sum()
+            picks.append(int(rng.choice(n, p=d2 / total)) if total > 0 else int(rng.integers(n)))
+            np.minimum(d2, _sq_dist(Zt, Zt[:, picks[-1]]), out=d2)
         # The iterations run in float32 on reformulated products, samples as columns (numpy's
         # reductions and broadcasts along a short axis are slow): squared distances
         # |z|² + |c|² − 2 z·c as ONE matrix product of the centres augmented with [|c|², 1] and
         # the samples with [1, |z|²]; column sums as vector-matrix products; for m = 2 the
         # weights u^m are a product, not a power. About 6× faster than float64 row-wise
-        # broadcasts, with the same centres to ~1e-4 (standardised units).
-        Z32 = np.ascontiguousarray(Z.T, dtype=np.float32)  # (F, n)
-        Za = np.vstack([Z32, np.ones((1, Z32.shape[1]), np.float32), (Z32 * Z32).sum(axis=0)[None, :]])
+        # broadcasts, with the same centres to ~1e-4 (standardised units). Every (k, n) step
+        # writes into one preallocated buffer (a fresh 640 kB array per step costs its page
+        # faults each iteration).
+        Z32 = Zt.astype(np.float32)  # (F, n)
+        Za = np.vstack([Z32, np.ones((1, n), np.float32), (Z32 * Z32).sum(axis=0)[None, :]])
         ones_k = np.ones(self.n_clusters, np.float32)
-        ones_n = np.ones(Z32.shape[1], np.float32)
-        C = np.asarray(centres, dtype=np.float32)
+        ones_n = np.ones(n, np.float32)
+        colsum = np.empty(n, np.float32)
+        U = np.empty((self.n_clusters, n), np.float32)
+        C = np.ascontiguousarray(Z32[:, picks].T)
         power = np.float32(-1.0 / (self.m - 1.0))
         for _ in range(self.max_iter):
-            d2 = np.hstack([-2.0 * C, (C * C).sum(axis=1)[:, None], ones_k[:, None]]) @ Za  # (k, n)
-            np.maximum(d2, 1e-12, out=d2)
-            U = np.reciprocal(d2, out=d2) if self.m == 2.0 else d2**power
-            U *= np.reciprocal(ones_k @ U)[None, :]
-            W = np.multiply(U, U, out=U) if self.m == 2.0 else U ** np.float32(self.m)
-            C_new = (W @ Z32.T) / (W @ ones_n)[:, None]
+            np.matmul(np.hstack([-2.0 * C, (C * C).sum(axis=1)[:, None], ones_k[:, None]]), Za, out=U)
+            cv2.max(U, 1e-12, dst=U)  # OpenCV's SIMD max: 7× numpy's NaN-aware np.maximum here
+            if self.m == 2.0:
+                np.reciprocal(U, out=U)
+            else:
+                np.power(U, power, out=U)
+            np.matmul(ones_k, U, out=colsum)
+            np.reciprocal(colsum, out=colsum)
+            U *= colsum[None, :]
+            if self.m == 2.0:
+                np.multiply(U, U, out=U)
+            else:
+                np.power(U, np.float32(self.m), out=U)
+            C_new = (Z32 @ U.T).T / (U @ ones_n)[:, None]  # (F, n)·(n, k): BLAS's faster layout
             moved = float(np.max(np.abs(C_new - C)))
             C = C_new
             if moved < self.tol:
@@ -204,19 +248,27 @@ class FuzzyCMeans:
         power = np.float32(-1.0 / (self.m - 1.0))
         ones_k = np.ones(k, np.float32)
         step = 32_768  # chunks that stay in cache
+        # one set of chunk buffers, reused (fresh ones each chunk cost their page faults)
         buf = np.empty((2 * F + 1, step), dtype=np.float32)
         buf[2 * F] = 1.0
+        d2_buf = np.empty((k, step), dtype=np.float32)
+        g_buf = None if Gt is None else np.empty((Gt.shape[0], step), dtype=np.float32)
+        norm_buf = np.empty(step, dtype=np.float32)
         for i in range(0, N, step):
             n = min(step, N - i)
             xc, xx = buf[:F, :n], buf[F : 2 * F, :n]
             np.subtract(P[:, i : i + n], mu32, out=xc)
             np.multiply(xc, xc, out=xx)
-            d2 = A @ buf[:, :n]
-            np.maximum(d2, 1e-12, out=d2)
-            inv = np.reciprocal(d2, out=d2) if self.m == 2.0 else d2**power
-            norm = np.reciprocal(ones_k @ inv)
-            if Gt is not None:
-                inv = Gt @ inv
+            d2 = d2_buf if n == step else d2_buf[:, :n].copy()  # matmul's out must be contiguous
+            np.matmul(A, buf if n == step else buf[:, :n], out=d2)
+            cv2.max(d2, 1e-12, dst=d2)  # OpenCV's SIMD max: 7× numpy's NaN-aware np.maximum
+            inv = np.reciprocal(d2, out=d2) if self.m == 2.0 else np.power(d2, power, out=d2)
+            norm = norm_buf if n == step else norm_buf[:n].copy()
+            np.matmul(ones_k, inv, out=norm)
+            np.reciprocal(norm, out=norm)
+            if Gt is not None and g_buf is not None:
+                g = g_buf if n == step else g_buf[:, :n].copy()
+                inv = np.matmul(Gt, inv, out=g)
             np.multiply(inv, norm[None, :], out=out[:, i : i + n])
         return out
 
@@ -372,15 +424,18 @@ def classify_unsupervised(
     to_class = np.zeros((len(classes), len(CLASSES)), dtype=np.float32)
     to_class[np.arange(len(classes)), classes] = 1.0
     M = fcm._memberships_planar(P, to_class)  # cluster memberships summed per class, (6, N)
-    M[:, ~valid] = 0.0
+    all_valid = bool(valid.all())
+    if not all_valid:
+        M[:, ~valid] = 0.0
     # argmax over the 6 class planes (first maximum wins, as np.argmax), as whole-plane
     # comparisons: numpy's argmax along a short axis is a slow per-pixel loop
     best = M[0].copy()
     arg = np.zeros(M.shape[1], dtype=np.int8)
+    better = np.empty(M.shape[1], dtype=bool)
     for c in range(1, M.shape[0]):
-        better = M[c] > best
-        arg[better] = c
-        np.maximum(best, M[c], out=best)
-    labels = np.where(valid, arg, np.int8(-1)).astype(np.int8)
+        np.greater(M[c], best, out=better)
+        np.copyto(arg, np.int8(c), where=better)
+        cv2.max(best, M[c], dst=best)  # OpenCV's SIMD max (numpy's NaN-aware one is slower)
+    labels = arg if all_valid else np.where(valid, arg, np.int8(-1)).astype(np.int8)
     memberships = M.reshape(-1, rows, cols).transpose(1, 2, 0)  # (rows, cols, 6), class planes contiguous
     return Classification(memberships, labels.reshape(rows, cols), classes)
