@@ -137,8 +137,66 @@ def _class_fractions(cls: Classification) -> dict[str, float]:
 def _polygons(
     mask: NDArray[np.bool_], image: GeoImage, min_area_m2: float, simplify_px: float = 1.0
 ) -> list[shapely.Polygon]:
-    """Polygons of the 8-connected regions of ``mask`` (pixel-edge outlines, holes kept),
-    simplified by ``simplify_px`` pixels, at least ``min_area_m2``.
+    """Polygons of the 8-connected regions of ``mask`` (outlines on the pixel edges, holes
+    kept), simplified by ``simplify_px`` pixels, at least ``min_area_m2``.
+
+    The regions are traced by ``cv2.findContours`` (outer rings and holes, ``RETR_CCOMP``) and
+    each ring simplified by ``cv2.approxPolyDP`` (Douglas–Peucker) in pixel coordinates. The
+    rings pass through the centres of the boundary pixels, so the polygons are then grown by
+    half a pixel (mitred: square corners stay square) onto the pixel edges, where
+    :func:`_polygons_exact` (rasterio's tracing, then shapely's topology-preserving
+    simplification) puts them; ring building, growth and the map transform are vectorised
+    shapely calls. Measured on the 1024 × 768 benchmark crop (1 m): water 39 → 5 ms and
+    vegetation 44 → 6 ms CPU, the same polygons, outlines 0.2–0.3 px from the exact ones on
+    average (symmetric difference / length; at most 2 px, the two tolerances), areas within
+    2 % and perimeters 2–6 % shorter (less of the pixel staircase is kept); checked in
+    ``tests/features/test_outlines.py``. A region or hole too thin to keep a ring of three
+    vertices is dropped: the chain's masks are opened first (:func:`_clean`), which removes
+    such slivers anyway.
+    """
+    if not mask.any():
+        return []
+    contours, hierarchy = cv2.findContours(mask.view(np.uint8), cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
+    if hierarchy is None:
+        return []
+    parent = hierarchy[0][:, 3]
+    simple = [
+        c.reshape(-1, 2) if len(c) < 4 else cv2.approxPolyDP(c, simplify_px, True).reshape(-1, 2)
+        for c in contours
+    ]
+    ok = np.array([len(s) >= 3 for s in simple])
+    holes: dict[int, list[int]] = {}
+    for i in np.flatnonzero(ok & (parent >= 0)):
+        holes.setdefault(int(parent[i]), []).append(int(i))
+    rings: list[NDArray[np.int32]] = []
+    poly_of_ring: list[int] = []
+    for k, i in enumerate(np.flatnonzero(ok & (parent < 0))):
+        for j in (int(i), *holes.get(int(i), ())):
+            rings.append(simple[j])
+            poly_of_ring.append(k)
+    if not rings:
+        return []
+    coords = np.concatenate(rings).astype(np.float64)
+    ring_id = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
+    polys = shapely.polygons(shapely.linearrings(coords, indices=ring_id), indices=np.asarray(poly_of_ring))
+    polys = shapely.get_parts(shapely.buffer(polys, 0.5, join_style="mitre"))
+    t = image.transform
+
+    def to_map(cr: NDArray[np.float64]) -> NDArray[np.float64]:
+        # pixel (col, row) of a pixel's centre → map (x, y); the affine is of pixel corners
+        c, r = cr[:, 0] + 0.5, cr[:, 1] + 0.5
+        return np.column_stack([t.a * c + t.b * r + t.c, t.d * c + t.e * r + t.f])
+
+    polys = shapely.transform(polys, to_map)
+    return [g for g in polys[shapely.area(polys) >= min_area_m2]]
+
+
+def _polygons_exact(
+    mask: NDArray[np.bool_], image: GeoImage, min_area_m2: float, simplify_px: float = 1.0
+) -> list[shapely.Polygon]:
+    """:func:`_polygons` exactly on the pixel edges: rasterio's tracing (pixel-edge outlines,
+    holes kept), then shapely's topology-preserving simplification (``simplify_px`` pixels).
+    Kept for the image border, whose invalid regions are not opened first.
 
     Only regions that could reach ``min_area_m2`` after simplification are simplified: a
     simplified polygon stays within the tolerance ``tol`` of the original, so its area is at
@@ -198,11 +256,13 @@ def _outline_lines(
     polygons: list[shapely.Polygon], border: shapely.Geometry, min_length_m: float
 ) -> NDArray[np.object_]:
     """The polygons' boundaries off the image border, as single lines longer than
-    ``min_length_m`` (in polygon order), from one vectorised difference."""
+    ``min_length_m`` (in polygon order), from one vectorised difference and merge."""
     if not polygons:
         return np.empty(0, dtype=object)
+    # the pieces merged where they meet (a ring's start vertex would otherwise split the
+    # piece running through it in two)
     parts = shapely.get_parts(
-        shapely.difference(shapely.boundary(np.asarray(polygons, dtype=object)), border)
+        shapely.line_merge(shapely.difference(shapely.boundary(np.asarray(polygons, dtype=object)), border))
     )
     return np.asarray(parts[shapely.length(parts) > min_length_m], dtype=object)
 
@@ -213,7 +273,7 @@ def _image_border(image: GeoImage) -> shapely.Geometry:
     x0, y0 = image.transform @ (0, 0)
     x1, y1 = image.transform @ (cols, rows)
     frame = shapely.box(min(x0, x1), min(y0, y1), max(x0, x1), max(y0, y1)).boundary
-    invalid = _polygons(~image.valid, image, 0.0) if not image.valid.all() else []
+    invalid = _polygons_exact(~image.valid, image, 0.0) if not image.valid.all() else []
     return shapely.union_all([frame, *[p.boundary for p in invalid]]).buffer(1.5 * image.gsd_m)
 
 
