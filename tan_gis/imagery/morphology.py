@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -155,7 +156,6 @@ def linear_support_with_seeds(
     # fractions as 8-bit (1/255 steps): the box sums of 8-bit images into 16 bits are about
     # twice as fast as float32 ones; the thresholds below compare sums, not ratios
     f8 = np.asarray(np.rint(f * 255.0), dtype=np.uint8)
-    ones = np.full((h, w), 255, np.uint8)
     la = max(3, int(round(length_m / step)) | 1)
     lc = max(3, int(round(width_m / step)) | 1)
     # Line averages at angle θ are box filters in an image rotated by θ (O(1) per pixel, where
@@ -180,12 +180,11 @@ def linear_support_with_seeds(
         # the same parity as the square canvas of the diagonal keeps the sub-pixel phase of the
         # rotated grid (and so the interpolated values) independent of the image's aspect ratio
         dw, dh = dw + (d - dw) % 2, dh + (d - dh) % 2
-        m = cv2.getRotationMatrix2D(((w - 1) / 2, (h - 1) / 2), theta, 1.0)
-        m[:, 2] += ((dw - w) / 2, (dh - h) / 2)
-        rf, rn = (
-            np.asarray(cv2.warpAffine(x, m, (dw, dh), flags=cv2.INTER_LINEAR, borderValue=0), dtype=np.uint8)
-            for x in (f8, ones)
+        m = _rotation(h, w, theta, dw, dh)
+        rf = np.asarray(
+            cv2.warpAffine(f8, m, (dw, dh), flags=cv2.INTER_LINEAR, borderValue=0), dtype=np.uint8
         )
+        rn = _rotated_ones(h, w, theta, dw, dh)
         if needed is not None:
             needed = needed[~keep.flat[needed]]  # a kept cell stays kept (an OR over angles)
             keep.flat[needed] |= _support_at(
@@ -234,6 +233,31 @@ def linear_support_with_seeds(
 
     kept = up(keep) & mask
     return kept, (up(strong) & mask if weak is not None else kept)
+
+
+def _rotation(h: int, w: int, theta: float, dw: int, dh: int) -> NDArray[np.float64]:
+    """The 2 × 3 affine of :func:`linear_support_with_seeds`' rotation by ``theta`` degrees of
+    an ``(h, w)`` grid onto the centre of a ``(dh, dw)`` canvas."""
+    m = np.asarray(cv2.getRotationMatrix2D(((w - 1) / 2, (h - 1) / 2), theta, 1.0), dtype=np.float64)
+    m[:, 2] += ((dw - w) / 2, (dh - h) / 2)
+    return m
+
+
+@functools.lru_cache(maxsize=16)
+def _rotated_ones(h: int, w: int, theta: float, dw: int, dh: int) -> NDArray[np.uint8]:
+    """An ``(h, w)`` grid of 255 rotated like the mask (:func:`_rotation`, bilinear, zero
+    border), ``(dh, dw)`` uint8, read-only: the in-image weights of the support's fractions.
+
+    They depend on the grid's size and the angle only, so frames of one size (a camera's
+    frames, a mosaic's tiles) share them: cached (1.6 MB per angle for a 1024 × 768 grid; 16
+    entries hold the 6 angles of two or three frame sizes), which saves a sixth of the
+    support's cost per frame.
+    """
+    ones = np.full((h, w), 255, np.uint8)
+    m = _rotation(h, w, theta, dw, dh)
+    out = np.asarray(cv2.warpAffine(ones, m, (dw, dh), flags=cv2.INTER_LINEAR, borderValue=0), dtype=np.uint8)
+    out.flags.writeable = False
+    return out
 
 
 #: The sparse evaluation of the support runs when the cells to decide are at most this fraction

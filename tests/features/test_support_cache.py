@@ -1,0 +1,38 @@
+"""The linear support's cached in-image weights: the same as a fresh warp, per grid size and
+angle, and safe from being written through."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from tan_gis.imagery.morphology import _rotated_ones, _rotation, linear_support
+
+
+@pytest.mark.parametrize(("h", "w", "theta"), [(40, 60, 0.0), (40, 60, 30.0), (61, 33, 75.0)])
+def test_cached_weights_are_a_fresh_warp_of_the_grid(h: int, w: int, theta: float) -> None:
+    dw, dh = 90, 90
+    fresh = cv2.warpAffine(
+        np.full((h, w), 255, np.uint8), _rotation(h, w, theta, dw, dh), (dw, dh), flags=cv2.INTER_LINEAR
+    )
+    got = _rotated_ones(h, w, theta, dw, dh)
+    np.testing.assert_array_equal(got, fresh)
+    assert got is _rotated_ones(h, w, theta, dw, dh)  # cached
+    assert not got.flags.writeable
+    assert 0 < int((got == 255).sum()) < got.size  # the rotated grid, with its zero border
+
+
+def test_support_is_the_same_on_frames_of_other_sizes_after_caching() -> None:
+    # a road and a blob; the same support on the frame alone and after a frame of another size
+    # filled the cache (a cache keyed on the angle only would mix the two grids)
+    m = np.zeros((120, 160), bool)
+    m[58:63, :] = True
+    m[20:50, 20:50] = True
+    args = {"length_m": 20.0, "width_m": 30.0, "min_along": 0.8, "max_across": 0.6}
+    _rotated_ones.cache_clear()
+    alone = linear_support(m, 1.0, **args)
+    linear_support(np.ones((90, 200), bool), 1.0, **args)
+    again = linear_support(m, 1.0, **args)
+    np.testing.assert_array_equal(alone, again)
+    assert alone[60, 80] and not alone[35, 35]  # the road stays, the blob goes
