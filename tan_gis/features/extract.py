@@ -22,7 +22,7 @@ from rasterio.features import shapes
 from shapely.geometry import Point
 
 from tan_gis import settings
-from tan_gis.features.roads import centreline_spline, intersections_from_graph, road_graph_from_mask
+from tan_gis.features.roads import centreline_splines, intersections_from_graph, road_graph_from_mask
 from tan_gis.features.skeleton import SkeletonGraph
 from tan_gis.imagery.classify import (
     BARE,
@@ -294,8 +294,10 @@ _CENTRELINE_COLUMNS = [
 
 def _centrelines(sg: SkeletonGraph, image: GeoImage, common: dict[str, str]) -> gpd.GeoDataFrame:
     """The ``road_centrelines`` layer: a B-spline per graph edge (map metres). The pixel paths
-    are mapped in one call and the lines built in one vectorised shapely call; the spline fits
-    stay one per edge (FITPACK's smoothing fit chooses its own knots per curve)."""
+    are mapped in one call, the splines' elementwise steps run over all edges at once
+    (:func:`~tan_gis.features.roads.centreline_splines`) and the lines are built in one
+    vectorised shapely call; the spline fits stay one per edge (FITPACK's smoothing fit
+    chooses its own knots per curve)."""
     edges = [(int(u), int(v), d["path"]) for u, v, d in sg.graph.edges(data=True)]
     if not edges:
         return gpd.GeoDataFrame(columns=_CENTRELINE_COLUMNS, geometry="geometry", crs=image.crs)
@@ -303,8 +305,7 @@ def _centrelines(sg: SkeletonGraph, image: GeoImage, common: dict[str, str]) -> 
     x, y = image.pixel_to_xy(allp[:, 0], allp[:, 1])
     xy = np.split(np.column_stack([x, y]), np.cumsum([len(p) for *_, p in edges])[:-1])
     start, end, cm, cx, nodes_json, samples = [], [], [], [], [], []
-    for (u, v, _), pxy in zip(edges, xy, strict=True):
-        s, nodes, curv = centreline_spline(pxy)
+    for (u, v, _), (s, nodes, curv) in zip(edges, centreline_splines(xy), strict=True):
         if len(s) < 2:
             continue
         start.append(u)

@@ -21,6 +21,7 @@ __all__ = [
     "RoadCentreline",
     "branch_directions",
     "centreline_spline",
+    "centreline_splines",
     "intersections_from_graph",
     "join_gaps",
     "road_graph_from_mask",
@@ -627,35 +628,82 @@ def centreline_spline(
     -------
     samples : (K, 2) the spline every ~1 m; nodes : (M, 2); curvature : (K,) signed, 1/m
     """
-    p = np.asarray(path_xy, dtype=float)
-    keep = np.concatenate([[True], np.hypot(*np.diff(p, axis=0).T) > 1e-9])
-    p = p[keep]
-    length = float(np.sum(np.hypot(*np.diff(p, axis=0).T))) if len(p) > 1 else 0.0
-    if len(p) < 4 or length < 2.0:
-        return p, p[[0, -1]] if len(p) else p, np.zeros(len(p))
-    k = 3
-    tck, _ = splprep([p[:, 0], p[:, 1]], k=k, s=len(p) * smooth_m**2)
-    n = max(int(length), 8)
-    u = np.linspace(0, 1, n)
-    x, y = splev(u, tck)
-    dx, dy = splev(u, tck, der=1)
-    ddx, ddy = splev(u, tck, der=2)
-    curv = (dx * ddy - dy * ddx) / np.maximum((dx * dx + dy * dy) ** 1.5, 1e-12)
-    samples = np.column_stack([x, y])
-    step = np.hypot(*np.diff(samples, axis=0).T)
-    turn = np.concatenate([[0.0], np.cumsum(np.abs(curv[1:]) * step)])
-    dist = np.concatenate([[0.0], np.cumsum(step)])
-    idx = [0]
+    return centreline_splines([path_xy], turn_deg=turn_deg, max_gap_m=max_gap_m, smooth_m=smooth_m)[0]
+
+
+def centreline_splines(
+    paths_xy: list[NDArray[np.float64]],
+    *,
+    turn_deg: float = 8.0,
+    max_gap_m: float = 50.0,
+    smooth_m: float = 1.0,
+) -> list[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]]:
+    """:func:`centreline_spline` of each ``(n_i, 2)`` path (metres), in order.
+
+    The fits and their evaluation stay one FITPACK call each per path (the smoothing fit
+    chooses its own knots per curve), but every elementwise step before and after them —
+    de-duplication, lengths, curvature, steps, turning — runs once over all paths'
+    concatenated samples: the same values (the same per-path sums and cumulative sums) at a
+    fraction of the per-call overhead of ~20 small numpy operations per road.
+    """
+    ps = [np.asarray(p, dtype=float).reshape(-1, 2) for p in paths_xy]
+    out: list[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]] = []
+    if not ps:
+        return out
+    allp = np.concatenate(ps)
+    bounds = np.concatenate([[0], np.cumsum([len(p) for p in ps])]).tolist()
+    seg = np.hypot(*np.diff(allp, axis=0).T) if len(allp) > 1 else np.zeros(0)  # seg[i]: i → i + 1
+    keep_all = np.concatenate([[True], seg > 1e-9]) if len(allp) else np.zeros(0, bool)
+    fits: list[tuple[int, list[NDArray[np.float64]]]] = []  # (path, [x, y, dx, dy, ddx, ddy])
+    short: dict[int, NDArray[np.float64]] = {}
+    for i, p in enumerate(ps):
+        s, e = bounds[i], bounds[i + 1]
+        keep = keep_all[s:e].copy()
+        if len(keep):
+            keep[0] = True
+        if keep.all():
+            length = float(np.sum(seg[s : e - 1])) if e - s > 1 else 0.0
+        else:
+            p = p[keep]
+            length = float(np.sum(np.hypot(*np.diff(p, axis=0).T))) if len(p) > 1 else 0.0
+        if len(p) < 4 or length < 2.0:
+            short[i] = p
+            continue
+        tck, _ = splprep([p[:, 0], p[:, 1]], k=3, s=len(p) * smooth_m**2)
+        u = np.linspace(0, 1, max(int(length), 8))
+        fits.append((i, [*splev(u, tck), *splev(u, tck, der=1), *splev(u, tck, der=2)]))
+    if fits:
+        x, y, dx, dy, ddx, ddy = (np.concatenate([f[1][j] for f in fits]) for j in range(6))
+        curv = (dx * ddy - dy * ddx) / np.maximum((dx * dx + dy * dy) ** 1.5, 1e-12)
+        samples = np.column_stack([x, y])
+        step = np.hypot(np.diff(x), np.diff(y))  # step[i]: sample i → i + 1 (across paths too)
+        turn_step = np.abs(curv[1:]) * step
+        fb = np.concatenate([[0], np.cumsum([len(f[1][0]) for f in fits])]).tolist()
+    done: dict[int, tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]] = {}
     thr = math.radians(turn_deg)
-    turn_l, dist_l = turn.tolist(), dist.tolist()  # scalar searches: lists and bisect
-    while True:  # the next node: the first sample past another turn_deg or max_gap_m
-        last = idx[-1]
-        nxt = min(_first_reaching(turn_l, last, thr), _first_reaching(dist_l, last, max_gap_m))
-        if nxt >= n - 1:
-            break
-        idx.append(nxt)
-    idx.append(n - 1)
-    return samples, samples[idx], curv
+    for j, (i, _) in enumerate(fits):
+        s, e = fb[j], fb[j + 1]
+        n = e - s
+        # scalar searches: lists and bisect
+        turn_l = [0.0, *np.cumsum(turn_step[s : e - 1]).tolist()]
+        dist_l = [0.0, *np.cumsum(step[s : e - 1]).tolist()]
+        idx = [0]
+        while True:  # the next node: the first sample past another turn_deg or max_gap_m
+            last = idx[-1]
+            nxt = min(_first_reaching(turn_l, last, thr), _first_reaching(dist_l, last, max_gap_m))
+            if nxt >= n - 1:
+                break
+            idx.append(nxt)
+        idx.append(n - 1)
+        smp = samples[s:e]
+        done[i] = (smp, smp[idx], curv[s:e])
+    for i in range(len(ps)):
+        if i in done:
+            out.append(done[i])
+        else:
+            p = short[i]
+            out.append((p, p[[0, -1]] if len(p) else p, np.zeros(len(p))))
+    return out
 
 
 def _first_reaching(cum: list[float], last: int, step: float) -> int:
