@@ -196,6 +196,7 @@ def linear_support_with_seeds(
                 (la, lc),
                 min_along=min_along,
                 max_across=max_across,
+                sources=_rotated_sources(h, w, theta, dw, dh),
             )
             continue
         rk = np.zeros((dh, dw), dtype=bool)
@@ -260,6 +261,45 @@ def _rotated_ones(h: int, w: int, theta: float, dw: int, dh: int) -> NDArray[np.
     return out
 
 
+def _source_pixels(
+    m: NDArray[np.float64], grid: tuple[int, int], canvas: tuple[int, int]
+) -> tuple[NDArray[np.uint16], NDArray[np.uint16]]:
+    """Row and column, on a rotation's ``canvas`` (dh, dw), of the pixel each cell of ``grid``
+    (h, w) reads when the canvas is warped back by ``m`` with nearest-neighbour sampling, as
+    flat ``(h · w,)`` uint16 arrays (65535: outside the canvas). Index images warped by
+    OpenCV itself, so the rounding is the dense path's."""
+    (h, w), (dh, dw) = grid, canvas
+    flags = cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP
+    big = np.iinfo(np.uint16).max  # canvas sides < 65535
+    r_src = cv2.warpAffine(
+        np.repeat(np.arange(dh, dtype=np.uint16)[:, None], dw, axis=1),
+        m,
+        (w, h),
+        flags=flags,
+        borderValue=big,
+    )
+    c_src = cv2.warpAffine(
+        np.repeat(np.arange(dw, dtype=np.uint16)[None, :], dh, axis=0),
+        m,
+        (w, h),
+        flags=flags,
+        borderValue=big,
+    )
+    return np.asarray(r_src, dtype=np.uint16).reshape(-1), np.asarray(c_src, dtype=np.uint16).reshape(-1)
+
+
+@functools.lru_cache(maxsize=12)
+def _rotated_sources(
+    h: int, w: int, theta: float, dw: int, dh: int
+) -> tuple[NDArray[np.uint16], NDArray[np.uint16]]:
+    """:func:`_source_pixels` of the rotation :func:`_rotation`, read-only and cached like
+    :func:`_rotated_ones` (3 MB per angle for a 1024 × 768 grid; 12 entries: two frame sizes)."""
+    r, c = _source_pixels(_rotation(h, w, theta, dw, dh), (h, w), (dh, dw))
+    r.flags.writeable = False
+    c.flags.writeable = False
+    return r, c
+
+
 #: The sparse evaluation of the support runs when the cells to decide are at most this fraction
 #: of the grid (measured on the 1024 × 768 benchmark crop: ~7 % of cells, 3× cheaper; the
 #: integral images and look-ups cost about the dense box filters at ~30 %).
@@ -298,6 +338,7 @@ def _support_at(
     *,
     min_along: float,
     max_across: float,
+    sources: tuple[NDArray[np.uint16], NDArray[np.uint16]] | None = None,
 ) -> NDArray[np.bool_]:
     """Full support, at the grid ``cells`` (flat indices into ``grid`` = (h, w)), of one rotation
     ``m`` (rotated mask and ones ``rf``, ``rn``, 8-bit, on the rotation's canvas): what the dense
@@ -306,27 +347,13 @@ def _support_at(
     The rotated pixel each cell reads is found by warping index images back with the very warp
     the dense path uses (so the rounding is OpenCV's); the box sums ``Σ`` over boxes of
     ``lengths`` = (along, across) pixels, zero outside, come from integral images; the tests
-    are the float32 arithmetic of ``cv2.addWeighted``.
+    are the float32 arithmetic of ``cv2.addWeighted``. ``sources`` are those pixels for every
+    grid cell (:func:`_source_pixels` of ``m``; computed when not given).
     """
-    h, w = grid
     dh, dw = rf.shape
-    flags = cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP
-    # 16-bit index images (canvas sides < 65535); 65535 marks "outside the canvas"
+    r_all, c_all = _source_pixels(m, grid, (dh, dw)) if sources is None else sources
+    r_src, c_src = r_all[cells], c_all[cells]
     big = np.iinfo(np.uint16).max
-    r_src = cv2.warpAffine(
-        np.repeat(np.arange(dh, dtype=np.uint16)[:, None], dw, axis=1),
-        m,
-        (w, h),
-        flags=flags,
-        borderValue=big,
-    ).reshape(-1)[cells]
-    c_src = cv2.warpAffine(
-        np.repeat(np.arange(dw, dtype=np.uint16)[None, :], dh, axis=0),
-        m,
-        (w, h),
-        flags=flags,
-        borderValue=big,
-    ).reshape(-1)[cells]
     inside = (r_src != big) & (c_src != big)
     out = np.zeros(cells.size, dtype=bool)
     if not inside.any():

@@ -7,7 +7,13 @@ import cv2
 import numpy as np
 import pytest
 
-from tan_gis.imagery.morphology import _rotated_ones, _rotation, linear_support
+from tan_gis.imagery.morphology import (
+    _rotated_ones,
+    _rotated_sources,
+    _rotation,
+    _source_pixels,
+    linear_support,
+)
 
 
 @pytest.mark.parametrize(("h", "w", "theta"), [(40, 60, 0.0), (40, 60, 30.0), (61, 33, 75.0)])
@@ -21,6 +27,15 @@ def test_cached_weights_are_a_fresh_warp_of_the_grid(h: int, w: int, theta: floa
     assert got is _rotated_ones(h, w, theta, dw, dh)  # cached
     assert not got.flags.writeable
     assert 0 < int((got == 255).sum()) < got.size  # the rotated grid, with its zero border
+    # the source pixel of each grid cell on the canvas: OpenCV's own nearest-neighbour warp
+    r, c = _rotated_sources(h, w, theta, dw, dh)
+    r0, c0 = _source_pixels(_rotation(h, w, theta, dw, dh), (h, w), (dh, dw))
+    np.testing.assert_array_equal(r, r0)
+    np.testing.assert_array_equal(c, c0)
+    assert not r.flags.writeable and r.shape == (h * w,)
+    # every cell lies on the canvas, and reads back a pixel of the rotated grid
+    assert (r < dh).all() and (c < dw).all()
+    assert (got[r.astype(int), c.astype(int)] > 0).all()
 
 
 def test_support_is_the_same_on_frames_of_other_sizes_after_caching() -> None:
@@ -31,6 +46,7 @@ def test_support_is_the_same_on_frames_of_other_sizes_after_caching() -> None:
     m[20:50, 20:50] = True
     args = {"length_m": 20.0, "width_m": 30.0, "min_along": 0.8, "max_across": 0.6}
     _rotated_ones.cache_clear()
+    _rotated_sources.cache_clear()
     alone = linear_support(m, 1.0, **args)
     linear_support(np.ones((90, 200), bool), 1.0, **args)
     again = linear_support(m, 1.0, **args)
