@@ -217,7 +217,15 @@ def _run() -> list[dict[str, object]]:
     crop = GeoImage(
         ortho.data[:768, :1024], ortho.valid[:768, :1024], ortho.transform, ortho.crs, ortho.gsd_m, "crop"
     )
+    # the first frame of a size fills the linear support's per-size caches (rotated in-image
+    # weights and source pixels, tan_gis.imagery.morphology); later frames of that size reuse them
+    from tan_gis.imagery import morphology
+
+    morphology._rotated_ones.cache_clear()
+    morphology._rotated_sources.cache_clear()
+    c = time.process_time()
     extract_features(crop)
+    cold = time.process_time() - c
     runs = []
     for _ in range(5):
         t, c = time.perf_counter(), time.process_time()
@@ -236,6 +244,15 @@ def _run() -> list[dict[str, object]]:
         )
     )
     rows.append(row("extraction time", "1024 × 768 image, whole chain, wall clock", 1000 * wall, "ms", data))
+    rows.append(
+        row(
+            "extraction time",
+            "1024 × 768 image, whole chain, first frame of its size",
+            1000 * cold,
+            "ms",
+            "world ortho crop, 1 m, 1 core, one run, CPU time (the support's per-size caches empty)",
+        )
+    )
     stages = runs[0][2]
     assert isinstance(stages, dict)
     for stage in stages:
