@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -155,7 +156,6 @@ def linear_support_with_seeds(
     # fractions as 8-bit (1/255 steps): the box sums of 8-bit images into 16 bits are about
     # twice as fast as float32 ones; the thresholds below compare sums, not ratios
     f8 = np.asarray(np.rint(f * 255.0), dtype=np.uint8)
-    ones = np.full((h, w), 255, np.uint8)
     la = max(3, int(round(length_m / step)) | 1)
     lc = max(3, int(round(width_m / step)) | 1)
     # Line averages at angle θ are box filters in an image rotated by θ (O(1) per pixel, where
@@ -180,12 +180,11 @@ def linear_support_with_seeds(
         # the same parity as the square canvas of the diagonal keeps the sub-pixel phase of the
         # rotated grid (and so the interpolated values) independent of the image's aspect ratio
         dw, dh = dw + (d - dw) % 2, dh + (d - dh) % 2
-        m = cv2.getRotationMatrix2D(((w - 1) / 2, (h - 1) / 2), theta, 1.0)
-        m[:, 2] += ((dw - w) / 2, (dh - h) / 2)
-        rf, rn = (
-            np.asarray(cv2.warpAffine(x, m, (dw, dh), flags=cv2.INTER_LINEAR, borderValue=0), dtype=np.uint8)
-            for x in (f8, ones)
+        m = _rotation(h, w, theta, dw, dh)
+        rf = np.asarray(
+            cv2.warpAffine(f8, m, (dw, dh), flags=cv2.INTER_LINEAR, borderValue=0), dtype=np.uint8
         )
+        rn = _rotated_ones(h, w, theta, dw, dh)
         if needed is not None:
             needed = needed[~keep.flat[needed]]  # a kept cell stays kept (an OR over angles)
             keep.flat[needed] |= _support_at(
@@ -197,6 +196,7 @@ def linear_support_with_seeds(
                 (la, lc),
                 min_along=min_along,
                 max_across=max_across,
+                sources=_rotated_sources(h, w, theta, dw, dh),
             )
             continue
         rk = np.zeros((dh, dw), dtype=bool)
@@ -234,6 +234,70 @@ def linear_support_with_seeds(
 
     kept = up(keep) & mask
     return kept, (up(strong) & mask if weak is not None else kept)
+
+
+def _rotation(h: int, w: int, theta: float, dw: int, dh: int) -> NDArray[np.float64]:
+    """The 2 × 3 affine of :func:`linear_support_with_seeds`' rotation by ``theta`` degrees of
+    an ``(h, w)`` grid onto the centre of a ``(dh, dw)`` canvas."""
+    m = np.asarray(cv2.getRotationMatrix2D(((w - 1) / 2, (h - 1) / 2), theta, 1.0), dtype=np.float64)
+    m[:, 2] += ((dw - w) / 2, (dh - h) / 2)
+    return m
+
+
+@functools.lru_cache(maxsize=16)
+def _rotated_ones(h: int, w: int, theta: float, dw: int, dh: int) -> NDArray[np.uint8]:
+    """An ``(h, w)`` grid of 255 rotated like the mask (:func:`_rotation`, bilinear, zero
+    border), ``(dh, dw)`` uint8, read-only: the in-image weights of the support's fractions.
+
+    They depend on the grid's size and the angle only, so frames of one size (a camera's
+    frames, a mosaic's tiles) share them: cached (1.6 MB per angle for a 1024 × 768 grid; 16
+    entries hold the 6 angles of two or three frame sizes), which saves a sixth of the
+    support's cost per frame.
+    """
+    ones = np.full((h, w), 255, np.uint8)
+    m = _rotation(h, w, theta, dw, dh)
+    out = np.asarray(cv2.warpAffine(ones, m, (dw, dh), flags=cv2.INTER_LINEAR, borderValue=0), dtype=np.uint8)
+    out.flags.writeable = False
+    return out
+
+
+def _source_pixels(
+    m: NDArray[np.float64], grid: tuple[int, int], canvas: tuple[int, int]
+) -> tuple[NDArray[np.uint16], NDArray[np.uint16]]:
+    """Row and column, on a rotation's ``canvas`` (dh, dw), of the pixel each cell of ``grid``
+    (h, w) reads when the canvas is warped back by ``m`` with nearest-neighbour sampling, as
+    flat ``(h · w,)`` uint16 arrays (65535: outside the canvas). Index images warped by
+    OpenCV itself, so the rounding is the dense path's."""
+    (h, w), (dh, dw) = grid, canvas
+    flags = cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP
+    big = np.iinfo(np.uint16).max  # canvas sides < 65535
+    r_src = cv2.warpAffine(
+        np.repeat(np.arange(dh, dtype=np.uint16)[:, None], dw, axis=1),
+        m,
+        (w, h),
+        flags=flags,
+        borderValue=big,
+    )
+    c_src = cv2.warpAffine(
+        np.repeat(np.arange(dw, dtype=np.uint16)[None, :], dh, axis=0),
+        m,
+        (w, h),
+        flags=flags,
+        borderValue=big,
+    )
+    return np.asarray(r_src, dtype=np.uint16).reshape(-1), np.asarray(c_src, dtype=np.uint16).reshape(-1)
+
+
+@functools.lru_cache(maxsize=12)
+def _rotated_sources(
+    h: int, w: int, theta: float, dw: int, dh: int
+) -> tuple[NDArray[np.uint16], NDArray[np.uint16]]:
+    """:func:`_source_pixels` of the rotation :func:`_rotation`, read-only and cached like
+    :func:`_rotated_ones` (3 MB per angle for a 1024 × 768 grid; 12 entries: two frame sizes)."""
+    r, c = _source_pixels(_rotation(h, w, theta, dw, dh), (h, w), (dh, dw))
+    r.flags.writeable = False
+    c.flags.writeable = False
+    return r, c
 
 
 #: The sparse evaluation of the support runs when the cells to decide are at most this fraction
@@ -274,6 +338,7 @@ def _support_at(
     *,
     min_along: float,
     max_across: float,
+    sources: tuple[NDArray[np.uint16], NDArray[np.uint16]] | None = None,
 ) -> NDArray[np.bool_]:
     """Full support, at the grid ``cells`` (flat indices into ``grid`` = (h, w)), of one rotation
     ``m`` (rotated mask and ones ``rf``, ``rn``, 8-bit, on the rotation's canvas): what the dense
@@ -282,27 +347,13 @@ def _support_at(
     The rotated pixel each cell reads is found by warping index images back with the very warp
     the dense path uses (so the rounding is OpenCV's); the box sums ``Σ`` over boxes of
     ``lengths`` = (along, across) pixels, zero outside, come from integral images; the tests
-    are the float32 arithmetic of ``cv2.addWeighted``.
+    are the float32 arithmetic of ``cv2.addWeighted``. ``sources`` are those pixels for every
+    grid cell (:func:`_source_pixels` of ``m``; computed when not given).
     """
-    h, w = grid
     dh, dw = rf.shape
-    flags = cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP
-    # 16-bit index images (canvas sides < 65535); 65535 marks "outside the canvas"
+    r_all, c_all = _source_pixels(m, grid, (dh, dw)) if sources is None else sources
+    r_src, c_src = r_all[cells], c_all[cells]
     big = np.iinfo(np.uint16).max
-    r_src = cv2.warpAffine(
-        np.repeat(np.arange(dh, dtype=np.uint16)[:, None], dw, axis=1),
-        m,
-        (w, h),
-        flags=flags,
-        borderValue=big,
-    ).reshape(-1)[cells]
-    c_src = cv2.warpAffine(
-        np.repeat(np.arange(dw, dtype=np.uint16)[None, :], dh, axis=0),
-        m,
-        (w, h),
-        flags=flags,
-        borderValue=big,
-    ).reshape(-1)[cells]
     inside = (r_src != big) & (c_src != big)
     out = np.zeros(cells.size, dtype=bool)
     if not inside.any():
