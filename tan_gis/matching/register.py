@@ -238,6 +238,39 @@ def _wide(samples: np.ndarray, start: Rigid2D, step_m: float, field: DistanceFie
     return None if wide is None else wide.correction
 
 
+def _rival_and_spread(
+    fit: LineFit, rivals: list[LineFit], floor: float, best_cost: float, p: RegistrationParams
+) -> tuple[LineFit | None, float]:
+    """The strongest rival of the winner ``fit`` among ``rivals`` (or None), and the spread of
+    the fits as good as the winner inside its basin (metres); costs compared above ``floor``.
+
+    A rival is another place (more than ``distinct_m`` away) that keeps nearly as many inliers
+    *and* whose robust cost (sum of truncated squared distances) is not clearly higher: equal
+    inlier counts at two places with one fit three times tighter is not an ambiguity. Or one
+    whose robust cost is within ``min_cost_margin`` of the winner's, whatever the inlier counts
+    (counts at a 2 m threshold differ by chance). The spread is the multi-start scatter inside
+    the winner's basin: an empirical check of the covariance, which a flat valley (a road slid
+    along itself by a few metres at equal cost) fools. Both only grow as rivals are added.
+    """
+    c = fit.correction
+    dist = [float(np.hypot(f.correction.tx - c.tx, f.correction.ty - c.ty)) for f in rivals]
+    close = [
+        f
+        for f, d in zip(rivals, dist, strict=True)
+        if d > p.distinct_m
+        and (
+            (
+                f.inliers >= p.max_rival_fraction * fit.inliers
+                and f.cost_m2 + floor < p.min_rival_cost_ratio * best_cost
+            )
+            or f.cost_m2 + floor < p.min_cost_margin * best_cost
+        )
+    ]
+    rival = max(close, key=lambda f: f.inliers) if close else None
+    same = [d for f, d in zip(rivals, dist, strict=True) if f.cost_m2 + floor < p.min_cost_margin * best_cost]
+    return rival, max([d for d in same if d <= p.distinct_m], default=0.0)
+
+
 def register_features(
     features: dict[str, Any],
     region: Region,
@@ -400,7 +433,28 @@ def register_features(
     fits.sort(key=lambda fm: (fm[1] > p.max_refine_shift_m, -fm[0].inliers, fm[0].cost_m2))
     fit, moved = fits[0]
     rivals = [f for f, m in fits[1:] if m <= p.max_refine_shift_m]
-    if moved <= p.max_refine_shift_m and p.probe_m > 0:
+    floor = p.cost_floor_m2 * fit.n_samples
+    best_cost = fit.cost_m2 + floor
+    sigma_h = (
+        float(np.sqrt(np.max(np.linalg.eigvalsh(fit.covariance[1:, 1:]))))
+        if np.isfinite(fit.covariance).all()
+        else np.inf
+    )
+    # Early refusal: the probes below only add rivals (the winner is the coarse hypotheses'
+    # best whatever they find), so a frame already refused without them — a rival among the
+    # hypotheses' fits, a spread already too wide, or a winner that fails a check of its own —
+    # is refused with them too, and they are not run (the same decisions, a third of the fits
+    # saved on refused frames).
+    rival, spread = _rival_and_spread(fit, rivals, floor, best_cost, p)
+    refused = (
+        rival is not None
+        or spread > p.max_basin_spread_m
+        or moved > p.max_refine_shift_m
+        or fit.inliers < p.min_inlier_fraction * fit.n_samples
+        or not sigma_h <= p.max_sigma_h_m
+    )
+    n_hyp_rivals = len(rivals)
+    if not refused and p.probe_m > 0:
         # Probe the basin: restart from the fit moved by ±probe_m along both axes. Another local
         # minimum there (a road slid along itself onto a cross-road pattern that fits as well)
         # is a rival the coarse peaks may have missed: the frame cannot tell the two apart.
@@ -410,36 +464,7 @@ def register_features(
             f = _refine(samples, db_lines, start, p.sample_step_m, fields, memo)
             if f is not None:
                 rivals.append(f)
-    distinct = [
-        f
-        for f in rivals
-        if np.hypot(f.correction.tx - fit.correction.tx, f.correction.ty - fit.correction.ty) > p.distinct_m
-    ]
-    # A rival is one that keeps nearly as many inliers *and* whose robust cost (sum of truncated
-    # squared distances) is not clearly higher: equal inlier counts at two places with one fit
-    # three times tighter is not an ambiguity.
-    # And one whose robust cost is within ``min_cost_margin`` of the winner's is as good an
-    # explanation, whatever the inlier counts (counts at a 2 m threshold differ by chance).
-    floor = p.cost_floor_m2 * fit.n_samples
-    best_cost = fit.cost_m2 + floor
-    close = [
-        f
-        for f in distinct
-        if (
-            f.inliers >= p.max_rival_fraction * fit.inliers
-            and f.cost_m2 + floor < p.min_rival_cost_ratio * best_cost
-        )
-        or f.cost_m2 + floor < p.min_cost_margin * best_cost
-    ]
-    rival = max(close, key=lambda f: f.inliers) if close else None
-    # Multi-start scatter inside the winner's basin: an empirical check of the covariance, which
-    # a flat valley (a road slid along itself by a few metres at equal cost) fools.
-    same = [
-        float(np.hypot(f.correction.tx - fit.correction.tx, f.correction.ty - fit.correction.ty))
-        for f in rivals
-        if f.cost_m2 + floor < p.min_cost_margin * best_cost
-    ]
-    spread = max([d for d in same if d <= p.distinct_m], default=0.0)
+        rival, spread = _rival_and_spread(fit, rivals, floor, best_cost, p)
     details["fits"] = [
         {
             "x": float(f.correction.apply(np.array([centre]))[0, 0]),
@@ -450,13 +475,11 @@ def register_features(
         }
         for f in [fit, *rivals]
     ]
-    view = footprint if footprint is not None else shapely.MultiPoint(samples).convex_hull
-    ev = line_evidence(samples, frame_lines, db_lines, fit.correction, view, step_m=p.sample_step_m)
-    sigma_h = (
-        float(np.sqrt(np.max(np.linalg.eigvalsh(fit.covariance[1:, 1:]))))
-        if np.isfinite(fit.covariance).all()
-        else np.inf
-    )
+    explained, n_db = float("nan"), 0  # not needed (nor measured) on a frame already refused
+    if not refused:
+        view = footprint if footprint is not None else shapely.MultiPoint(samples).convex_hull
+        ev = line_evidence(samples, frame_lines, db_lines, fit.correction, view, step_m=p.sample_step_m)
+        explained, n_db = ev.backward_fraction, ev.n_backward
     details["refine"] = {
         "moved_m": moved,
         "rms_m": fit.rms_m,
@@ -467,8 +490,8 @@ def register_features(
         "cost_m2": fit.cost_m2,
         "rival_inliers": rival.inliers if rival is not None else 0,
         "rival_cost_m2": rival.cost_m2 if rival is not None else float("nan"),
-        "db_in_view_explained": ev.backward_fraction,
-        "probes": len(rivals) - (len(fits) - 1),
+        "db_in_view_explained": explained,
+        "probes": len(rivals) - n_hyp_rivals,
         "basin_spread_m": spread,
     }
     if rival is not None:
@@ -484,10 +507,10 @@ def register_features(
             tuple(modules),
             details=details,
         )
-    if ev.backward_fraction < p.min_db_explained:
+    if explained < p.min_db_explained:  # False when not measured
         return FailedRegistration(
-            f"the frame shows {100 * ev.backward_fraction:.0f} % of the DB lines in its view "
-            f"({ev.n_backward} DB samples; {p.min_db_explained:.0%} needed)",
+            f"the frame shows {100 * explained:.0f} % of the DB lines in its view "
+            f"({n_db} DB samples; {p.min_db_explained:.0%} needed)",
             tuple(modules),
             details=details,
         )
