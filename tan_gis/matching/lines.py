@@ -357,27 +357,31 @@ class DistanceField:
         Distances are clipped at ``min(clip_m, max_m)``, and the gradient is zero where clipped.
         """
         n = len(xy)
-        c, r = self.grid.to_px(np.asarray(xy, dtype=float))
-        # cv2.remap: one call for the three layers; its maps must stay below 32767 a side
+        g = self.grid
+        xy = np.asarray(xy, dtype=float)
+        # cv2.remap: one call for the three layers, with one interleaved (col, row) map; its maps
+        # must stay below 32767 a side. (col, row) as in DistanceMap.to_px, folded into one
+        # multiply-add per axis (this runs ~15 times per fit: fewer passes over the samples)
         w = 512
         rows = max((n + w - 1) // w, 1)
-        mx = np.full(rows * w, -10.0, np.float32)
-        my = np.full(rows * w, -10.0, np.float32)
-        mx[:n], my[:n] = c, r
+        m = np.full((rows * w, 2), -10.0, np.float32)
+        inv = 1.0 / g.res
+        m[:n, 0] = xy[:, 0] * inv + (-g.x0 * inv - 0.5)
+        m[:n, 1] = xy[:, 1] * -inv + (g.y1 * inv - 0.5)
         v = cv2.remap(
             self.layers,
-            mx.reshape(rows, w),
-            my.reshape(rows, w),
+            m.reshape(rows, w, 2),
+            None,
             cv2.INTER_LINEAR,
             borderMode=cv2.BORDER_CONSTANT,
             borderValue=(self.max_m, 0.0, 0.0, 0.0),
         ).reshape(-1, 3)[:n]
         clip = min(clip_m, self.max_m)
-        d = v[:, 0].astype(float)
-        far = d >= clip
-        gx = np.where(far, 0.0, v[:, 1])
-        gy = np.where(far, 0.0, v[:, 2])
-        return np.minimum(d, clip), gx, gy
+        out = v.T.astype(float)  # (3, N): distance, d/dx, d/dy, each row contiguous
+        far = out[0] >= clip
+        np.minimum(out[0], clip, out=out[0])
+        out[1:, far] = 0.0  # no gradient where clipped
+        return out[0], out[1], out[2]
 
 
 def distance_field(
