@@ -564,6 +564,7 @@ def register_frame(
     parallel: bool = False,
     time_budget_s: float | None = None,
     seed: int = 0,
+    work_gsd_m: float | None = None,
     progress: ProgressCallback | None = None,
 ) -> Registration | FailedRegistration:
     """Register one onboard frame to the reference DB.
@@ -583,6 +584,13 @@ def register_frame(
         Prior 1-σ: horizontal position (metres) and heading (degrees).
     height_m, dem : float or DEM
         The ground (exactly one): flat ellipsoidal height, or a terrain model.
+    work_gsd_m : float, optional
+        Grid the rectified frame is extracted on, metres per pixel (finer frames are
+        area-averaged to it; default :data:`tan_gis.settings.extract_work_gsd_m`, 0.3 m).
+        Coarser grids extract faster (1024 × 768 frames at 300 m: ~0.58 s CPU at 0.3 m,
+        0.30 s at 0.45 m, 0.22 s at 0.6 m) but, on the benchmark worlds, gave 86 fixes
+        instead of 88 of 225 frames, with coarser medians, and at 0.6 m one false fix
+        (``docs/registration.md``), so the default stays the extraction's.
 
     Returns
     -------
@@ -600,7 +608,7 @@ def register_frame(
     except ValueError as e:
         return FailedRegistration(f"the frame cannot be put on the ground with the prior: {e}")
     report(progress, "register", 0.2, "extracting features")
-    fs: FeatureSet = extract_features(rect, classification=classification, seed=seed)
+    fs: FeatureSet = extract_features(rect, classification=classification, seed=seed, work_gsd_m=work_gsd_m)
     cx, cy = to_projected(prior.lat_deg, prior.lon_deg, region.crs)
     centre = (float(cx), float(cy))
     try:  # the ground the frame covers under the prior, for the DB → frame direction

@@ -386,3 +386,34 @@ def test_a_short_stretch_of_road_is_not_enough() -> None:
     wide = (n_full + 30) / 3.0  # search radius = 3 σ > n_full metres
     out = register_features(_frame_layers(full), _region(db), C, sigma_h_m=wide, sigma_yaw_deg=3.0)
     assert isinstance(out, FailedRegistration) and "too little line evidence" in out.reason, out
+
+
+def test_a_frame_refused_by_its_hypotheses_runs_no_basin_probes() -> None:
+    # An exact copy 250 m east is a rival among the coarse hypotheses' fits: the probes could
+    # only add rivals, so they are skipped, and the decision is the one taken without probes.
+    db, frame = _two_places(0.0)
+    out = register_features(
+        _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=SMALL
+    )
+    assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason
+    assert out.details["refine"]["probes"] == 0
+    assert np.isnan(out.details["refine"]["db_in_view_explained"])  # not measured
+    no_probes = RegistrationParams(probe_m=0.0, min_samples_per_radius=0.0)
+    ref = register_features(
+        _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=no_probes
+    )
+    assert isinstance(ref, FailedRegistration) and ref.reason == out.reason
+
+
+def test_a_frame_that_passes_its_hypotheses_checks_is_probed() -> None:
+    db = _curvy_roads()
+    window = Point(C).buffer(150.0)
+    frame = [
+        LineString(_inverse(TRUE).apply(np.asarray(g.intersection(window).coords)))
+        for g in db
+        if g.intersects(window) and g.intersection(window).geom_type == "LineString"
+    ]
+    out = register_features(_frame_layers(frame), _region(db), C, sigma_h_m=40.0, sigma_yaw_deg=3.0)
+    assert not isinstance(out, FailedRegistration), out
+    assert out[1]["refine"]["probes"] == 4
+    assert 0.0 <= out[1]["refine"]["db_in_view_explained"] <= 1.0
