@@ -587,10 +587,10 @@ def register_frame(
     work_gsd_m : float, optional
         Grid the rectified frame is extracted on, metres per pixel (finer frames are
         area-averaged to it; default :data:`tan_gis.settings.extract_work_gsd_m`, 0.3 m).
-        Coarser grids extract faster (1024 × 768 frames at 300 m: ~0.58 s CPU at 0.3 m,
-        0.30 s at 0.45 m, 0.22 s at 0.6 m) but, on the benchmark worlds, gave 86 fixes
-        instead of 88 of 225 frames, with coarser medians, and at 0.6 m one false fix
-        (``docs/registration.md``), so the default stays the extraction's.
+        Coarser grids extract faster (1024 × 768 frames at 300 m, rectification included:
+        median 0.57 s CPU at 0.3 m, 0.32 s at 0.45 m, 0.23 s at 0.6 m) but, on 225 frames of
+        the benchmark worlds, gave 86 fixes instead of 88 with coarser medians, and at 0.6 m
+        one false fix (``docs/registration.md``), so the default stays the extraction's.
 
     Returns
     -------
