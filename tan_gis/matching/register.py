@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 import shapely
 
+from tan_gis._errors import ValidationError
 from tan_gis.camera.ground import CameraModel
 from tan_gis.camera.ground import footprint as ground_footprint
 from tan_gis.features.extract import FeatureSet, extract_features
@@ -599,9 +600,19 @@ def register_frame(
         ``association_ms`` (association, fine stage and checks), wall milliseconds, and the same
         as process CPU time, ``features_cpu_ms`` and ``association_cpu_ms`` (on a shared machine
         the wall time also counts other processes' turns).
+
+    Raises
+    ------
+    ValidationError
+        When ``work_gsd_m`` is not a positive number.
     """
     t0 = time.perf_counter()
     c0 = time.process_time()
+    if work_gsd_m is not None and not (np.isfinite(work_gsd_m) and work_gsd_m > 0):
+        raise ValidationError(
+            f"register_frame: work_gsd_m must be a positive number of metres per pixel (or None for "
+            f"the default grid), got {work_gsd_m!r}"
+        )
     report(progress, "register", 0.0, "rectifying the frame")
     try:
         rect = rectify_frame(frame, camera, prior, height_m=height_m, dem=dem, crs=region.crs)

@@ -417,3 +417,51 @@ def test_a_frame_that_passes_its_hypotheses_checks_is_probed() -> None:
     assert not isinstance(out, FailedRegistration), out
     assert out[1]["refine"]["probes"] == 4
     assert 0.0 <= out[1]["refine"]["db_in_view_explained"] <= 1.0
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.5, float("nan")])
+def test_register_frame_refuses_a_bad_working_grid(bad: float) -> None:
+    from affine import Affine
+
+    from tan_gis._errors import ValidationError
+    from tan_gis.camera import PinholeCamera
+    from tan_gis.frames import Pose
+    from tan_gis.imagery.raster import GeoImage
+    from tan_gis.matching import register_frame
+
+    cam = PinholeCamera(64, 48, 50.0, 50.0, 31.5, 23.5, name="tiny")
+    frame = GeoImage(
+        np.zeros((48, 64), np.float32), np.ones((48, 64), bool), Affine.identity(), None, 1.0, "f"
+    )
+    prior = Pose(-34.9, 138.6, 300.0, 0.0, 0.0, 0.0)
+    with pytest.raises(ValidationError, match="work_gsd_m"):
+        register_frame(frame, cam, prior, _region(_curvy_roads()), height_m=0.0, work_gsd_m=bad)
+
+
+def test_register_frame_extracts_on_the_working_grid_asked(monkeypatch: pytest.MonkeyPatch) -> None:
+    from affine import Affine
+
+    import tan_gis.matching.register as reg
+    from tan_gis.camera import PinholeCamera
+    from tan_gis.frames import Pose
+    from tan_gis.imagery.raster import GeoImage
+
+    seen: list[object] = []
+
+    class Stop(Exception):
+        pass
+
+    def fake_extract(image: GeoImage, **kw: object) -> None:
+        seen.append(kw.get("work_gsd_m"))
+        raise Stop
+
+    monkeypatch.setattr(reg, "extract_features", fake_extract)
+    cam = PinholeCamera(64, 48, 50.0, 50.0, 31.5, 23.5, name="tiny")
+    frame = GeoImage(
+        np.zeros((48, 64), np.float32), np.ones((48, 64), bool), Affine.identity(), None, 1.0, "f"
+    )
+    prior = Pose(-34.9, 141.0, 300.0, 0.0, 0.0, 0.0)
+    for gsd in (None, 0.6):
+        with pytest.raises(Stop):
+            reg.register_frame(frame, cam, prior, _region(_curvy_roads()), height_m=0.0, work_gsd_m=gsd)
+    assert seen == [None, 0.6]
