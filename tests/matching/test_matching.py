@@ -386,3 +386,82 @@ def test_a_short_stretch_of_road_is_not_enough() -> None:
     wide = (n_full + 30) / 3.0  # search radius = 3 σ > n_full metres
     out = register_features(_frame_layers(full), _region(db), C, sigma_h_m=wide, sigma_yaw_deg=3.0)
     assert isinstance(out, FailedRegistration) and "too little line evidence" in out.reason, out
+
+
+def test_a_frame_refused_by_its_hypotheses_runs_no_basin_probes() -> None:
+    # An exact copy 250 m east is a rival among the coarse hypotheses' fits: the probes could
+    # only add rivals, so they are skipped, and the decision is the one taken without probes.
+    db, frame = _two_places(0.0)
+    out = register_features(
+        _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=SMALL
+    )
+    assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason
+    assert out.details["refine"]["probes"] == 0
+    assert np.isnan(out.details["refine"]["db_in_view_explained"])  # not measured
+    no_probes = RegistrationParams(probe_m=0.0, min_samples_per_radius=0.0)
+    ref = register_features(
+        _frame_layers(frame), _region(db), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=no_probes
+    )
+    assert isinstance(ref, FailedRegistration) and ref.reason == out.reason
+
+
+def test_a_frame_that_passes_its_hypotheses_checks_is_probed() -> None:
+    db = _curvy_roads()
+    window = Point(C).buffer(150.0)
+    frame = [
+        LineString(_inverse(TRUE).apply(np.asarray(g.intersection(window).coords)))
+        for g in db
+        if g.intersects(window) and g.intersection(window).geom_type == "LineString"
+    ]
+    out = register_features(_frame_layers(frame), _region(db), C, sigma_h_m=40.0, sigma_yaw_deg=3.0)
+    assert not isinstance(out, FailedRegistration), out
+    assert out[1]["refine"]["probes"] == 4
+    assert 0.0 <= out[1]["refine"]["db_in_view_explained"] <= 1.0
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.5, float("nan")])
+def test_register_frame_refuses_a_bad_working_grid(bad: float) -> None:
+    from affine import Affine
+
+    from tan_gis._errors import ValidationError
+    from tan_gis.camera import PinholeCamera
+    from tan_gis.frames import Pose
+    from tan_gis.imagery.raster import GeoImage
+    from tan_gis.matching import register_frame
+
+    cam = PinholeCamera(64, 48, 50.0, 50.0, 31.5, 23.5, name="tiny")
+    frame = GeoImage(
+        np.zeros((48, 64), np.float32), np.ones((48, 64), bool), Affine.identity(), None, 1.0, "f"
+    )
+    prior = Pose(-34.9, 138.6, 300.0, 0.0, 0.0, 0.0)
+    with pytest.raises(ValidationError, match="work_gsd_m"):
+        register_frame(frame, cam, prior, _region(_curvy_roads()), height_m=0.0, work_gsd_m=bad)
+
+
+def test_register_frame_extracts_on_the_working_grid_asked(monkeypatch: pytest.MonkeyPatch) -> None:
+    from affine import Affine
+
+    import tan_gis.matching.register as reg
+    from tan_gis.camera import PinholeCamera
+    from tan_gis.frames import Pose
+    from tan_gis.imagery.raster import GeoImage
+
+    seen: list[object] = []
+
+    class Stop(Exception):
+        pass
+
+    def fake_extract(image: GeoImage, **kw: object) -> None:
+        seen.append(kw.get("work_gsd_m"))
+        raise Stop
+
+    monkeypatch.setattr(reg, "extract_features", fake_extract)
+    cam = PinholeCamera(64, 48, 50.0, 50.0, 31.5, 23.5, name="tiny")
+    frame = GeoImage(
+        np.zeros((48, 64), np.float32), np.ones((48, 64), bool), Affine.identity(), None, 1.0, "f"
+    )
+    prior = Pose(-34.9, 141.0, 300.0, 0.0, 0.0, 0.0)
+    for gsd in (None, 0.6):
+        with pytest.raises(Stop):
+            reg.register_frame(frame, cam, prior, _region(_curvy_roads()), height_m=0.0, work_gsd_m=gsd)
+    assert seen == [None, 0.6]
