@@ -292,13 +292,7 @@ def label_clusters(centres: NDArray[np.float64], names: tuple[str, ...]) -> NDAr
     1. **water**: blue (b* < −8), dark (L < 55) and smoother than the median cluster;
     2. **vegetation**: green (excess green > 0.04, or a* < −6) and not blue (b* > −8);
     3. **road**: grey (chroma √(a² + b²) < 16), 15 ≤ L ≤ 72, texture at most twice the median
-       cluster's (asphalt wears and carries markings) — unless that many clusters pass
-       (:func:`_too_many_road_clusters`: three or more, and at least a quarter of them) that
-       grey is the scene's ground, not its roads: then none of them is road (they fall
-       through to the rules below). Roads are a few per cent of a scene and one cluster holds
-       about ``1 / n_clusters`` of it; on the Bali orthophoto three dark grey clusters (L
-       27–41, chroma < 10) held 41 % of the pixels, flooded rice fields with 1–2 % of them on
-       the road;
+       cluster's (asphalt wears and carries markings);
     4. **bare**: bright and yellowish (L > 55, b* > 8), smoother than the median cluster;
     5. **urban**: textured (above the median), a saturated roof colour (a* > 12) or very bright (L > 80);
     6. **other**: anything else.
@@ -331,17 +325,12 @@ def label_clusters(centres: NDArray[np.float64], names: tuple[str, ...]) -> NDAr
         # "Smooth" is relative to this image's clusters, but never finer than 1.5 × the smoothest
         # one (on a uniform scene the median would split alike clusters arbitrarily).
         t_med = max(float(np.median(tex)), 1.5 * float(tex.min()))
-        water = (b < -8) & (L < 55) & (tex <= t_med)
-        green = ((exg > 0.04) | (a < -6)) & (b > -8)
-        road_like = ~water & ~green & (chroma < 16) & (L >= 15) & (L <= 72) & (tex <= 2.0 * t_med)
-        if _too_many_road_clusters(int(road_like.sum()), n):
-            road_like[:] = False
         for k in range(n):
-            if water[k]:
+            if b[k] < -8 and L[k] < 55 and tex[k] <= t_med:
                 out[k] = WATER
-            elif green[k]:
+            elif (exg[k] > 0.04 or a[k] < -6) and b[k] > -8:
                 out[k] = VEGETATION
-            elif road_like[k]:
+            elif chroma[k] < 16 and 15 <= L[k] <= 72 and tex[k] <= 2.0 * t_med:
                 out[k] = ROAD
             elif L[k] > 55 and b[k] > 8 and tex[k] <= t_med:
                 out[k] = BARE
@@ -365,30 +354,6 @@ def label_clusters(centres: NDArray[np.float64], names: tuple[str, ...]) -> NDAr
         elif tex[k] <= t_med:
             out[k] = BARE
     return out
-
-
-def _too_many_road_clusters(n_road_like: int, n_clusters: int) -> bool:
-    """Whether ``n_road_like`` of ``n_clusters`` road-like clusters are too many to be roads.
-
-    FCM spreads a scene's pixels over its clusters, so each holds roughly ``1 / n_clusters``
-    of them, and roads are a few per cent of a scene: one or two road-like clusters can be
-    asphalt, but three or more — and at least a quarter of all clusters (2 of 8 pass, 3 of 8,
-    3 of 12 and 4 of 16 do not) — mean that grey is the ground itself (flooded fields, bare
-    soil, a car park).
-
-    Parameters
-    ----------
-    n_road_like : int
-        Clusters that pass the road rule's colour, tone and texture tests.
-    n_clusters : int
-        All clusters of the image.
-
-    Returns
-    -------
-    bool
-        True when none of them should be named road.
-    """
-    return n_road_like >= max(3, -(-n_clusters // 4))
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,24 +1,15 @@
-"""Colour cluster rules: grey that covers the scene is its ground, not its roads (Bali)."""
+"""The Bali orthophoto's road, digitised by eye, and the known failures of the colour rules on it."""
 
 from __future__ import annotations
 
 import geopandas as gpd
 import numpy as np
 import pytest
-from affine import Affine
 from pyproj import CRS
 from shapely.geometry import LineString
 
 from tan_gis.features.extract import extract_features
-from tan_gis.imagery import GeoImage, read_image
-from tan_gis.imagery.classify import (
-    FEATURES_RGB,
-    ROAD,
-    VEGETATION,
-    WATER,
-    classify_unsupervised,
-    label_clusters,
-)
+from tan_gis.imagery import read_image
 from tan_gis.metrics import score_roads
 from tests.conftest import shared_file
 
@@ -52,69 +43,19 @@ BALI_ROAD_XY = [
 ]
 
 
-def test_three_grey_clusters_of_eight_are_ground_not_road() -> None:
-    classes = label_clusters(BALI_CENTRES, FEATURES_RGB)
-    assert ROAD not in classes
-    assert classes[0] == WATER and classes[5] == VEGETATION  # the other rules still apply
-
-
-def test_one_or_two_grey_clusters_stay_road() -> None:
-    # the same scene with two of the three field clusters turned green: the remaining grey
-    # cluster is road, and so are two grey clusters (asphalt in two tones)
-    one = BALI_CENTRES.copy()
-    one[[1, 4], 3] = 0.2
-    assert list(np.flatnonzero(label_clusters(one, FEATURES_RGB) == ROAD)) == [2]
-    two = BALI_CENTRES.copy()
-    two[1, 3] = 0.2
-    assert list(np.flatnonzero(label_clusters(two, FEATURES_RGB) == ROAD)) == [2, 4]
-
-
-def test_more_clusters_need_more_grey_ones_to_be_ground() -> None:
-    # 3 of 16 road-like clusters can still be asphalt in three tones; 4 of 16 are the ground
-    grey = np.array([[30.0, 2.0, 1.0, -0.02, 4.0], [38.0, 1.0, 2.0, -0.01, 4.5], [46.0, 0.0, 3.0, 0.0, 5.0]])
-    green = np.column_stack(
-        [np.linspace(30, 70, 13), np.full(13, -15.0), np.full(13, 25.0), np.full(13, 0.3), np.full(13, 6.0)]
-    )
-    centres = np.vstack([grey, green])
-    assert (label_clusters(centres, FEATURES_RGB) == ROAD).sum() == 3
-    centres[3] = [54.0, 1.0, 2.0, 0.0, 5.0]
-    assert (label_clusters(centres, FEATURES_RGB) == ROAD).sum() == 0
-
-
-def _flooded_fields() -> GeoImage:
-    """256 × 256 px at 0.5 m: 60 % dark grey fields in four tones with furrow texture, the rest
-    green crops in two tones; no road (seeded noise)."""
-    rng = np.random.default_rng(3)
-    h = w = 256
-    img = np.empty((h, w, 3), np.float32)
-    tones = (0.16, 0.22, 0.28, 0.34)
-    for i, t in enumerate(tones):
-        img[:, i * 38 : (i + 1) * 38] = (t, t, t * 1.02)
-    img[:, 152:204] = (0.30, 0.50, 0.20)
-    img[:, 204:] = (0.45, 0.62, 0.30)
-    furrows = 0.03 * np.sin(np.arange(h) * 2 * np.pi / 5.0)[:, None]
-    img += furrows[..., None].astype(np.float32)
-    img += rng.normal(0, 0.02, img.shape).astype(np.float32)
-    return GeoImage(
-        np.clip(img, 0, 1),
-        np.ones((h, w), bool),
-        Affine(0.5, 0, 500000, 0, -0.5, 6000000),
-        CRS.from_epsg(32633),
-        0.5,
-    )
-
-
-def test_grey_ground_is_not_labelled_road_by_the_classifier() -> None:
-    cls = classify_unsupervised(_flooded_fields())
-    assert cls.fraction(ROAD) < 0.1
-
-
 @pytest.mark.realdata
+@pytest.mark.xfail(
+    strict=True,
+    reason="known (issue 4): the flooded fields are grey clusters that pass the road rule; a rule "
+    "naming three or more such clusters ground fixed Bali but took every road out of street-lined "
+    "0.3 m frames (their three grey clusters hold 40 % of the pixels, Bali's 41 %) and cost the "
+    "registration benchmark 6 fixes, so it was withdrawn",
+)
 def test_bali_rice_fields_are_not_road() -> None:
     img = read_image(shared_file("orthophotos/bali_pix4d_0p35m.tif"))
     fs = extract_features(img)
-    # before the rule: 49 % of the valid pixels road, all of them in the flooded fields, and
-    # the scene called urban
+    # 49 % of the valid pixels are road, all of them in the flooded fields, and the scene is
+    # called urban
     assert fs.info["fractions"]["road"] < 0.05
     assert fs.info["context"] != "urban"
     truth = gpd.GeoDataFrame(geometry=[LineString(BALI_ROAD_XY)], crs=CRS.from_epsg(32750)).to_crs(img.crs)
