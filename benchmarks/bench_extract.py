@@ -119,19 +119,9 @@ def _seed_spread(rows: list[dict[str, object]], img: GeoImage, truth: gpd.GeoDat
         )
 
 
-#: The Bali road's centreline digitised by eye on the orthophoto (EPSG:32750, m), the same
-#: vertices as ``BALI_ROAD_XY`` in ``tests/imagery/test_classify_rules_colour.py``.
-BALI_ROAD_XY = [
-    (297603.9, 9050662.8),
-    (297589.8, 9050641.6),
-    (297566.8, 9050606.3),
-    (297543.9, 9050571.1),
-    (297521.7, 9050535.8),
-    (297509.3, 9050518.2),
-    (297499.8, 9050500.5),
-    (297493.5, 9050465.3),
-    (297488.9, 9050433.5),
-]
+#: The Bali road's centreline digitised by eye on the orthophoto (EPSG:32750), the file the
+#: tests use too.
+BALI_ROAD = Path(__file__).resolve().parents[1] / "tests" / "data" / "bali_road_by_eye.geojson"
 
 
 def _bali(rows: list[dict[str, object]]) -> None:
@@ -139,14 +129,13 @@ def _bali(rows: list[dict[str, object]]) -> None:
     (flooded rice fields were taken for road), the scene context, and the extracted centrelines
     against the road digitised by eye, at a 3 m buffer (the road is about 4 m wide and the
     digitising good to a metre or so)."""
-    from pyproj import CRS
 
     path = DATA / "orthophotos" / "bali_pix4d_0p35m.tif"
     if not path.exists():
         return
     img = read_image(path)
     fs = extract_features(img)
-    truth = gpd.GeoDataFrame(geometry=[LineString(BALI_ROAD_XY)], crs=CRS.from_epsg(32750)).to_crs(img.crs)
+    truth = gpd.read_file(BALI_ROAD).to_crs(img.crs)
     s = score_roads(fs.layers["road_centrelines"], truth, buffer_m=3.0)
     data = f"real RGBA orthophoto, 0.35 m, road digitised by eye; {fs.info['context']} context"
     fractions = fs.info["fractions"]

@@ -146,14 +146,19 @@ def test_featureless_frame_fails_clearly() -> None:
     assert "line samples" in out.reason
 
 
-def test_register_features_on_curvy_roads(rng: np.random.Generator) -> None:
-    db = _curvy_roads()
-    window = Point(C).buffer(150.0)
-    frame = [
+def _curvy_frame(db: list[LineString], radius_m: float = 150.0) -> list[LineString]:
+    """The DB lines within ``radius_m`` of ``C``, as the frame sees them (in its frame, ``TRUE`` undone)."""
+    window = Point(C).buffer(radius_m)
+    return [
         LineString(_inverse(TRUE).apply(np.asarray(g.intersection(window).coords)))
         for g in db
         if g.intersects(window) and g.intersection(window).geom_type == "LineString"
     ]
+
+
+def test_register_features_on_curvy_roads(rng: np.random.Generator) -> None:
+    db = _curvy_roads()
+    frame = _curvy_frame(db)
     out = register_features(_frame_layers(frame), _region(db), C, sigma_h_m=40.0, sigma_yaw_deg=3.0)
     assert not isinstance(out, FailedRegistration), out
     corr, details = out
@@ -407,12 +412,7 @@ def test_a_frame_refused_by_its_hypotheses_runs_no_basin_probes() -> None:
 
 def test_a_frame_that_passes_its_hypotheses_checks_is_probed() -> None:
     db = _curvy_roads()
-    window = Point(C).buffer(150.0)
-    frame = [
-        LineString(_inverse(TRUE).apply(np.asarray(g.intersection(window).coords)))
-        for g in db
-        if g.intersects(window) and g.intersection(window).geom_type == "LineString"
-    ]
+    frame = _curvy_frame(db)
     out = register_features(_frame_layers(frame), _region(db), C, sigma_h_m=40.0, sigma_yaw_deg=3.0)
     assert not isinstance(out, FailedRegistration), out
     assert out[1]["refine"]["probes"] == 4
