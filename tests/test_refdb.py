@@ -320,3 +320,39 @@ def test_shipped_spec_matches_schema() -> None:
         n: {"geometry_type": s.geometry_type, "columns": dict(s.columns)} for n, s in COLUMNS.items()
     }
     assert spec["metadata_table"]["keys"] == list(METADATA_KEYS)
+
+
+def test_a_junction_kept_by_two_tiles_on_both_sides_of_their_seam_is_kept_once() -> None:
+    # two tiles saw the same junction from different windows and placed it 0.15 m apart, each
+    # copy in its own core (cores [0, 100) and [100, 200) in x); a second junction 3 m from the
+    # first, in the same tile, is a different one and stays
+    crs = UTM33
+
+    def tile(points: list[tuple[float, float]], sigmas: list[float]) -> dict[str, gpd.GeoDataFrame]:
+        layers = {name: empty_layer(name, crs) for name in FEATURE_LAYERS}
+        layers["intersections"] = gpd.GeoDataFrame(
+            {
+                "intersection_id": np.arange(len(points)),
+                "n_branches": 3,
+                "branch_azimuths_deg": "[0, 90, 270]",
+                "branch_angles_deg": "[90, 180, 90]",
+                "sigma_m": sigmas,
+                "class": "road",
+                "source": "test",
+                "epoch": "",
+                "confidence": 0.7,
+            },
+            geometry=gpd.points_from_xy(*np.array(points).T),
+            crs=crs,
+        )
+        return layers
+
+    west = tile([(99.95, 50.0), (99.95, 47.0)], [0.4, 0.4])
+    east = tile([(100.10, 50.0)], [0.3])
+    cores = [(0.0, 0.0, 100.0, 100.0), (100.0, 0.0, 200.0, 100.0)]
+    merged = merge_tiles([west, east], cores, crs)["intersections"]
+    assert len(merged) == 2
+    xs = sorted(merged.geometry.x.round(2))
+    assert xs == [99.95, 100.1]  # the east copy (smaller sigma) kept, the other junction too
+    assert list(merged.intersection_id) == [0, 1]
+    assert len(merge_tiles([west, east], cores, crs, dedupe_m=0.0)["intersections"]) == 3

@@ -409,10 +409,14 @@ def merge_tiles(
     *,
     tol_m: float = 3.0,
     link_m: float = 5.0,
+    dedupe_m: float = 1.0,
 ) -> Layers:
     """Merge per-tile layers (:func:`tile_layers`) of one mosaic across the tile seams.
 
-    Intersections are concatenated (the cores are disjoint, so none is duplicated). Centreline
+    Intersections are concatenated. The cores are disjoint, but two tiles see a junction near
+    their seam from different windows and may place it a few decimetres apart, on both sides
+    of the seam: intersections of different tiles closer than ``dedupe_m`` are one, and the one
+    with the smaller ``sigma_m`` is kept. Centreline
     pieces meeting on a seam within ``tol_m`` are joined and the joined lines refitted with the
     centreline spline; their ends link to the nearest intersection within ``link_m``.
     Shoreline and vegetation-edge pieces are joined the same way; water polygons clipped by
@@ -428,6 +432,8 @@ def merge_tiles(
         Their CRS.
     tol_m, link_m : float
         Seam join tolerance and the intersection link distance, metres.
+    dedupe_m : float
+        Distance (metres) under which intersections of two tiles are the same junction.
     """
     boxes = shapely.box(*np.asarray(cores, dtype=float).T) if len(cores) else np.empty(0, dtype=object)
     outer = shapely.union_all(boxes).boundary if len(boxes) else shapely.GeometryCollection()
@@ -442,7 +448,9 @@ def merge_tiles(
         frames = [p[name] for p in parts if len(p[name])]
         out[name] = pd.concat(frames, ignore_index=True) if frames else empty_layer(name, crs)
         out[name] = gpd.GeoDataFrame(out[name], geometry="geometry", crs=crs)
-    inter = out[INTERSECTIONS]
+    inter = _dedupe_seam_intersections(
+        out[INTERSECTIONS], np.repeat(np.arange(len(parts)), [len(p[INTERSECTIONS]) for p in parts]), dedupe_m
+    )
     inter["intersection_id"] = np.arange(len(inter), dtype=np.int64)
     out[INTERSECTIONS] = conform(INTERSECTIONS, inter)
     # centrelines: join, refit, link
@@ -505,6 +513,27 @@ def merge_tiles(
         )
     out[WATER_BODIES] = conform(WATER_BODIES, w)
     return out
+
+
+def _dedupe_seam_intersections(
+    inter: gpd.GeoDataFrame, tile_of: NDArray[np.int64], dedupe_m: float
+) -> gpd.GeoDataFrame:
+    """``inter`` without the copies of a junction that another tile also kept: of each pair of
+    different tiles' intersections closer than ``dedupe_m`` metres, the larger ``sigma_m`` goes
+    (the first on a tie). ``tile_of`` is the tile index of each row."""
+    if len(inter) < 2 or dedupe_m <= 0:
+        return inter.reset_index(drop=True)
+    xy = shapely.get_coordinates(np.asarray(inter.geometry.array, dtype=object))
+    pairs = cKDTree(xy).query_pairs(dedupe_m, output_type="ndarray")
+    pairs = pairs[tile_of[pairs[:, 0]] != tile_of[pairs[:, 1]]]
+    if not len(pairs):
+        return inter.reset_index(drop=True)
+    sigma = inter["sigma_m"].to_numpy(dtype=float)
+    i, j = pairs[:, 0], pairs[:, 1]  # i < j
+    drop = np.where(sigma[j] < sigma[i], i, j)
+    keep = np.ones(len(inter), dtype=bool)
+    keep[drop] = False
+    return inter[keep].reset_index(drop=True)
 
 
 def _nearest_ids(inter: gpd.GeoDataFrame, xy: NDArray[np.float64], max_m: float) -> NDArray[np.int64]:
