@@ -356,3 +356,9 @@ def test_a_junction_kept_by_two_tiles_on_both_sides_of_their_seam_is_kept_once()
     assert xs == [99.95, 100.1]  # the east copy (smaller sigma) kept, the other junction too
     assert list(merged.intersection_id) == [0, 1]
     assert len(merge_tiles([west, east], cores, crs, dedupe_m=0.0)["intersections"]) == 3
+
+
+@pytest.mark.parametrize("kwargs", [{"dedupe_m": float("nan")}, {"tol_m": -1.0}])
+def test_merge_tiles_refuses_impossible_distances(kwargs: dict[str, float]) -> None:
+    with pytest.raises(ValidationError, match=next(iter(kwargs))):
+        merge_tiles([], [], UTM33, **kwargs)

@@ -14,7 +14,8 @@ from scipy.interpolate import splev, splprep
 from scipy.spatial import cKDTree
 from skimage.morphology import skeletonize
 
-from tan_gis.features.skeleton import SkeletonGraph, prune_spurs, skeleton_graph
+from tan_gis._errors import ValidationError
+from tan_gis.features.skeleton import SkeletonGraph, _close, prune_spurs, skeleton_graph
 
 __all__ = [
     "Intersection",
@@ -58,6 +59,12 @@ def road_graph_from_mask(
 
     ``skeleton`` (rows, cols) bool: the mask's skeleton when already computed (e.g. by
     :func:`tan_gis.imagery.morphology.filter_components_with_skeleton`)."""
+    lengths = {"gsd_m": gsd_m, "spur_m": spur_m, "merge_m": merge_m, "gap_m": gap_m, "gap_side_m": gap_side_m}
+    bad = {k: v for k, v in lengths.items() if not (math.isfinite(v) and v >= 0) or (k == "gsd_m" and v <= 0)}
+    if bad:
+        raise ValidationError(
+            f"road_graph_from_mask: lengths must be finite metres ≥ 0 (gsd_m > 0), got {bad}"
+        )
     sg = skeleton_graph(skeletonize(mask) if skeleton is None else skeleton)
     prune_spurs(sg, spur_m / gsd_m)
     _merge_close_junctions(sg, merge_m / gsd_m)
@@ -481,11 +488,6 @@ def _length(path: NDArray[np.float64]) -> float:
     return float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
 
 
-def _close(a: NDArray[np.float64], b: tuple[float, float]) -> bool:
-    """``np.allclose(a, b)`` for two 2-vectors, in plain floats (a tenth of its cost)."""
-    return all(abs(float(x) - y) <= 1e-8 + 1e-5 * abs(y) for x, y in zip(a, b, strict=True))
-
-
 def _junction_fixes(
     sg: SkeletonGraph,
     nodes: list[int],
@@ -651,6 +653,9 @@ def centreline_splines(
     if not ps:
         return out
     allp = np.concatenate(ps)
+    if not np.isfinite(allp).all():
+        bad = next(i for i, p in enumerate(ps) if not np.isfinite(p).all())
+        raise ValidationError(f"centreline_splines: path {bad} has non-finite coordinates")
     bounds = np.concatenate([[0], np.cumsum([len(p) for p in ps])]).tolist()
     seg = np.hypot(*np.diff(allp, axis=0).T) if len(allp) > 1 else np.zeros(0)  # seg[i]: i → i + 1
     keep_all = np.concatenate([[True], seg > 1e-9]) if len(allp) else np.zeros(0, bool)

@@ -142,6 +142,8 @@ class FuzzyCMeans:
         True, when given: the same as ``fit(X[valid])`` without copying every valid row)."""
         if self.m <= 1:
             raise ValidationError(f"FCM fuzzifier m must be > 1, got {self.m}")
+        if not (np.isfinite(self.tol) and self.tol >= 0):
+            raise ValidationError(f"FCM stopping tolerance tol must be a finite number ≥ 0, got {self.tol}")
         if np.ndim(X) != 2:
             raise ValidationError(f"FCM needs samples of shape (N, F), got {np.shape(X)}")
         rows = np.arange(X.shape[0]) if valid is None else np.flatnonzero(valid)

@@ -435,6 +435,9 @@ def merge_tiles(
     dedupe_m : float
         Distance (metres) under which intersections of two tiles are the same junction.
     """
+    for k, v in {"tol_m": tol_m, "link_m": link_m, "dedupe_m": dedupe_m}.items():
+        if not (np.isfinite(v) and v >= 0):
+            raise ValidationError(f"merge_tiles: {k} must be finite metres ≥ 0, got {v}")
     boxes = shapely.box(*np.asarray(cores, dtype=float).T) if len(cores) else np.empty(0, dtype=object)
     outer = shapely.union_all(boxes).boundary if len(boxes) else shapely.GeometryCollection()
     seams = (

@@ -8,7 +8,13 @@ import cv2
 import numpy as np
 import pytest
 
-from tan_gis.features.roads import branch_directions, intersections_from_graph, road_graph_from_mask
+from tan_gis._errors import ValidationError
+from tan_gis.features.roads import (
+    branch_directions,
+    centreline_splines,
+    intersections_from_graph,
+    road_graph_from_mask,
+)
 from tan_gis.features.skeleton import SkeletonGraph
 
 
@@ -72,3 +78,22 @@ def test_intersections_carry_the_fitted_azimuths() -> None:
         # sigma: RMS distance of the branch lines from the junction, plus half a pixel
         r = [abs((x - c[0]) * d[1] - (y - c[1]) * d[0]) for c, d in lines]
         assert i.sigma_m == pytest.approx(math.sqrt(np.mean(np.square(r))) + 0.5)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"gsd_m": 0.0}, {"gap_side_m": float("nan")}, {"gap_m": -3.0}, {"spur_m": float("inf")}],
+)
+def test_road_graph_refuses_impossible_lengths(kwargs: dict[str, float]) -> None:
+    mask = np.zeros((40, 40), bool)
+    mask[20, 5:35] = True
+    args = {"gsd_m": 1.0, **kwargs}
+    with pytest.raises(ValidationError, match=next(iter(kwargs))):
+        road_graph_from_mask(mask, args.pop("gsd_m"), **args)
+
+
+def test_centreline_splines_refuses_non_finite_paths() -> None:
+    good = np.array([[0.0, 0.0], [5.0, 0.0], [10.0, 1.0]])
+    bad = np.array([[0.0, 0.0], [5.0, np.nan], [10.0, 1.0]])
+    with pytest.raises(ValidationError, match="path 1"):
+        centreline_splines([good, bad])

@@ -92,6 +92,8 @@ def test_fcm_recovers_clusters() -> None:
     assert np.array_equal(FuzzyCMeans(n_clusters=3, seed=0).fit(X).centres, fcm.centres)
     with pytest.raises(ValidationError, match="fuzzifier"):
         FuzzyCMeans(m=1.0).fit(X)
+    with pytest.raises(ValidationError, match="tol"):  # NaN would never stop the fit early
+        FuzzyCMeans(tol=float("nan")).fit(X)
 
 
 def _synthetic_scene() -> GeoImage:
