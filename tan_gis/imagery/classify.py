@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from tan_gis._errors import ValidationError
 from tan_gis.imagery.raster import GeoImage
+from tan_gis.imagery.road_cue import road_ridge_cue
 
 __all__ = [
     "CLASSES",
@@ -33,6 +34,9 @@ ROAD, WATER, VEGETATION, URBAN, BARE, OTHER = range(6)
 #: Names of the columns of :func:`pixel_features`, colour case and grey case.
 FEATURES_RGB = ("L", "a", "b", "exg", "texture")
 FEATURES_GREY = ("L", "texture", "context")
+#: The grey features with the road cue of :func:`tan_gis.imagery.road_cue.road_ridge_cue`, the
+#: columns :func:`classify_unsupervised` clusters grey images on.
+FEATURES_GREY_CUE = (*FEATURES_GREY, "ridge")
 
 
 def pixel_features(image: GeoImage) -> tuple[NDArray[np.float32], tuple[str, ...]]:
@@ -311,7 +315,20 @@ def label_clusters(centres: NDArray[np.float64], names: tuple[str, ...]) -> NDAr
     2. **vegetation**: dark (L below the 30th percentile) and textured;
     3. **urban**: bright (L above the 75th percentile);
     4. **bare**: the rest of the smooth clusters; **other**: the rest.
+
+    Grey images with the road cue (L, texture, context, ridge — :data:`FEATURES_GREY_CUE`,
+    what :func:`classify_unsupervised` clusters grey images on), :func:`_label_grey_cue`:
+
+    1. **road**: of the smooth clusters (texture below the median cluster's) of mid to dark
+       tone (L at most the 65th percentile of cluster tones) not darker than their
+       surroundings by more than 12, the one with the strongest road cue (oriented dark
+       ridge, :func:`tan_gis.imagery.road_cue.road_ridge_cue`); no lower tone bound, since the
+       cue, not the tone, now tells the road (on SpaceNet Vegas its cluster is the second
+       darkest of eight, L ≈ 23, below the old 15th-percentile bound);
+    2. the other clusters as for grey images without the cue (rule 1's other candidates urban).
     """
+    if names == FEATURES_GREY_CUE:
+        return _label_grey_cue(centres)
     n = centres.shape[0]
     out = np.full(n, OTHER, dtype=np.int64)
     c = dict(zip(names, centres.T, strict=True))
@@ -358,6 +375,30 @@ def label_clusters(centres: NDArray[np.float64], names: tuple[str, ...]) -> NDAr
     return out
 
 
+def _label_grey_cue(centres: NDArray[np.float64]) -> NDArray[np.int64]:
+    """:func:`label_clusters` of grey clusters with the road cue, ``centres`` ``(k, 4)`` in
+    the columns of :data:`FEATURES_GREY_CUE`: the road is the road-like cluster with the
+    strongest cue; every other cluster is named by the grey rules without the cue."""
+    out = label_clusters(centres[:, :3], FEATURES_GREY)
+    L, tex, ctx, cue = centres.T
+    t_med = max(float(np.median(tex)), 1.5 * float(tex.min()))
+    road_like = (tex <= t_med) & (L <= np.percentile(L, 65)) & (ctx < 12)
+    out[out == ROAD] = URBAN  # the tone rule's pick is a smooth surface of a road's tone
+    if road_like.any():
+        out[int(np.argmax(np.where(road_like, cue, -np.inf)))] = ROAD
+    return out
+
+
+def _with_road_cue(planes: NDArray[np.float32], image: GeoImage) -> NDArray[np.float32]:
+    """The grey feature planes ``(3, rows, cols)`` of :func:`_feature_planes` with the road cue
+    (:func:`tan_gis.imagery.road_cue.road_ridge_cue` of the tone) as a fourth plane,
+    ``(4, rows, cols)`` C-contiguous float32 (columns :data:`FEATURES_GREY_CUE`)."""
+    out = np.empty((4, *planes.shape[1:]), dtype=np.float32)
+    out[:3] = planes
+    out[3] = road_ridge_cue(planes[0], image.gsd_m, valid=image.valid)
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class Classification:
     """Per-pixel class memberships and labels.
@@ -396,7 +437,13 @@ class Classification:
 
 
 def classify_unsupervised(
-    image: GeoImage, *, n_clusters: int = 8, seed: int = 0, retries: int = 2, tol: float = 1e-4
+    image: GeoImage,
+    *,
+    n_clusters: int = 8,
+    seed: int = 0,
+    retries: int = 2,
+    tol: float = 1e-4,
+    road_cue: bool = False,
 ) -> Classification:
     """Fuzzy C-Means on :func:`pixel_features`, clusters named by :func:`label_clusters`.
 
@@ -408,11 +455,26 @@ def classify_unsupervised(
     seeds 0–4 0.51 → 0.53): 0.1 % of the labels change, and the road network's connections
     notice. So the default stays 1e-4.
 
+    With ``road_cue=True``, grey images are clustered on :data:`FEATURES_GREY_CUE`:
+    :func:`pixel_features` plus the road cue of :func:`tan_gis.imagery.road_cue.road_ridge_cue`
+    (oriented dark-ridge strength at road half-widths), in which asphalt is a mode of its own,
+    and the road is the road-like cluster with the strongest cue (:func:`label_clusters`);
+    colour images are unaffected. Measured on SpaceNet Vegas through the whole chain
+    (``benchmarks/bench_extract.py``), quality at 2 m over FCM seeds 0–4: without the cue
+    0.57 / 0.20 / 0.52 / 0.50 / 0.51, with it 0.45 / 0.45 / 0.47 / 0.46 / 0.48 (seeds 5–9
+    0.46–0.47): the road cluster is the same one at every seed, but the best seed's figure
+    falls — the cue also follows dark edge lines (a kerb line 15 m off the middle street's
+    labelled centreline) and finds a dark street the truth does not hold (correctness 0.84 →
+    0.64–0.71). So it is off by default. It costs 9 ms of CPU (79 → 88 ms) in the
+    classification of a 1024 × 768 grey image at 0.3 m (one core).
+
     Roads cover a few per cent of most scenes, so with few clusters asphalt can end up inside a
     mixed cluster and no cluster is named road. Then the clustering is repeated with 1.5× and
     2× as many clusters (``retries`` times at most) until one is.
     """
     planes, names = _feature_planes(image)
+    if road_cue and names == FEATURES_GREY:  # grey: the cue as a 4th channel (_with_road_cue)
+        planes, names = _with_road_cue(planes, image), FEATURES_GREY_CUE
     F, rows, cols = planes.shape
     P = planes.reshape(F, -1)
     X = P.T  # (N, F) view: FCM fits on a subsample of its valid rows
