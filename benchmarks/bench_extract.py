@@ -119,6 +119,49 @@ def _seed_spread(rows: list[dict[str, object]], img: GeoImage, truth: gpd.GeoDat
         )
 
 
+def _road_cue_seeds(rows: list[dict[str, object]], img: GeoImage, truth: gpd.GeoDataFrame) -> None:
+    """The chain with the grey road cue (``classify_unsupervised(road_cue=True)``, off by
+    default) over FCM seeds 0–4: seed 0's completeness, correctness and quality, and the
+    spread of quality over the seeds, beside the default's rows above."""
+    from tan_gis import settings
+    from tan_gis.imagery.classify import classify_unsupervised
+
+    work = img.resampled(settings.extract_work_gsd_m)
+    t = truth.to_crs(img.crs)
+    scores = [
+        score_roads(
+            extract_features(work, classification=classify_unsupervised(work, seed=s, road_cue=True)).layers[
+                "road_centrelines"
+            ],
+            t,
+            buffer_m=2.0,
+        )
+        for s in range(5)
+    ]
+    data = "real 11-bit grey tile, 0.3 m; grey road cue on (classify_unsupervised(road_cue=True))"
+    for metric in ("completeness", "correctness", "quality", "apls"):
+        rows.append(
+            row(
+                "roads, SpaceNet Vegas",
+                f"unsupervised chain with road cue, seed 0: {metric} @ 2 m",
+                getattr(scores[0], metric),
+                "",
+                data,
+            )
+        )
+    q = [s.quality for s in scores]
+    for name, value in (("min", min(q)), ("median", float(np.median(q))), ("max", max(q))):
+        rows.append(
+            row(
+                "roads, SpaceNet Vegas",
+                f"unsupervised chain with road cue over 5 seeds: {name} quality @ 2 m",
+                value,
+                "",
+                f"{data}; FCM seeds 0–4",
+            )
+        )
+
+
 #: The Bali road's centreline digitised by eye on the orthophoto (EPSG:32750), the file the
 #: tests use too.
 BALI_ROAD = Path(__file__).resolve().parents[1] / "tests" / "data" / "bali_road_by_eye.geojson"
@@ -228,6 +271,7 @@ def _run() -> list[dict[str, object]]:
         )
         _hysteresis_ablation(rows, img, truth)
         _seed_spread(rows, img, truth)
+        _road_cue_seeds(rows, img, truth)
     with tempfile.TemporaryDirectory() as tmp:
         files = write_world(WorldSpec(size_m=1200.0, gsd_m=1.0, seed=11), tmp, n_movers=0)
         for epoch in (1, 2):
