@@ -35,7 +35,7 @@ ROAD, WATER, VEGETATION, URBAN, BARE, OTHER = range(6)
 FEATURES_RGB = ("L", "a", "b", "exg", "texture")
 FEATURES_GREY = ("L", "texture", "context")
 #: The grey features with the road cue of :func:`tan_gis.imagery.road_cue.road_ridge_cue`, the
-#: columns :func:`classify_unsupervised` clusters grey images on.
+#: columns :func:`classify_unsupervised` clusters grey images on with ``road_cue=True``.
 FEATURES_GREY_CUE = (*FEATURES_GREY, "ridge")
 
 
@@ -317,14 +317,14 @@ def label_clusters(centres: NDArray[np.float64], names: tuple[str, ...]) -> NDAr
     4. **bare**: the rest of the smooth clusters; **other**: the rest.
 
     Grey images with the road cue (L, texture, context, ridge — :data:`FEATURES_GREY_CUE`,
-    what :func:`classify_unsupervised` clusters grey images on), :func:`_label_grey_cue`:
+    what ``classify_unsupervised(road_cue=True)`` clusters grey images on), :func:`_label_grey_cue`:
 
     1. **road**: of the smooth clusters (texture below the median cluster's) of mid to dark
        tone (L at most the 65th percentile of cluster tones) not darker than their
        surroundings by more than 12, the one with the strongest road cue (oriented dark
        ridge, :func:`tan_gis.imagery.road_cue.road_ridge_cue`); no lower tone bound, since the
        cue, not the tone, now tells the road (on SpaceNet Vegas its cluster is the second
-       darkest of eight, L ≈ 23, below the old 15th-percentile bound);
+       darkest of eight, L ≈ 24, below the old 15th-percentile bound);
     2. the other clusters as for grey images without the cue (rule 1's other candidates urban).
     """
     if names == FEATURES_GREY_CUE:

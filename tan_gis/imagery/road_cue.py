@@ -7,8 +7,9 @@ half). This module gives the clustering a channel in which roads are a mode of t
 the strength of a dark ridge at road half-widths (a Hessian eigenvalue across the road),
 weighted by how consistently ridges around it keep one direction over a stretch of road
 (a road is long and straight on the scale of a house; the ridges of roof edges, shadows and
-yards turn and stop). :func:`road_ridge_cue` is what :func:`tan_gis.imagery.classify.
-classify_unsupervised` adds to the grey features.
+yards turn and stop). :func:`road_ridge_cue` is what
+``tan_gis.imagery.classify.classify_unsupervised(road_cue=True)`` adds to the grey features
+(off by default: see ``docs/extraction.md``, "Where it stands").
 """
 
 from __future__ import annotations
