@@ -56,12 +56,19 @@ from tan_gis.matching.lines import (
 from tan_gis.matching.result import FailedRegistration, Registration, Rigid2D
 from tan_gis.progress import ProgressCallback, report
 from tan_gis.refdb.query import Region
-from tan_gis.refdb.schema import INTERSECTIONS, ROAD_CENTRELINES, SHORELINES, WATER_BODIES
+from tan_gis.refdb.schema import (
+    INTERSECTIONS,
+    ROAD_CENTRELINES,
+    SHORELINES,
+    VEGETATION_EDGES,
+    WATER_BODIES,
+)
 from tan_gis.refdb.topology import grid_north_offset_deg
 
 __all__ = ["RegistrationParams", "register_features", "register_frame"]
 
 LINE_LAYERS = (ROAD_CENTRELINES, SHORELINES)
+IMAGERY_SOURCE_PREFIX = "imagery:"  # ``source`` of DB features the imagery builder drew
 
 
 @dataclass(frozen=True)
@@ -127,6 +134,13 @@ class RegistrationParams:
         The accepted fit is polished on exact distances to the DB lines
         (:func:`~tan_gis.matching.lines.polish_lines`) and the polish kept when it moves the
         fix by at most this much, metres (0: no polish).
+    vegetation_tiebreak : bool
+        When the lines are refused as ambiguous, run the association once more with the
+        vegetation edges of the frame and of the DB's imagery-drawn vegetation edges added, and
+        take its fix when it passes every check and lies within ``distinct_m`` of a place the
+        lines fitted (world seed 7, imagery DB, cached features: 9 → 12 same epoch, 8 → 12
+        other season, no false fix). Not used with a vector DB: a map's forest outlines are not
+        the image chain's vegetation class.
     """
 
     search_sigmas: float = 3.0
@@ -148,6 +162,24 @@ class RegistrationParams:
     min_line_samples: int = 150
     min_samples_per_radius: float = 1.0
     polish_max_m: float = 1.0
+    vegetation_tiebreak: bool = True
+
+
+def _layer_geoms(layers: dict[str, Any], name: str) -> list[shapely.Geometry]:
+    return layers[name].geometry.to_list() if name in layers and len(layers[name]) else []
+
+
+def _imagery_vegetation(layers: dict[str, Any]) -> list[shapely.Geometry]:
+    """The DB's vegetation edges drawn from imagery (``source`` ``imagery:…``), the only ones
+    the frame's vegetation edges are comparable with: a map's forest polygons are not the
+    image chain's vegetation class (grass, crops, trees)."""
+    if VEGETATION_EDGES not in layers or not len(layers[VEGETATION_EDGES]):
+        return []
+    gdf = layers[VEGETATION_EDGES]
+    if "source" not in gdf.columns:
+        return []
+    keep = gdf["source"].astype(str).str.startswith(IMAGERY_SOURCE_PREFIX).to_numpy()
+    return list(gdf.geometry[keep])
 
 
 def _line_geoms(layers: dict[str, Any]) -> list[shapely.Geometry]:
@@ -286,6 +318,12 @@ def register_features(
 ) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
     """Associate frame features (layers in the region's CRS, placed by the prior) with the DB.
 
+    Road centrelines and shorelines decide. When they are refused as ambiguous (two places fit
+    almost equally) and the DB has vegetation edges drawn from imagery, the association is run
+    once more with the vegetation edges of the frame and of the DB added (the vegetation
+    tie-break, ``RegistrationParams.vegetation_tiebreak``); its fix is taken only when it passes
+    every check and lies within ``distinct_m`` of one of the places the lines alone fitted.
+
     Parameters
     ----------
     features : dict of str to GeoDataFrame
@@ -305,16 +343,63 @@ def register_features(
     -------
     (Rigid2D, dict) or FailedRegistration
         The correction and its diagnostics (``modules``, ``matches``, ``residual_m``,
-        ``covariance`` over (theta, tx, ty)), or why there is none.
+        ``covariance`` over (theta, tx, ty); ``tiebreak`` when the vegetation decided), or why
+        there is none.
     """
     p = params or RegistrationParams()
+    frame_lines = _line_geoms(features)
+    db_lines = _line_geoms(region.layers)
+    kw: dict[str, Any] = dict(
+        sigma_h_m=sigma_h_m, sigma_yaw_deg=sigma_yaw_deg, p=p, parallel=parallel,
+        time_budget_s=time_budget_s, footprint=footprint,
+    )  # fmt: skip
+    out = _associate(features, region, centre, frame_lines, db_lines, **kw)
+    if not (
+        p.vegetation_tiebreak and isinstance(out, FailedRegistration) and out.details.get("ambiguous_lines")
+    ):
+        return out
+    db_veg = _imagery_vegetation(region.layers)
+    frame_veg = _layer_geoms(features, VEGETATION_EDGES)
+    if not db_veg or not frame_veg:
+        return out
+    veg = _associate(features, region, centre, frame_lines + frame_veg, db_lines + db_veg, **kw)
+    if isinstance(veg, FailedRegistration):
+        out.details["tiebreak"] = {"reason": veg.reason}
+        return out
+    corr, details = veg
+    fix = corr.apply(np.array([centre]))[0]
+    places = out.details.get("fits", [])
+    gap = min((float(np.hypot(f["x"] - fix[0], f["y"] - fix[1])) for f in places), default=np.inf)
+    if gap > p.distinct_m:
+        out.details["tiebreak"] = {
+            "reason": f"the vegetation fit lies {gap:.1f} m from every place the lines fitted"
+        }
+        return out
+    details["tiebreak"] = {"lines_refusal": out.reason, "gap_m": gap, "places": len(places)}
+    details["modules"] = (*details["modules"], "vegetation")
+    return corr, details
+
+
+def _associate(
+    features: dict[str, Any],
+    region: Region,
+    centre: tuple[float, float],
+    frame_lines: list[shapely.Geometry],
+    db_lines: list[shapely.Geometry],
+    *,
+    sigma_h_m: float,
+    sigma_yaw_deg: float,
+    p: RegistrationParams,
+    parallel: bool,
+    time_budget_s: float | None,
+    footprint: shapely.Geometry | None,
+) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
+    """:func:`register_features` on the given frame and DB lines (metres, the region's CRS)."""
     t0 = time.perf_counter()
     radius = p.search_sigmas * sigma_h_m
     yaw_range = p.search_sigmas * sigma_yaw_deg
     details: dict[str, Any] = {}
     modules: list[str] = []
-    frame_lines = _line_geoms(features)
-    db_lines = _line_geoms(region.layers)
     samples = sample_lines(frame_lines, p.sample_step_m)
     # Frame intersections: grid azimuths of the frame CRS (= the region's CRS). DB azimuths are
     # from true North: grid = true + convergence.
@@ -496,6 +581,7 @@ def register_features(
         "basin_spread_m": spread,
     }
     if rival is not None:
+        details["ambiguous_lines"] = True  # what the vegetation tie-break may resolve
         return FailedRegistration(
             f"ambiguous: two places fit the DB almost equally ({fit.inliers} vs {rival.inliers} line samples, "
             f"robust cost {fit.cost_m2:.0f} vs {rival.cost_m2:.0f} m²)",

@@ -465,3 +465,53 @@ def test_register_frame_extracts_on_the_working_grid_asked(monkeypatch: pytest.M
         with pytest.raises(Stop):
             reg.register_frame(frame, cam, prior, _region(_curvy_roads()), height_m=0.0, work_gsd_m=gsd)
     assert seen == [None, 0.6]
+
+
+def _woods_near_the_truth() -> list[shapely.Polygon]:
+    """Two irregular woods inside the frame's view of ``_two_places`` (DB coordinates), none at
+    the copy 250 m east."""
+    t = np.linspace(0.0, 2 * np.pi, 40, endpoint=False)
+    out = []
+    for (x, y), r in (((C[0] - 40.0, C[1] + 35.0), 25.0), ((C[0] + 50.0, C[1] - 30.0), 18.0)):
+        rho = r * (1.0 + 0.3 * np.sin(3 * t) + 0.15 * np.cos(5 * t))
+        out.append(shapely.Polygon(np.column_stack([x + rho * np.cos(t), y + rho * np.sin(t)])))
+    return out
+
+
+def _with_woods(source: str) -> tuple[dict[str, gpd.GeoDataFrame], Region]:
+    db, frame = _two_places(0.0)
+    woods = _woods_near_the_truth()
+    layers = layers_from_vectors(
+        crs=UTM,
+        source=source,
+        roads=gpd.GeoDataFrame(geometry=db, crs=UTM),
+        forest=gpd.GeoDataFrame(geometry=woods, crs=UTM),
+    )
+    f = _frame_layers(frame)
+    edges = [LineString(_inverse(TRUE).apply(np.asarray(w.exterior.coords))) for w in woods]
+    f["vegetation_edges"] = gpd.GeoDataFrame(geometry=edges, crs=UTM)
+    return f, Region.from_layers(layers)
+
+
+def test_vegetation_edges_of_an_imagery_db_break_a_tie_between_two_road_places() -> None:
+    # The roads alone fit the truth and an exact copy 250 m east equally (ambiguous); the woods
+    # of the imagery DB, which the frame shows too, lie only at the truth.
+    frame, region = _with_woods("imagery:ortho.tif")
+    kw = dict(sigma_h_m=100.0, sigma_yaw_deg=3.0)
+    off = RegistrationParams(min_samples_per_radius=0.0, vegetation_tiebreak=False)
+    out = register_features(frame, region, C, params=off, **kw)  # type: ignore[arg-type]
+    assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason, out
+    out = register_features(frame, region, C, params=SMALL, **kw)  # type: ignore[arg-type]
+    assert not isinstance(out, FailedRegistration), out
+    corr, details = out
+    assert np.hypot(corr.tx - TRUE.tx, corr.ty - TRUE.ty) < 0.5
+    assert "vegetation" in details["modules"]
+    assert "ambiguous" in details["tiebreak"]["lines_refusal"]
+
+
+def test_vegetation_edges_of_a_map_do_not_break_ties() -> None:
+    # the same woods as a map's forest outlines (not drawn by the image chain): still refused
+    frame, region = _with_woods("osm")
+    out = register_features(frame, region, C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=SMALL)
+    assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason, out
+    assert "tiebreak" not in out.details
