@@ -1,9 +1,14 @@
 """Registration: frames rendered over orthophotos, registered to vector and imagery DBs, against
-an ORB + RANSAC homography baseline on the same frames (success, errors, false fixes, time).
+ORB and SIFT + RANSAC homography baselines on the same frames (success, errors, false fixes, time).
 
-Frames: 1024 × 768, f = 1000 px, 300 m above ground (0.3 m GSD), random position and heading,
-roll = pitch = 0 (known to the prior); priors off by 20–200 m horizontally and ±5° in yaw, with
-σ_h = max(offset / 2, 20 m) and σ_yaw = 5° (so the truth lies at about 2σ). A fix is *false*
+World (procedural, seed 7): 1024 × 768 frames, f = 1000 px, 300 m above ground (0.3 m GSD),
+random position and heading, roll = pitch = 0 (known to the prior); priors off by 20–200 m
+horizontally and ±5° in yaw, with σ_h = max(offset / 2, 20 m) and σ_yaw = 5° (so the truth lies at
+about 2σ). Real orthophotos: the SpaceNet Vegas tile (640 × 480 frames at 0.3 m, priors 10–40 m;
+DBs: its labelled centrelines, and one built from the tile by ``build_reference_db``) and the Bali
+Pix4D orthophoto (320 × 240 frames at 0.35 m, priors 10–30 m; a DB built from it), each as is
+and with the strong change ``STRONG``. The Colorado (57 × 35 m) and Duluth (106 × 106 m)
+orthophotos are smaller than a frame plus its search window and are not used. A fix is *false*
 when it is reported ok and more than 5 m off.
 """
 
@@ -59,7 +64,7 @@ class Case:
 
 def _cases(
     source: Any, cam: PinholeCamera, crs: Any, box: tuple[float, float, float, float], rng: np.random.Generator,
-    *, alt: float, offsets: tuple[float, float], effects: str | None, n: int,
+    *, alt: float, offsets: tuple[float, float], effects: str | None, n: int, min_valid: float = 0.98,
 ) -> list[Case]:  # fmt: skip
     out: list[Case] = []
     for _ in range(50 * n):
@@ -70,7 +75,7 @@ def _cases(
         yaw = float(rng.uniform(0, 360))
         truth = Pose(float(lat), float(lon), alt, 0.0, 0.0, yaw)
         fr = render_frame(source, cam, truth, height_m=0.0)
-        if fr.valid.mean() < 0.98:
+        if fr.valid.mean() < min_valid:
             continue
         img = apply_effects(fr.image, effects, seed=len(out)) if effects else fr.image
         off, ang = rng.uniform(*offsets), rng.uniform(0, 2 * np.pi)
@@ -116,10 +121,11 @@ def _ours(
 
 
 def _orb(
-    cases: list[Case], cam: PinholeCamera, ortho_path: Path, crs: Any, kind: str = "orb"
+    cases: list[Case], cam: PinholeCamera, ortho_path: Path, crs: Any, kind: str = "orb", *, gsd: float = 0.3
 ) -> tuple[list[float | None], list[float]]:
     """What a user would pick instead: ORB (4000) or SIFT + RANSAC homography of the frame against
-    the reference orthophoto cropped to the prior's footprint grown by 3σ, resampled to 0.3 m."""
+    the reference orthophoto cropped to the prior's footprint grown by 3σ, resampled to the
+    frame's GSD ``gsd`` (metres)."""
     det = cv2.ORB_create(4000) if kind == "orb" else cv2.SIFT_create(4000)
     norm = cv2.NORM_HAMMING if kind == "orb" else cv2.NORM_L2
     errs: list[float | None] = []
@@ -129,7 +135,6 @@ def _orb(
             t = time.perf_counter()
             poly = footprint(cam, c.prior, height_m=0.0, crs=crs).buffer(3 * c.sigma_h)
             x0, y0, x1, y1 = poly.bounds
-            gsd = 0.3
             w, h = int((x1 - x0) / gsd), int((y1 - y0) / gsd)
             ref = src.read(
                 [1, 2, 3],
@@ -287,14 +292,93 @@ def _world(rows: list[dict[str, object]], tmp: Path) -> None:
         )
 
 
-def _vegas(rows: list[dict[str, object]]) -> None:
+def _write_ortho(path: Path, rgb: np.ndarray, transform: Affine, crs: Any, valid: np.ndarray) -> Path:
+    """A 3-band uint8 GeoTIFF (nodata 0 outside ``valid``) for the imagery-DB build and the
+    baselines, from an in-memory raster in a projected CRS."""
+    data = np.where(valid[None], np.maximum(rgb, 1), 0).astype(np.uint8)
+    with rasterio.open(
+        path, "w", driver="GTiff", width=data.shape[2], height=data.shape[1], count=3,
+        dtype="uint8", crs=crs, transform=transform, nodata=0,
+    ) as dst:  # fmt: skip
+        dst.write(data)
+    return path
+
+
+def _real(
+    rows: list[dict[str, object]],
+    tmp: Path,
+    *,
+    name: str,
+    src: ArraySource,
+    ortho: Path,
+    vec_region: Region | None,
+    cam: PinholeCamera,
+    alt: float,
+    box: tuple[float, float, float, float],
+    offsets: tuple[float, float],
+    seed: int,
+    data: str,
+    min_valid: float = 0.98,
+) -> None:
+    """One real orthophoto: frames rendered over it (as is, and with the strong change), our
+    registration against an imagery DB built from the same orthophoto (and the labelled-vector DB
+    where there is one), and the ORB / SIFT baselines against the same orthophoto."""
+    crs = src.crs
+    t = time.perf_counter()
+    built = build_reference_db(tmp / f"{name}_img.gpkg", imagery=[ortho], epoch="1", crs=crs)
+    rows.append(row(f"registration, {name}", "imagery DB build", time.perf_counter() - t, "s", data))
+    rows.append(
+        row(
+            f"registration, {name}",
+            "imagery DB road centrelines",
+            built.counts.get("road_centrelines", 0),
+            "lines",
+            data,
+        )
+    )
+    img_region = ReferenceDB.open(built.path).load_region()
+    gsd = alt * 1.0 / cam.fx
+    for effects, label in ((None, "same imagery"), (STRONG, "strong change")):
+        cases = _cases(
+            src, cam, crs, box, np.random.default_rng(seed), alt=alt, offsets=offsets,
+            effects=effects, n=N_FRAMES, min_valid=min_valid,
+        )  # fmt: skip
+        bench = f"registration, {name}, {label}"
+        d = data + f"; {len(cases)} frames"
+        dbs: list[tuple[str, Region]] = [("ours, imagery DB (same ortho)", img_region)]
+        if vec_region is not None:
+            dbs.insert(0, ("ours, labelled-vector DB", vec_region))
+        for db_name, region in dbs:
+            split: list[tuple[float, float, float, float]] = []
+            _report(rows, bench, db_name, *_ours(cases, cam, lambda c, r=region: r, crs, split), d)
+            if split:
+                a_c = float(np.median(np.asarray(split)[:, 3]))
+                rows.append(
+                    row(
+                        bench,
+                        f"{db_name}: CPU per frame, association + refinement",
+                        1000 * a_c,
+                        "ms",
+                        d + "; median CPU time (time.process_time), 1 process",
+                    )
+                )
+        for kind in ("orb", "sift"):
+            _report(
+                rows, bench, f"{kind.upper()} + homography vs the ortho",
+                *_orb(cases, cam, ortho, crs, kind, gsd=gsd), d,
+            )  # fmt: skip
+
+
+def _vegas(rows: list[dict[str, object]], tmp: Path) -> None:
     tif = DATA / "spacenet_vegas_gray" / "road_mask_input.tif"
     if not tif.exists():
         return
     img = read_image(tif)
     crs = img.crs
     grey = np.clip(img.grey * 255, 0, 255).astype(np.uint8)
-    src = ArraySource(np.stack([grey] * 3), img.transform, crs, valid=img.valid)
+    rgb = np.stack([grey] * 3)
+    src = ArraySource(rgb, img.transform, crs, valid=img.valid)
+    ortho = _write_ortho(tmp / "vegas.tif", rgb, img.transform, crs, img.valid)
     truth = gpd.read_file(DATA / "spacenet_vegas_gray" / "sample_roads_for_masking.geojson").to_crs(crs)
     region = Region.from_layers(
         layers_from_vectors(crs=crs, source="SpaceNet labels", roads=truth[["geometry"]])
@@ -302,30 +386,44 @@ def _vegas(rows: list[dict[str, object]]) -> None:
     cam = PinholeCamera(640, 480, 500.0, 500.0, 319.5, 239.5, name="uav_small")
     b = img.bounds_box().bounds
     box = (b[0] + 110, b[1] + 100, b[2] - 110, b[3] - 100)
-    cases = _cases(
-        src,
-        cam,
-        crs,
-        box,
-        np.random.default_rng(3),
-        alt=150.0,
-        offsets=(10.0, 40.0),
-        effects=None,
-        n=N_FRAMES,
+    data = (
+        "SpaceNet Vegas tile (real, 0.3 m, grey); DBs: its 9 labelled centrelines, and one built from "
+        "the tile itself; 640 × 480 frames at 0.3 m; priors 10–40 m, ±5°"
     )
-    data = f"SpaceNet Vegas tile (real, 0.3 m) + its 9 labelled centrelines as the DB; {N_FRAMES} frames 640 × 480 at 0.3 m; priors 10–40 m"
-    _report(
-        rows,
-        "registration, Vegas",
-        "ours, labelled-vector DB",
-        *_ours(cases, cam, lambda c: region, crs),
-        data,
+    _real(
+        rows, tmp, name="Vegas", src=src, ortho=ortho, vec_region=region, cam=cam, alt=150.0,
+        box=box, offsets=(10.0, 40.0), seed=3, data=data,
+    )  # fmt: skip
+
+
+def _bali(rows: list[dict[str, object]], tmp: Path) -> None:
+    tif = DATA / "orthophotos" / "bali_pix4d_0p35m.tif"
+    if not tif.exists():
+        return
+    with rasterio.open(tif) as s:
+        rgba = s.read()
+        transform, crs = s.transform, s.crs
+    valid = rgba[3] > 0
+    src = ArraySource(rgba[:3], transform, crs, valid=valid)
+    ortho = _write_ortho(tmp / "bali.tif", rgba[:3], transform, crs, valid)
+    cam = PinholeCamera(320, 240, 500.0, 500.0, 159.5, 119.5, name="uav_tiny")
+    b = rasterio.transform.array_bounds(rgba.shape[1], rgba.shape[2], transform)
+    west, south, east, north = b[0], b[1], b[2], b[3]
+    box = (west + 60, south + 60, east - 60, north - 60)
+    data = (
+        "Bali Pix4D orthophoto (real, 686 × 758 px at 0.35 m, one road through rice fields); DB built "
+        "from the same ortho; 320 × 240 frames at 0.35 m; priors 10–30 m, ±5°"
     )
+    _real(
+        rows, tmp, name="Bali", src=src, ortho=ortho, vec_region=None, cam=cam, alt=175.0,
+        box=box, offsets=(10.0, 30.0), seed=4, data=data, min_valid=0.95,
+    )  # fmt: skip
 
 
 def run() -> list[dict[str, object]]:
     rows: list[dict[str, object]] = []
-    _vegas(rows)
     with tempfile.TemporaryDirectory() as tmp:
+        _vegas(rows, Path(tmp))
+        _bali(rows, Path(tmp))
         _world(rows, Path(tmp))
     return rows
