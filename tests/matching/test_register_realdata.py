@@ -1,18 +1,23 @@
-"""Registration of frames rendered over the real SpaceNet Vegas tile against its labelled
-centrelines (a vector-only DB), under ../shared/data (skipped when absent)."""
+"""Registration of frames rendered over real imagery under ../shared/data (skipped when absent):
+the SpaceNet Vegas tile against its labelled centrelines (a vector-only DB) and against a DB
+built from the tile itself, and the Bali orthophoto against a DB built from it."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import geopandas as gpd
 import numpy as np
 import pytest
+import rasterio
 from affine import Affine
 
 from tan_gis.camera import PinholeCamera
 from tan_gis.frames import Pose
-from tan_gis.frames.crs import to_projected
+from tan_gis.frames.crs import from_projected, to_projected
 from tan_gis.imagery import ArraySource, GeoImage, read_image
 from tan_gis.matching import register_frame
+from tan_gis.refdb import ReferenceDB, build_reference_db
 from tan_gis.refdb.build import layers_from_vectors
 from tan_gis.refdb.query import Region
 from tan_gis.sim.render import render_frame
@@ -62,3 +67,63 @@ def test_vegas_frames_register_to_the_labelled_centrelines() -> None:
         assert err <= 6.0 * max(res.sigma_h_m, 0.3) + 1.0, (err, res.sigma_h_m)
         errors.append(err)
     assert errors, "neither frame registered (both did when the test was written)"
+
+
+def _error_m(res: object, truth: Pose, crs: object) -> float:
+    tx, ty = to_projected(truth.lat_deg, truth.lon_deg, crs)
+    fx, fy = to_projected(res.lat_deg, res.lon_deg, crs)  # type: ignore[attr-defined]
+    return float(np.hypot(fx - tx, fy - ty))
+
+
+def test_vegas_frames_against_a_db_built_from_the_tile_give_no_false_fix(tmp_path: Path) -> None:
+    tif = shared_file("spacenet_vegas_gray/road_mask_input.tif")
+    img = read_image(tif)
+    built = build_reference_db(tmp_path / "vegas.gpkg", imagery=[tif], epoch="1", crs=img.crs)
+    assert built.counts["road_centrelines"] > 0  # the builder reads the real tile
+    region = ReferenceDB.open(built.path).load_region()
+    grey = np.clip(img.grey * 255, 0, 255).astype(np.uint8)
+    src = ArraySource(np.stack([grey] * 3), img.transform, img.crs, valid=img.valid)
+    cam = PinholeCamera(640, 480, 500.0, 500.0, 319.5, 239.5, name="uav_small")
+    for truth, prior in FRAMES:
+        fr = render_frame(src, cam, truth, height_m=0.0)
+        frame = GeoImage(fr.image.astype(np.float32) / 255.0, fr.valid, Affine.identity(), None, 1.0, "frame")
+        res = register_frame(frame, cam, prior, region, sigma_h_m=20.0, sigma_yaw_deg=5.0, height_m=0.0)
+        if res:
+            assert _error_m(res, truth, img.crs) <= 5.0, res.details.get("refine")
+        else:
+            assert res.reason
+
+
+def test_bali_frames_against_a_db_built_from_the_ortho_give_no_false_fix(tmp_path: Path) -> None:
+    # the single-curved-road case: one road through rice fields, 0.35 m, RGBA with nodata corners
+    tif = shared_file("orthophotos/bali_pix4d_0p35m.tif")
+    with rasterio.open(tif) as s:
+        rgba, transform, crs = s.read(), s.transform, s.crs
+    built = build_reference_db(tmp_path / "bali.gpkg", imagery=[tif], epoch="1", crs=crs)
+    region = ReferenceDB.open(built.path).load_region()
+    assert len(region.layers["vegetation_edges"]) > 0  # rice-field edges drawn from the imagery
+    src = ArraySource(rgba[:3], transform, crs, valid=rgba[3] > 0)
+    cam = PinholeCamera(320, 240, 500.0, 500.0, 159.5, 119.5, name="uav_tiny")
+    x0, y1 = transform.c, transform.f
+    rng = np.random.default_rng(4)
+    n = 0
+    for _ in range(40):
+        if n == 3:
+            break
+        x, y = x0 + rng.uniform(100, 140), y1 - rng.uniform(100, 160)
+        yaw = float(rng.uniform(0, 360))
+        lat, lon = from_projected(x, y, crs)
+        truth = Pose(float(lat), float(lon), 175.0, 0.0, 0.0, yaw)
+        fr = render_frame(src, cam, truth, height_m=0.0)
+        if fr.valid.mean() < 0.95:
+            continue
+        n += 1
+        plat, plon = from_projected(x + 15.0, y - 10.0, crs)
+        prior = Pose(float(plat), float(plon), 175.0, 0.0, 0.0, yaw + 3.0)
+        frame = GeoImage(fr.image.astype(np.float32) / 255.0, fr.valid, Affine.identity(), None, 1.0, "frame")
+        res = register_frame(frame, cam, prior, region, sigma_h_m=20.0, sigma_yaw_deg=5.0, height_m=0.0)
+        if res:
+            assert _error_m(res, truth, crs) <= 5.0, res.details.get("refine")
+        else:
+            assert res.reason  # a refusal says why
+    assert n == 3, "three frames inside the orthophoto's valid area"
