@@ -11,7 +11,8 @@
 3. **Consistency**: a hypothesis is refused when it is ambiguous (a second, different
    hypothesis — a coarse peak, or a basin probe restarted 15 m off the winner — with nearly as
    many inliers and a robust cost less than 1.5 times the winner's, or any cost within 15 %: a
-   self-similar grid; costs compared above a noise floor), when equally good fits scatter
+   self-similar grid; costs compared above a noise floor; against an imagery DB the vegetation
+   edges may then break the tie), when equally good fits scatter
    along one basin (a road slid along itself), when the frame shows almost none of the DB
    lines in its view, when the line evidence does not support it,
    or when the fine alignment moves it far or leaves large residuals.
@@ -138,9 +139,11 @@ class RegistrationParams:
         When the lines are refused as ambiguous, run the association once more with the
         vegetation edges of the frame and of the DB's imagery-drawn vegetation edges added, and
         take its fix when it passes every check and lies within ``distinct_m`` of a place the
-        lines fitted (world seed 7, imagery DB, cached features: 9 → 12 same epoch, 8 → 12
-        other season, no false fix). Not used with a vector DB: a map's forest outlines are not
-        the image chain's vegetation class.
+        lines fitted (imagery DBs of world seeds 7, 5, 9, 11 × 3 epochs, cached features:
+        71 → 92 fixes of 180 frames, no false fix added; ``docs/registration.md``). Not used
+        with a vector DB: a map's forest outlines are not the image chain's vegetation class
+        (with them the rule took a fix 15 m off). The second run costs about as much as the
+        first, on ambiguous frames only.
     """
 
     search_sigmas: float = 3.0
