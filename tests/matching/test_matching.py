@@ -515,3 +515,37 @@ def test_vegetation_edges_of_a_map_do_not_break_ties() -> None:
     out = register_features(frame, region, C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=SMALL)
     assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason, out
     assert "tiebreak" not in out.details
+
+
+def test_a_vegetation_fit_away_from_every_road_place_is_not_taken() -> None:
+    # The imagery DB's woods drawn 30 m east of where the roads put them (a misregistered or
+    # changed vegetation layer) and far more vegetation edge than road in the frame: the
+    # vegetation run alone fixes where the woods are, more than 5 m from both places the roads
+    # fit; that fix would be false, and the tie-break refuses it.
+    rng = np.random.default_rng(1)
+    t = np.linspace(0.0, 2 * np.pi, 60, endpoint=False)
+    woods = []
+    for _ in range(7):
+        x, y = C[0] + rng.uniform(-90, 90), C[1] + rng.uniform(-90, 90)
+        r, a, ph = rng.uniform(12, 22), rng.uniform(0.1, 0.35, 3), rng.uniform(0, 6.3, 3)
+        rho = r * (
+            1 + a[0] * np.sin(2 * t + ph[0]) + a[1] * np.sin(3 * t + ph[1]) + a[2] * np.cos(5 * t + ph[2])
+        )
+        woods.append(shapely.Polygon(np.column_stack([x + rho * np.cos(t), y + rho * np.sin(t)])))
+    db, frame_roads = _two_places(0.0)
+    layers = layers_from_vectors(
+        crs=UTM,
+        source="imagery:ortho.tif",
+        roads=gpd.GeoDataFrame(geometry=db, crs=UTM),
+        forest=gpd.GeoDataFrame(geometry=[shapely.affinity.translate(w, 30.0, 0.0) for w in woods], crs=UTM),
+    )
+    frame = _frame_layers(frame_roads)
+    edges = [LineString(_inverse(TRUE).apply(np.asarray(w.exterior.coords))) for w in woods]
+    frame["vegetation_edges"] = gpd.GeoDataFrame(geometry=edges, crs=UTM)
+    out = register_features(
+        frame, Region.from_layers(layers), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=SMALL
+    )
+    assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason, out
+    reason = out.details["tiebreak"]["reason"]
+    assert "from every place the lines fitted" in reason
+    assert float(reason.split(" lies ")[1].split(" m ")[0]) > 10.0
