@@ -350,6 +350,7 @@ def register_features(
         there is none.
     """
     p = params or RegistrationParams()
+    t0 = time.perf_counter()
     frame_lines = _line_geoms(features)
     db_lines = _line_geoms(region.layers)
     kw: dict[str, Any] = dict(
@@ -365,6 +366,11 @@ def register_features(
     frame_veg = _layer_geoms(features, VEGETATION_EDGES)
     if not db_veg or not frame_veg:
         return out
+    if time_budget_s is not None:  # the second run gets what the first left of the budget
+        kw["time_budget_s"] = time_budget_s - (time.perf_counter() - t0)
+        if kw["time_budget_s"] <= 0:
+            out.details["tiebreak"] = {"reason": "time budget exceeded"}
+            return out
     veg = _associate(features, region, centre, frame_lines + frame_veg, db_lines + db_veg, **kw)
     if isinstance(veg, FailedRegistration):
         out.details["tiebreak"] = {"reason": veg.reason}
