@@ -38,6 +38,7 @@ from tan_gis.imagery.morphology import (
     Context,
     RoadMaskParams,
     adaptive_threshold,
+    binary_morphology,
     content_context,
     directional_opening,
     disk,
@@ -98,7 +99,7 @@ def _road_mask(
         cv2.GaussianBlur(cls.memberships[..., ROAD], (0, 0), max(0.5 / image.gsd_m, 0.5)), dtype=np.float32
     )
     binary = (mu > adaptive_threshold(mu, image.valid)) & image.valid
-    binary = cv2.morphologyEx(binary.astype(np.uint8), cv2.MORPH_CLOSE, disk(p.close_m, image.gsd_m)).astype(
+    binary = binary_morphology(binary.view(np.uint8), cv2.MORPH_CLOSE, disk(p.close_m, image.gsd_m)).astype(
         bool
     )
     grow = p.support_min_along - p.support_grow_slack if p.support_grow_slack > 0 else None
@@ -112,7 +113,7 @@ def _road_mask(
         cell_m=max(p.support_cell_m, p.support_cell_px * image.gsd_m),
         grow_min_along=grow,
     )
-    binary = cv2.morphologyEx(binary.astype(np.uint8), cv2.MORPH_CLOSE, disk(2.0, image.gsd_m)).astype(bool)
+    binary = binary_morphology(binary.view(np.uint8), cv2.MORPH_CLOSE, disk(2.0, image.gsd_m)).astype(bool)
     binary = directional_opening(binary, p.line_m, image.gsd_m)
     mask, skeleton = filter_components_with_skeleton(binary, image.gsd_m, p)
     if grow is not None and mask.any():
@@ -248,8 +249,8 @@ def _clean(mask: NDArray[np.bool_], gsd_m: float, radius_m: float) -> NDArray[np
     if not mask.any():
         return mask
     k = disk(radius_m, gsd_m)
-    m = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, k)
-    return cv2.morphologyEx(m, cv2.MORPH_CLOSE, k).astype(bool)
+    m = binary_morphology(mask.view(np.uint8), cv2.MORPH_OPEN, k)
+    return binary_morphology(m, cv2.MORPH_CLOSE, k).astype(bool)
 
 
 def _outline_lines(

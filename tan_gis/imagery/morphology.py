@@ -17,6 +17,7 @@ __all__ = [
     "Context",
     "RoadMaskParams",
     "adaptive_threshold",
+    "binary_morphology",
     "content_context",
     "directional_opening",
     "disk",
@@ -55,15 +56,189 @@ def directional_opening(
     Keeps the pixels that belong to a straight run of at least ``length_m`` of the mask in some
     direction (roads), and drops compact blobs smaller than that in every direction (roofs,
     shadows, lawns). Curved roads survive while their radius is well above ``length_m``.
+    The openings are :func:`binary_morphology`'s (the same pixels as OpenCV's, in a fraction
+    of the passes for long lines).
     """
     m = mask.astype(np.uint8)
     out = np.zeros_like(m)
     for i in range(n_angles):
-        out |= np.asarray(
-            cv2.morphologyEx(m, cv2.MORPH_OPEN, line_kernel(length_m, 180.0 * i / n_angles, gsd_m)),
-            dtype=np.uint8,
+        cv2.bitwise_or(
+            out,
+            binary_morphology(m, cv2.MORPH_OPEN, line_kernel(length_m, 180.0 * i / n_angles, gsd_m)),
+            dst=out,
         )
     return out.astype(bool)
+
+
+# A flat structuring element K (offsets from its anchor) as K = (A ⊕ {0, w}) ∪ R, recursively:
+# the erosion by K is then the erosion by A, min'ed with itself shifted by w, min'ed with the
+# erosion by the few remaining points R (dilation alike with max). A digital line of n pixels
+# becomes about log2(n) shifts instead of n passes (a Bresenham line is nearly periodic, so
+# its halves nearly coincide), a disk about its diameter's log plus its rim. Hand-written:
+# OpenCV decomposes rectangles only, scikit-image's decompositions are for its own footprints
+# and approximate others.
+_Plan = tuple[tuple[tuple[int, int], ...], "tuple[_Plan, tuple[int, int]] | None"]
+
+#: Modelled cost of one shifted min/max of a whole image, in kernel points of an OpenCV pass
+#: (measured on 1280 × 1238 uint8: 0.1–0.2 ms, against 0.035 ms per kernel point).
+_SHIFT_COST = 6
+
+
+@functools.lru_cache(maxsize=64)
+def _plan(points: tuple[tuple[int, int], ...]) -> tuple[_Plan, int]:
+    """A decomposition of the kernel ``points`` ((dy, dx) offsets) and its modelled cost:
+    ``((rest, (sub, w)), cost)`` meaning K = (sub ⊕ {0, w}) ∪ rest, or ``((K, None), |K|)``.
+    Cached per kernel (a few ms each; a frame uses ~16 kernels)."""
+    return _plan_search(points, {})
+
+
+def _plan_search(
+    points: tuple[tuple[int, int], ...], memo: dict[tuple[tuple[int, int], ...], tuple[_Plan, int]]
+) -> tuple[_Plan, int]:
+    """:func:`_plan`'s search: the two best-scored shifts tried at each level (``memo``: the
+    sub-kernels already planned)."""
+    if points in memo:
+        return memo[points]
+    P = np.asarray(points, dtype=np.int64).reshape(-1, 2)
+    n = len(P)
+    base: tuple[_Plan, int] = ((points, None), n)
+    if n <= 3:
+        memo[points] = base
+        return base
+    lo = P.min(axis=0)
+    span = P.max(axis=0) - lo + 1
+    grid = np.zeros(3 * span, dtype=bool)  # K on a grid with a margin of one span each side
+    grid[tuple((P - lo + span).T)] = True
+    # candidate shifts: from the first and to the last point (a line's halves are among them)
+    # and the unit steps (a disk's rows and columns)
+    steps = np.array([[0, 1], [1, 0], [1, 1], [1, -1]], dtype=np.int64)
+    W = np.unique(np.vstack([P - P[0], P[-1] - P, steps, -steps]), axis=0)
+    W = W[(W != 0).any(axis=1)]
+
+    def member(Q: NDArray[np.int64]) -> NDArray[np.bool_]:
+        """K ∋ Q for points Q (..., 2), all within one span of K's bounding box."""
+        Q = Q - lo + span
+        return np.asarray(grid[Q[..., 0], Q[..., 1]], dtype=bool)
+
+    in_a = member(P[None] + W[:, None])  # (|W|, n): k + w ∈ K, i.e. k ∈ A
+    in_3 = in_a & member(P[None] - W[:, None])  # k − w, k, k + w ∈ K
+    n_a = in_a.sum(axis=1)
+    n_r = n - 2 * n_a + in_3.sum(axis=1)  # |K \ (A ∪ (A + w))|
+    score = n_a + 2 * n_r
+    best = np.argsort(score, kind="stable")[:2]  # two candidates, the cheapest recursion wins
+    out = base
+    for j in best:
+        if n_a[j] == 0:
+            continue
+        a_pts = tuple(map(tuple, P[in_a[j]].tolist()))
+        covered = {*a_pts, *map(tuple, (P[in_a[j]] + W[j]).tolist())}
+        rest = tuple(k for k in points if k not in covered)
+        sub, c_sub = _plan_search(a_pts, memo)
+        cost = c_sub + _SHIFT_COST + (len(rest) + _SHIFT_COST if rest else 0)
+        if cost < out[1]:
+            out = ((rest, (sub, (int(W[j][0]), int(W[j][1])))), cost)
+    memo[points] = out
+    return out
+
+
+def _chain(plan: _Plan) -> list[tuple[tuple[tuple[int, int], ...], tuple[int, int] | None]]:
+    """The plan's levels from the innermost: (rest points, shift w or None)."""
+    rest, tree = plan
+    if tree is None:
+        return [(rest, None)]
+    sub, w = tree
+    return [*_chain(sub), (rest, w)]
+
+
+def _points_op(x: NDArray[np.uint8], pts: tuple[tuple[int, int], ...], dilate: bool) -> NDArray[np.uint8]:
+    """OpenCV's erosion (or dilation) of ``x`` by the kernel of offsets ``pts`` (border: 1
+    for erosion, 0 for dilation — OpenCV's defaults)."""
+    if pts == ((0, 0),):
+        return x
+    P = np.asarray(pts, dtype=np.int64).reshape(-1, 2)
+    lo = np.minimum(P.min(axis=0), 0)  # the box holds the anchor (OpenCV's requirement)
+    k = np.zeros(np.maximum(P.max(axis=0), 0) - lo + 1, dtype=np.uint8)
+    k[tuple((P - lo).T)] = 1
+    anchor = (int(-lo[1]), int(-lo[0]))
+    return np.asarray((cv2.dilate if dilate else cv2.erode)(x, k, anchor=anchor), dtype=np.uint8)
+
+
+def _run_plan(
+    x: NDArray[np.uint8], plan: _Plan, dilate: bool, pad: tuple[int, int, int, int]
+) -> NDArray[np.uint8]:
+    """Erosion (or dilation) of the padded image ``x`` by the kernel that ``plan`` decomposes,
+    on ``x``'s domain less ``pad`` = (top, bottom, left, right) pixels.
+
+    Each level's shifted min/max is taken where both operands are known only, so its domain
+    shrinks by the shift; the base erosions see the padded image, whose pad holds the border
+    value, so every value kept is exact."""
+    cmb = cv2.max if dilate else cv2.min
+    y: NDArray[np.uint8] | None = None
+    oy = ox = 0  # y's top-left corner on x
+    for rest, w in _chain(plan):
+        if w is not None and y is not None:
+            dy, dx = w
+            h, wd = y.shape
+            y = np.asarray(
+                cmb(
+                    y[max(0, -dy) : h - max(0, dy), max(0, -dx) : wd - max(0, dx)],
+                    y[max(0, dy) : h - max(0, -dy), max(0, dx) : wd - max(0, -dx)],
+                ),
+                dtype=np.uint8,
+            )
+            oy, ox = oy + max(0, -dy), ox + max(0, -dx)
+        if rest:
+            z = _points_op(x, rest, dilate)
+            if y is None:
+                y = z
+            else:
+                h, wd = y.shape
+                y = np.asarray(cmb(y, z[oy : oy + h, ox : ox + wd]), dtype=np.uint8)
+    assert y is not None
+    top, bottom, left, right = pad
+    return y[top - oy : x.shape[0] - bottom - oy, left - ox : x.shape[1] - right - ox]
+
+
+def binary_morphology(mask: NDArray[np.uint8], op: int, kernel: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """``cv2.morphologyEx(mask, op, kernel)`` (op: ``cv2.MORPH_ERODE``, ``_DILATE``, ``_OPEN``
+    or ``_CLOSE``; centred anchor, OpenCV's default borders) for a 0/1 ``(rows, cols)`` uint8
+    mask: the same pixels, in fewer image passes for long lines and large disks.
+
+    The kernel is decomposed once (cached) into shifts of halves plus a few single points
+    (see ``_plan``); the mask is padded by the kernel's radius with the border value of each
+    step (1 for erosion, 0 for dilation), so the shifted steps see OpenCV's borders.
+    """
+    if op not in (cv2.MORPH_ERODE, cv2.MORPH_DILATE, cv2.MORPH_OPEN, cv2.MORPH_CLOSE):
+        raise ValidationError(f"binary_morphology supports erode, dilate, open and close, got op={op}")
+    kh, kw = kernel.shape
+    ay, ax = kh // 2, kw // 2
+    pts = tuple((int(r) - ay, int(c) - ax) for r, c in zip(*np.nonzero(kernel), strict=True))
+    if not pts:
+        raise ValidationError("binary_morphology needs a kernel with at least one non-zero element")
+    plan, cost = _plan(pts)
+    steps = {
+        cv2.MORPH_ERODE: (False,),
+        cv2.MORPH_DILATE: (True,),
+        cv2.MORPH_OPEN: (False, True),
+        cv2.MORPH_CLOSE: (True, False),
+    }[op]
+    x = np.asarray(mask, dtype=np.uint8)
+    if plan[1] is None or cost > 0.5 * len(pts):  # little to gain: OpenCV's own passes
+        return np.asarray(cv2.morphologyEx(x, op, kernel), dtype=np.uint8)
+    # the pad each side that the shifts' shrinking domains need
+    ws = np.asarray([w for _, w in _chain(plan) if w is not None], dtype=np.int64).reshape(-1, 2)
+    pad = (
+        int(np.maximum(-ws[:, 0], 0).sum()),
+        int(np.maximum(ws[:, 0], 0).sum()),
+        int(np.maximum(-ws[:, 1], 0).sum()),
+        int(np.maximum(ws[:, 1], 0).sum()),
+    )
+    for dilate in steps:
+        padded = np.asarray(
+            cv2.copyMakeBorder(x, *pad, cv2.BORDER_CONSTANT, value=0 if dilate else 1), np.uint8
+        )
+        x = _run_plan(padded, plan, dilate, pad)
+    return np.ascontiguousarray(x)
 
 
 def linear_support(

@@ -1,0 +1,60 @@
+"""binary_morphology (decomposed kernels) gives OpenCV's pixels for the chain's kernels."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from tan_gis._errors import ValidationError
+from tan_gis.imagery.morphology import _plan, binary_morphology, disk, line_kernel
+
+OPS = (cv2.MORPH_ERODE, cv2.MORPH_DILATE, cv2.MORPH_OPEN, cv2.MORPH_CLOSE)
+
+
+def _mask(shape: tuple[int, int], density: float, seed: int) -> np.ndarray:
+    """A seeded 0/1 mask: noise of the given density, plus a few thick lines to the border."""
+    rng = np.random.default_rng(seed)
+    m = (rng.random(shape) < density).astype(np.uint8)
+    for _ in range(4):
+        x0, y0, x1, y1 = (int(v) for v in rng.integers(-20, max(shape) + 20, 4))
+        cv2.line(m, (x0, y0), (x1, y1), 1, int(rng.integers(3, 12)))
+    return m
+
+
+KERNELS = [line_kernel(28.0, a, 0.3) for a in range(0, 180, 15)] + [
+    line_kernel(18.0, 40.0, 0.3),
+    disk(1.5, 0.3),
+    disk(2.0, 0.3),
+    disk(1.0, 0.3),
+    line_kernel(18.0, 30.0, 1.0),
+]
+
+
+@pytest.mark.parametrize("k", range(len(KERNELS)))
+@pytest.mark.parametrize(("shape", "density", "seed"), [((97, 131), 0.6, 0), ((160, 121), 0.93, 1)])
+def test_equals_opencv(k: int, shape: tuple[int, int], density: float, seed: int) -> None:
+    kernel = KERNELS[k]
+    m = _mask(shape, density, seed)
+    for op in OPS:
+        want = np.asarray(cv2.morphologyEx(m, op, kernel)) > 0
+        got = binary_morphology(m, op, kernel) > 0
+        assert got.shape == want.shape
+        assert np.array_equal(got, want), (kernel.shape, int(kernel.sum()), op, int((got != want).sum()))
+
+
+def test_long_lines_are_decomposed() -> None:
+    # a 93-pixel line: far fewer modelled passes than its points (the point of the function)
+    kernel = line_kernel(28.0, 15.0, 0.3)
+    pts = tuple((int(r) - 46, int(c) - 46) for r, c in zip(*np.nonzero(kernel), strict=True))
+    plan, cost = _plan(pts)
+    assert plan[1] is not None
+    assert cost < 0.5 * len(pts)
+
+
+def test_rejects_bad_input() -> None:
+    m = np.zeros((8, 8), np.uint8)
+    with pytest.raises(ValidationError, match="op"):
+        binary_morphology(m, cv2.MORPH_GRADIENT, disk(1.0, 1.0))
+    with pytest.raises(ValidationError, match="non-zero"):
+        binary_morphology(m, cv2.MORPH_OPEN, np.zeros((3, 3), np.uint8))
