@@ -694,10 +694,10 @@ def filter_components_with_skeleton(
 ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
     """:func:`filter_components`, and the skeleton of the kept components.
 
-    The filter skeletonises the whole mask to measure widths; thinning looks at 3 × 3
+    The filter thins the components to measure widths; thinning looks at 3 × 3
     neighbourhoods only, and separate 8-connected components never share one, so the
-    skeleton of the kept components is that skeleton restricted to them — the road graph
-    need not thin the mask again.
+    skeleton of the kept components is that of the whole mask restricted to them — the road
+    graph need not thin the mask again.
     """
     # Components and their bounding boxes from OpenCV, second moments from pixel sums per
     # component (bincount): the ellipse axes of skimage's regionprops (4 √λ of the inertia
@@ -724,16 +724,25 @@ def filter_components_with_skeleton(
     area_m2 = cnt * gsd_m**2
     bbox_area = stats[:, cv2.CC_STAT_WIDTH] * stats[:, cv2.CC_STAT_HEIGHT]
     fill = cnt / np.maximum(bbox_area, 1)
-    # Mean width = area / centreline length (skeleton pixels of the component): right for
-    # branching networks too, where the ellipse's major axis is far shorter than the roads.
-    skel = skeletonize(mask)
-    skel_len = np.bincount(lab[skel], minlength=n) * gsd_m
-    width_m = area_m2 / np.maximum(skel_len, gsd_m)
     keep = (area_m2 >= params.min_area_m2) & (
         (major / minor >= params.min_elongation) | (fill <= params.max_fill)
     )
-    keep &= width_m <= params.max_width_m
     keep[0] = False
+    # Mean width = area / centreline length (skeleton pixels of the component): right for
+    # branching networks too, where the ellipse's major axis is far shorter than the roads.
+    # Only the components that pass the other tests need it, and thinning looks at 3 × 3
+    # neighbourhoods only (separate 8-connected components never share one), so each is
+    # thinned alone on its bounding box: the same skeleton pixels as thinning the whole mask,
+    # without the iterations over the rest of the image (0.3 m frames: 64 → ~25 ms).
+    skel = np.zeros_like(mask, dtype=bool)
+    for i in np.flatnonzero(keep):
+        x, y, w, h = (int(v) for v in stats[i, :4])
+        sl = (slice(y, y + h), slice(x, x + w))
+        piece = skeletonize(np.pad(lab[sl] == i, 1))[1:-1, 1:-1]
+        skel[sl] |= piece
+    skel_len = np.bincount(lab[skel], minlength=n) * gsd_m
+    width_m = area_m2 / np.maximum(skel_len, gsd_m)
+    keep &= width_m <= params.max_width_m
     lut = keep
     kept = lut[lab]
     return kept, skel & kept

@@ -58,3 +58,25 @@ def test_rejects_bad_input() -> None:
         binary_morphology(m, cv2.MORPH_GRADIENT, disk(1.0, 1.0))
     with pytest.raises(ValidationError, match="non-zero"):
         binary_morphology(m, cv2.MORPH_OPEN, np.zeros((3, 3), np.uint8))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_component_skeletons_are_the_whole_masks(seed: int) -> None:
+    # thinning each candidate component on its bounding box = thinning the whole mask
+    from skimage.morphology import skeletonize
+
+    from tan_gis.imagery.morphology import RoadMaskParams, filter_components_with_skeleton
+
+    rng = np.random.default_rng(seed)
+    m = np.zeros((200, 260), np.uint8)
+    for _ in range(6):
+        x0, y0, x1, y1 = (int(v) for v in rng.integers(-20, 280, 4))
+        cv2.line(m, (x0, y0), (x1, y1), 1, int(rng.integers(2, 7)))
+    for _ in range(6):
+        cv2.circle(m, (int(rng.integers(0, 260)), int(rng.integers(0, 200))), int(rng.integers(3, 25)), 1, -1)
+    mask = m.astype(bool)
+    params = RoadMaskParams(min_area_m2=40.0, max_width_m=8.0)
+    kept, skel = filter_components_with_skeleton(mask, 1.0, params)
+    n_kept = cv2.connectedComponents(kept.view(np.uint8), connectivity=8)[0] - 1
+    assert n_kept >= 1 and kept.sum() < mask.sum()  # some components kept, some dropped
+    np.testing.assert_array_equal(skel, skeletonize(mask) & kept)
