@@ -428,7 +428,9 @@ def classify_unsupervised(
     M = fcm._memberships_planar(P, to_class)  # cluster memberships summed per class, (6, N)
     all_valid = bool(valid.all())
     if not all_valid:
-        M[:, ~valid] = 0.0
+        invalid = ~valid
+        # a broadcast masked copy: a third of the cost of boolean indexing of the (6, N) block
+        np.copyto(M, np.float32(0.0), where=invalid[None, :])
     # argmax over the 6 class planes (first maximum wins, as np.argmax), as whole-plane
     # comparisons: numpy's argmax along a short axis is a slow per-pixel loop
     best = M[0].copy()
@@ -438,6 +440,8 @@ def classify_unsupervised(
         np.greater(M[c], best, out=better)
         np.copyto(arg, np.int8(c), where=better)
         cv2.max(best, M[c], dst=best)  # OpenCV's SIMD max (numpy's NaN-aware one is slower)
-    labels = arg if all_valid else np.where(valid, arg, np.int8(-1)).astype(np.int8)
+    if not all_valid:
+        np.copyto(arg, np.int8(-1), where=invalid)
+    labels = arg
     memberships = M.reshape(-1, rows, cols).transpose(1, 2, 0)  # (rows, cols, 6), class planes contiguous
     return Classification(memberships, labels.reshape(rows, cols), classes)
