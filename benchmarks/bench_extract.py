@@ -245,11 +245,17 @@ def _run() -> list[dict[str, object]]:
         ortho.data[:768, :1024], ortho.valid[:768, :1024], ortho.transform, ortho.crs, ortho.gsd_m, "crop"
     )
     # the first frame of a size fills the linear support's per-size caches (rotated in-image
-    # weights and source pixels, tan_gis.imagery.morphology); later frames of that size reuse them
+    # weights, their integral images and source pixels, tan_gis.imagery.morphology) and the
+    # structuring elements' decompositions; later frames of that size reuse them
     from tan_gis.imagery import morphology
 
-    morphology._rotated_ones.cache_clear()
-    morphology._rotated_sources.cache_clear()
+    for cache in (
+        morphology._rotated_ones,
+        morphology._rotated_ones_integral,
+        morphology._rotated_sources,
+        morphology._plan,
+    ):
+        cache.cache_clear()
     c = time.process_time()
     extract_features(crop)
     cold = time.process_time() - c

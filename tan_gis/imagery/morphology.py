@@ -372,6 +372,7 @@ def linear_support_with_seeds(
                 min_along=min_along,
                 max_across=max_across,
                 sources=_rotated_sources(h, w, theta, dw, dh),
+                ones_integral=_rotated_ones_integral(h, w, theta, dw, dh),
             )
             continue
         rk = np.zeros((dh, dw), dtype=bool)
@@ -514,6 +515,7 @@ def _support_at(
     min_along: float,
     max_across: float,
     sources: tuple[NDArray[np.uint16], NDArray[np.uint16]] | None = None,
+    ones_integral: NDArray[np.int32 | np.float64] | None = None,
 ) -> NDArray[np.bool_]:
     """Full support, at the grid ``cells`` (flat indices into ``grid`` = (h, w)), of one rotation
     ``m`` (rotated mask and ones ``rf``, ``rn``, 8-bit, on the rotation's canvas): what the dense
@@ -523,7 +525,8 @@ def _support_at(
     the dense path uses (so the rounding is OpenCV's); the box sums ``Σ`` over boxes of
     ``lengths`` = (along, across) pixels, zero outside, come from integral images; the tests
     are the float32 arithmetic of ``cv2.addWeighted``. ``sources`` are those pixels for every
-    grid cell (:func:`_source_pixels` of ``m``; computed when not given).
+    grid cell (:func:`_source_pixels` of ``m``; computed when not given), ``ones_integral`` the
+    flat integral image of ``rn`` (:func:`_integral`; computed when not given).
     """
     dh, dw = rf.shape
     r_all, c_all = _source_pixels(m, grid, (dh, dw)) if sources is None else sources
@@ -534,18 +537,19 @@ def _support_at(
     if not inside.any():
         return out
     r, c = r_src[inside].astype(np.int64), c_src[inside].astype(np.int64)
-    depth = cv2.CV_32S if 255 * dh * dw < 2**31 else cv2.CV_64F
-    If = np.asarray(cv2.integral(rf, sdepth=depth)).reshape(-1)
-    In = np.asarray(cv2.integral(rn, sdepth=depth)).reshape(-1)
+    If = _integral(rf)
+    In = _integral(rn) if ones_integral is None else ones_integral
     stride = dw + 1
 
     def box(kx: int, ky: int, at: NDArray[np.int64]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
         """Σ rf and Σ rn over a kx × ky box centred on the points ``at`` (indices into r, c),
         as float32 (exact: integer sums below 2**24)."""
         rr, cc_ = r[at], c[at]
-        r0, r1 = np.clip(rr - ky // 2, 0, dh), np.clip(rr + ky // 2 + 1, 0, dh)
-        c0, c1 = np.clip(cc_ - kx // 2, 0, dw), np.clip(cc_ + kx // 2 + 1, 0, dw)
-        a, b, cc, d = r1 * stride + c1, r0 * stride + c1, r1 * stride + c0, r0 * stride + c0
+        # the box clipped to the canvas (0 ≤ r < dh, 0 ≤ c < dw: one bound each), row offsets once
+        r0 = np.maximum(rr - ky // 2, 0) * stride
+        r1 = np.minimum(rr + ky // 2 + 1, dh) * stride
+        c0, c1 = np.maximum(cc_ - kx // 2, 0), np.minimum(cc_ + kx // 2 + 1, dw)
+        a, b, cc, d = r1 + c1, r0 + c1, r1 + c0, r0 + c0
         sf = (If[a] - If[b] - If[cc] + If[d]).astype(np.float32)
         sn = (In[a] - In[b] - In[cc] + In[d]).astype(np.float32)
         return sf, sn
@@ -561,6 +565,24 @@ def _support_at(
         sf, sn = box(*across, at)
         hit[at[sf - f_across * sn <= 0.0]] = True
     out[inside] = hit
+    return out
+
+
+def _integral(x: NDArray[np.uint8]) -> NDArray[np.int32 | np.float64]:
+    """The flat ``((rows + 1) · (cols + 1),)`` integral image of an 8-bit image: int32 while its
+    sums fit, float64 (exact to 2**53) beyond."""
+    depth = cv2.CV_32S if 255 * x.shape[0] * x.shape[1] < 2**31 else cv2.CV_64F
+    out = np.asarray(cv2.integral(x, sdepth=depth)).reshape(-1)
+    return out.astype(np.int32 if depth == cv2.CV_32S else np.float64, copy=False)
+
+
+@functools.lru_cache(maxsize=12)
+def _rotated_ones_integral(h: int, w: int, theta: float, dw: int, dh: int) -> NDArray[np.int32 | np.float64]:
+    """:func:`_integral` of :func:`_rotated_ones`, read-only and cached like it (7 MB per
+    angle for a 1024 × 768 grid; 12 entries: two frame sizes): one integral image per angle
+    and frame less."""
+    out = _integral(_rotated_ones(h, w, theta, dw, dh))
+    out.flags.writeable = False
     return out
 
 

@@ -9,6 +9,7 @@ import pytest
 
 from tan_gis.imagery.morphology import (
     _rotated_ones,
+    _rotated_ones_integral,
     _rotated_sources,
     _rotation,
     _source_pixels,
@@ -47,8 +48,20 @@ def test_support_is_the_same_on_frames_of_other_sizes_after_caching() -> None:
     args = {"length_m": 20.0, "width_m": 30.0, "min_along": 0.8, "max_across": 0.6}
     _rotated_ones.cache_clear()
     _rotated_sources.cache_clear()
+    _rotated_ones_integral.cache_clear()
     alone = linear_support(m, 1.0, **args)
     linear_support(np.ones((90, 200), bool), 1.0, **args)
     again = linear_support(m, 1.0, **args)
     np.testing.assert_array_equal(alone, again)
     assert alone[60, 80] and not alone[35, 35]  # the road stays, the blob goes
+
+
+def test_cached_ones_integral_is_the_integral_of_the_cached_ones() -> None:
+    h, w, theta = 40, 70, 30.0
+    d = int(np.ceil(np.hypot(w, h))) + 2
+    ones = _rotated_ones(h, w, theta, d, d)
+    got = _rotated_ones_integral(h, w, theta, d, d)
+    assert not got.flags.writeable
+    want = cv2.integral(ones, sdepth=cv2.CV_32S).reshape(-1)
+    np.testing.assert_array_equal(got, want)
+    assert got[-1] == int(ones.sum())
