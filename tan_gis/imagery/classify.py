@@ -121,6 +121,8 @@ class FuzzyCMeans:
         Seed of the k-means++ initialisation and of the fitting subsample.
     sample : int
         Pixels used to fit the centres (memberships are then computed for all pixels).
+    n_iter_ : int
+        Iterations the last :meth:`fit` ran (≤ ``max_iter``).
     """
 
     n_clusters: int = 8
@@ -130,6 +132,7 @@ class FuzzyCMeans:
     seed: int = 0
     sample: int = 20_000
     centres_: NDArray[np.float64] | None = None
+    n_iter_: int = 0
     scale_: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
     def _z(self, X: NDArray[np.floating]) -> NDArray[np.float64]:
@@ -190,7 +193,8 @@ class FuzzyCMeans:
         U = np.empty((self.n_clusters, n), np.float32)
         C = np.ascontiguousarray(Z32[:, picks].T)
         power = np.float32(-1.0 / (self.m - 1.0))
-        for _ in range(self.max_iter):
+        for it in range(self.max_iter):
+            self.n_iter_ = it + 1
             np.matmul(np.hstack([-2.0 * C, (C * C).sum(axis=1)[:, None], ones_k[:, None]]), Za, out=U)
             cv2.max(U, 1e-12, dst=U)  # OpenCV's SIMD max: 7× numpy's NaN-aware np.maximum here
             if self.m == 2.0:

@@ -83,20 +83,25 @@ _Plan = tuple[tuple[tuple[int, int], ...], "tuple[_Plan, tuple[int, int]] | None
 #: (measured on 1280 × 1238 uint8: 0.1–0.2 ms, against 0.035 ms per kernel point).
 _SHIFT_COST = 6
 
+#: Kernels with fewer points are not decomposed (at most a 0.5 ratio of modelled passes is
+#: worth the extra copies; below ~24 points none reaches it: the 1 m chain's kernels).
+_MIN_POINTS = 24
+
 
 @functools.lru_cache(maxsize=64)
 def _plan(points: tuple[tuple[int, int], ...]) -> tuple[_Plan, int]:
     """A decomposition of the kernel ``points`` ((dy, dx) offsets) and its modelled cost:
     ``((rest, (sub, w)), cost)`` meaning K = (sub ⊕ {0, w}) ∪ rest, or ``((K, None), |K|)``.
-    Cached per kernel (a few ms each; a frame uses ~16 kernels)."""
+    Cached per kernel (~2 ms each; a 0.3 m frame uses ~16 kernels)."""
     return _plan_search(points, {})
 
 
 def _plan_search(
     points: tuple[tuple[int, int], ...], memo: dict[tuple[tuple[int, int], ...], tuple[_Plan, int]]
 ) -> tuple[_Plan, int]:
-    """:func:`_plan`'s search: the two best-scored shifts tried at each level (``memo``: the
-    sub-kernels already planned)."""
+    """:func:`_plan`'s search, greedy: at each level the shift of the best score |A| + 2|R|
+    (trying the second best as well gave the same costs on the chain's kernels at 3× the
+    search time); ``memo``: the sub-kernels already planned."""
     if points in memo:
         return memo[points]
     P = np.asarray(points, dtype=np.int64).reshape(-1, 2)
@@ -125,7 +130,7 @@ def _plan_search(
     n_a = in_a.sum(axis=1)
     n_r = n - 2 * n_a + in_3.sum(axis=1)  # |K \ (A ∪ (A + w))|
     score = n_a + 2 * n_r
-    best = np.argsort(score, kind="stable")[:2]  # two candidates, the cheapest recursion wins
+    best = np.argsort(score, kind="stable")[:1]  # the best-scored shift (greedy)
     out = base
     for j in best:
         if n_a[j] == 0:
@@ -215,6 +220,9 @@ def binary_morphology(mask: NDArray[np.uint8], op: int, kernel: NDArray[np.uint8
     pts = tuple((int(r) - ay, int(c) - ax) for r, c in zip(*np.nonzero(kernel), strict=True))
     if not pts:
         raise ValidationError("binary_morphology needs a kernel with at least one non-zero element")
+    x = np.asarray(mask, dtype=np.uint8)
+    if len(pts) < _MIN_POINTS:  # short lines and small disks: OpenCV's own passes are cheaper
+        return np.asarray(cv2.morphologyEx(x, op, kernel), dtype=np.uint8)
     plan, cost = _plan(pts)
     steps = {
         cv2.MORPH_ERODE: (False,),
@@ -222,7 +230,6 @@ def binary_morphology(mask: NDArray[np.uint8], op: int, kernel: NDArray[np.uint8
         cv2.MORPH_OPEN: (False, True),
         cv2.MORPH_CLOSE: (True, False),
     }[op]
-    x = np.asarray(mask, dtype=np.uint8)
     if plan[1] is None or cost > 0.5 * len(pts):  # little to gain: OpenCV's own passes
         return np.asarray(cv2.morphologyEx(x, op, kernel), dtype=np.uint8)
     # the pad each side that the shifts' shrinking domains need
