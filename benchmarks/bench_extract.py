@@ -9,6 +9,7 @@ from pathlib import Path
 import cv2
 import geopandas as gpd
 import numpy as np
+from affine import Affine
 from shapely.geometry import LineString
 
 from tan_gis.features.extract import extract_features
@@ -244,6 +245,44 @@ def _run() -> list[dict[str, object]]:
     crop = GeoImage(
         ortho.data[:768, :1024], ortho.valid[:768, :1024], ortho.transform, ortho.crs, ortho.gsd_m, "crop"
     )
+    _timing(rows, crop, "1024 × 768 image", "world ortho crop, 1 m")
+    _timing(rows, _registration_frame(), "0.3 m registration frame", _REG_FRAME_DATA)
+    return rows
+
+
+_REG_FRAME_DATA = (
+    "a registration benchmark's kind of frame: 1024 × 768 camera frame (f = 1000 px, 300 m up, "
+    "yaw 30°) over the seed-7 procedural world's town, rectified to 0.3 m (1.2k × 1.2k px, about "
+    "half of it outside the footprint)"
+)
+
+
+def _registration_frame() -> GeoImage:
+    """A frame of the kind ``bench_register.py`` registers: rendered from a seeded world at 0.5 m
+    and rectified onto the ground at the camera's 0.3 m GSD (the chain's working GSD)."""
+    from tan_gis.camera import PinholeCamera
+    from tan_gis.frames import Pose
+    from tan_gis.frames.crs import from_projected
+    from tan_gis.imagery import open_raster
+    from tan_gis.imagery.onboard import rectify_frame
+    from tan_gis.sim.render import render_frame
+
+    cam = PinholeCamera(1024, 768, 1000.0, 1000.0, 511.5, 383.5, name="uav")
+    with tempfile.TemporaryDirectory() as tmp:
+        files = write_world(WorldSpec(size_m=1600.0, gsd_m=0.5, seed=7), tmp, n_movers=0)
+        with open_raster(files["ortho_epoch1"]) as src:
+            cx, cy = src.transform * (src.width / 2, src.height / 2)
+            lat, lon = from_projected(cx + 60.0, cy - 40.0, src.crs)
+            pose = Pose(float(lat), float(lon), 300.0, 0.0, 0.0, 30.0)
+            fr = render_frame(src, cam, pose, height_m=0.0)
+            crs = src.crs
+    img = GeoImage(fr.image.astype(np.float32) / 255.0, fr.valid, Affine.identity(), None, 1.0, "frame")
+    return rectify_frame(img, cam, pose, height_m=0.0, crs=crs)
+
+
+def _timing(rows: list[dict[str, object]], img: GeoImage, what: str, data: str) -> None:
+    """Rows of the chain's CPU time on ``img``: whole chain best of 5, wall clock, the first
+    frame of its size (the per-size caches empty) and each stage's best."""
     # the first frame of a size fills the linear support's per-size caches (rotated in-image
     # weights, their integral images and source pixels, tan_gis.imagery.morphology) and the
     # structuring elements' decompositions; later frames of that size reuse them
@@ -257,33 +296,27 @@ def _run() -> list[dict[str, object]]:
     ):
         cache.cache_clear()
     c = time.process_time()
-    extract_features(crop)
+    fs = extract_features(img)
     cold = time.process_time() - c
     runs = []
     for _ in range(5):
         t, c = time.perf_counter(), time.process_time()
-        fs = extract_features(crop)
+        fs = extract_features(img)
         runs.append((time.process_time() - c, time.perf_counter() - t, fs.info["cpu_s"]))
     cpu = min(r[0] for r in runs)
     wall = min(r[1] for r in runs)
-    data = "world ortho crop, 1 m, 1 core (OpenCV and BLAS single-threaded), best of 5"
+    where = f"{data}; {fs.image.shape[1]} × {fs.image.shape[0]} px, {fs.context.kind} context"
+    base = f"{where}, 1 core (OpenCV and BLAS single-threaded), best of 5"
+    target = " (target 150 ms)" if what.startswith("1024") else ""
+    rows.append(row("extraction time", f"{what}, whole chain", 1000 * cpu, "ms", f"{base}, CPU time{target}"))
+    rows.append(row("extraction time", f"{what}, whole chain, wall clock", 1000 * wall, "ms", base))
     rows.append(
         row(
             "extraction time",
-            "1024 × 768 image, whole chain",
-            1000 * cpu,
-            "ms",
-            f"{data}, CPU time (target 150 ms)",
-        )
-    )
-    rows.append(row("extraction time", "1024 × 768 image, whole chain, wall clock", 1000 * wall, "ms", data))
-    rows.append(
-        row(
-            "extraction time",
-            "1024 × 768 image, whole chain, first frame of its size",
+            f"{what}, whole chain, first frame of its size",
             1000 * cold,
             "ms",
-            "world ortho crop, 1 m, 1 core, one run, CPU time (the support's per-size caches empty)",
+            f"{where}, 1 core, one run, CPU time (the per-size caches empty)",
         )
     )
     stages = runs[0][2]
@@ -295,13 +328,12 @@ def _run() -> list[dict[str, object]]:
             rows.append(
                 row(
                     "extraction time",
-                    f"1024 × 768 image, stage: {stage}",
+                    f"{what}, stage: {stage}",
                     1000 * best,
                     "ms",
-                    f"{data}, CPU time of the stage",
+                    f"{base}, CPU time of the stage",
                 )
             )
-    return rows
 
 
 def run() -> list[dict[str, object]]:
