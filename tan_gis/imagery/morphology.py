@@ -334,10 +334,14 @@ def linear_support_with_seeds(
     rows, cols = mask.shape
     step = max(cell_m, gsd_m)
     w, h = max(8, round(cols * gsd_m / step)), max(8, round(rows * gsd_m / step))
-    f = cv2.resize(mask.astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
     # fractions as 8-bit (1/255 steps): the box sums of 8-bit images into 16 bits are about
     # twice as fast as float32 ones; the thresholds below compare sums, not ratios
-    f8 = np.asarray(np.rint(f * 255.0), dtype=np.uint8)
+    same = (w, h) == (cols, rows)  # the grid is the mask's pixels (OpenCV's resize: a copy)
+    if same:
+        f8 = np.asarray(mask, dtype=bool).view(np.uint8) * np.uint8(255)
+    else:
+        f = cv2.resize(mask.astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
+        f8 = np.asarray(np.rint(f * 255.0), dtype=np.uint8)
     la = max(3, int(round(length_m / step)) | 1)
     lc = max(3, int(round(width_m / step)) | 1)
     # Line averages at angle θ are box filters in an image rotated by θ (O(1) per pixel, where
@@ -411,6 +415,8 @@ def linear_support_with_seeds(
         keep = hit[lab]
 
     def up(x: NDArray[np.bool_]) -> NDArray[np.bool_]:
+        if same:
+            return x
         return np.asarray(
             cv2.resize(x.view(np.uint8), (cols, rows), interpolation=cv2.INTER_NEAREST).view(bool)
         )
@@ -547,18 +553,25 @@ def _support_at(
     If = _integral(rf)
     In = _integral(rn) if ones_integral is None else ones_integral
     stride = dw + 1
+    r *= stride  # each point's row offset into the flat integral images, once
 
     def box(kx: int, ky: int, at: NDArray[np.int64]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
         """Σ rf and Σ rn over a kx × ky box centred on the points ``at`` (indices into r, c),
-        as float32 (exact: integer sums below 2**24)."""
+        as float32 (exact: integer sums below 2**24). The box is clipped to the canvas (a
+        point lies on it, so a 1-wide side needs no clipping, a longer one one bound each)."""
         rr, cc_ = r[at], c[at]
-        # the box clipped to the canvas (0 ≤ r < dh, 0 ≤ c < dw: one bound each), row offsets once
-        r0 = np.maximum(rr - ky // 2, 0) * stride
-        r1 = np.minimum(rr + ky // 2 + 1, dh) * stride
-        c0, c1 = np.maximum(cc_ - kx // 2, 0), np.minimum(cc_ + kx // 2 + 1, dw)
+        if ky == 1:
+            r0, r1 = rr, rr + stride
+        else:
+            r0 = np.maximum(rr - (ky // 2) * stride, 0)
+            r1 = np.minimum(rr + (ky // 2 + 1) * stride, dh * stride)
+        if kx == 1:
+            c0, c1 = cc_, cc_ + 1
+        else:
+            c0, c1 = np.maximum(cc_ - kx // 2, 0), np.minimum(cc_ + kx // 2 + 1, dw)
         a, b, cc, d = r1 + c1, r0 + c1, r1 + c0, r0 + c0
-        sf = (If[a] - If[b] - If[cc] + If[d]).astype(np.float32)
-        sn = (In[a] - In[b] - In[cc] + In[d]).astype(np.float32)
+        sf = (If.take(a) - If.take(b) - If.take(cc) + If.take(d)).astype(np.float32)
+        sn = (In.take(a) - In.take(b) - In.take(cc) + In.take(d)).astype(np.float32)
         return sf, sn
 
     la, lc = lengths
