@@ -785,6 +785,15 @@ def filter_components_with_skeleton(
     skel_len = np.bincount(lab[skel], minlength=n) * gsd_m
     width_m = area_m2 / np.maximum(skel_len, gsd_m)
     keep &= width_m <= params.max_width_m
-    lut = keep
-    kept = lut[lab]
+    ids = np.flatnonzero(keep)
+    if ids.size > 16:
+        kept = keep[lab]
+    else:
+        # a few kept components: each one's label compared on its bounding box only (a label
+        # lookup over the whole image costs 3–6 ms on these frames)
+        kept = np.zeros_like(mask, dtype=bool)
+        for i in ids:
+            x, y, w, h = (int(v) for v in stats[i, :4])
+            sl = (slice(y, y + h), slice(x, x + w))
+            kept[sl] |= lab[sl] == i
     return kept, skel & kept

@@ -80,3 +80,9 @@ def test_component_skeletons_are_the_whole_masks(seed: int) -> None:
     n_kept = cv2.connectedComponents(kept.view(np.uint8), connectivity=8)[0] - 1
     assert n_kept >= 1 and kept.sum() < mask.sum()  # some components kept, some dropped
     np.testing.assert_array_equal(skel, skeletonize(mask) & kept)
+    # kept is a union of whole components of the mask (each all in or all out)
+    n, lab = cv2.connectedComponents(m, connectivity=8)
+    inside = np.bincount(lab[kept], minlength=n)
+    sizes = np.bincount(lab.ravel(), minlength=n)
+    assert not kept[~mask].any()
+    assert ((inside == 0) | (inside == sizes))[1:].all()
