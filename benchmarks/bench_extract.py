@@ -252,8 +252,8 @@ def _run() -> list[dict[str, object]]:
 
 _REG_FRAME_DATA = (
     "a registration benchmark's kind of frame: 1024 × 768 camera frame (f = 1000 px, 300 m up, "
-    "yaw 30°) over the seed-7 procedural world's town, rectified to 0.3 m (1.2k × 1.2k px, about "
-    "half of it outside the footprint)"
+    "yaw 313°) over the seed-7 procedural world's street grid, rectified to 0.3 m (about half of "
+    "the rectified raster outside the footprint)"
 )
 
 
@@ -272,8 +272,9 @@ def _registration_frame() -> GeoImage:
         files = write_world(WorldSpec(size_m=1600.0, gsd_m=0.5, seed=7), tmp, n_movers=0)
         with open_raster(files["ortho_epoch1"]) as src:
             cx, cy = src.transform * (src.width / 2, src.height / 2)
-            lat, lon = from_projected(cx + 60.0, cy - 40.0, src.crs)
-            pose = Pose(float(lat), float(lon), 300.0, 0.0, 0.0, 30.0)
+            # where bench_register.py's frame 5 (seed 7, epoch 1) was taken: a street grid
+            lat, lon = from_projected(cx - 207.3, cy - 149.9, src.crs)
+            pose = Pose(float(lat), float(lon), 300.0, 0.0, 0.0, 313.2)
             fr = render_frame(src, cam, pose, height_m=0.0)
             crs = src.crs
     img = GeoImage(fr.image.astype(np.float32) / 255.0, fr.valid, Affine.identity(), None, 1.0, "frame")
