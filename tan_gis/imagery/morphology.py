@@ -57,15 +57,24 @@ def directional_opening(
     direction (roads), and drops compact blobs smaller than that in every direction (roofs,
     shadows, lawns). Curved roads survive while their radius is well above ``length_m``.
     The openings are :func:`binary_morphology`'s (the same pixels as OpenCV's, in a fraction
-    of the passes for long lines).
+    of the passes for long lines), and each opening's dilation runs on the bounding box of its
+    erosion only, grown by the line's half length (the dilation is zero elsewhere): a line
+    direction that no road follows costs its erosion alone.
     """
     m = mask.astype(np.uint8)
+    rows, cols = m.shape
     out = np.zeros_like(m)
     for i in range(n_angles):
+        kernel = line_kernel(length_m, 180.0 * i / n_angles, gsd_m)
+        eroded = binary_morphology(m, cv2.MORPH_ERODE, kernel)
+        x, y, bw, bh = cv2.boundingRect(eroded)
+        if bw == 0 or bh == 0:
+            continue
+        ry, rx = kernel.shape[0] // 2, kernel.shape[1] // 2
+        y0, y1, x0, x1 = max(y - ry, 0), min(y + bh + ry, rows), max(x - rx, 0), min(x + bw + rx, cols)
+        roi = np.ascontiguousarray(eroded[y0:y1, x0:x1])
         cv2.bitwise_or(
-            out,
-            binary_morphology(m, cv2.MORPH_OPEN, line_kernel(length_m, 180.0 * i / n_angles, gsd_m)),
-            dst=out,
+            out[y0:y1, x0:x1], binary_morphology(roi, cv2.MORPH_DILATE, kernel), dst=out[y0:y1, x0:x1]
         )
     return out.astype(bool)
 

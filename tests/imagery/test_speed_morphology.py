@@ -86,3 +86,21 @@ def test_component_skeletons_are_the_whole_masks(seed: int) -> None:
     sizes = np.bincount(lab.ravel(), minlength=n)
     assert not kept[~mask].any()
     assert ((inside == 0) | (inside == sizes))[1:].all()
+
+
+@pytest.mark.parametrize(
+    ("seed", "length_m", "gsd_m"), [(0, 28.0, 0.3), (1, 18.0, 0.3), (2, 18.0, 1.0), (3, 28.0, 1.0)]
+)
+def test_directional_opening_is_the_union_of_opencv_openings(
+    seed: int, length_m: float, gsd_m: float
+) -> None:
+    from tan_gis.imagery.morphology import directional_opening
+
+    m = _mask((200, 260), 0.0, seed)
+    m |= (np.random.default_rng(seed + 10).random(m.shape) < 0.15).astype(np.uint8)  # blobs and noise
+    want = np.zeros_like(m)
+    for i in range(12):
+        want |= np.asarray(cv2.morphologyEx(m, cv2.MORPH_OPEN, line_kernel(length_m, 15.0 * i, gsd_m)))
+    got = directional_opening(m.astype(bool), length_m, gsd_m)
+    assert got.any() and not got.all()
+    np.testing.assert_array_equal(got, want > 0)
