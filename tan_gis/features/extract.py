@@ -245,12 +245,25 @@ def _polygons_exact(
 
 
 def _clean(mask: NDArray[np.bool_], gsd_m: float, radius_m: float) -> NDArray[np.bool_]:
-    """Opening then closing by a disk of ``radius_m`` (an empty mask stays empty)."""
+    """Opening then closing by a disk of ``radius_m`` (an empty mask stays empty).
+
+    Computed on the mask's bounding box grown by twice the disk's radius only: the result is
+    zero beyond the box grown by one radius, and every pixel there reads pixels of the grown
+    box only, so the same pixels (a sparse water mask at 0.3 m: ~9 → ~2 ms CPU)."""
     if not mask.any():
         return mask
     k = disk(radius_m, gsd_m)
-    m = binary_morphology(mask.view(np.uint8), cv2.MORPH_OPEN, k)
-    return binary_morphology(m, cv2.MORPH_CLOSE, k).astype(bool)
+    rows, cols = mask.shape
+    x, y, bw, bh = cv2.boundingRect(mask.view(np.uint8))
+    r = 2 * (k.shape[0] // 2)
+    y0, y1, x0, x1 = max(y - r, 0), min(y + bh + r, rows), max(x - r, 0), min(x + bw + r, cols)
+    roi = np.ascontiguousarray(mask[y0:y1, x0:x1]).view(np.uint8)
+    m = binary_morphology(binary_morphology(roi, cv2.MORPH_OPEN, k), cv2.MORPH_CLOSE, k)
+    if (y0, y1, x0, x1) == (0, rows, 0, cols):
+        return m.astype(bool)
+    out = np.zeros(mask.shape, dtype=bool)
+    out[y0:y1, x0:x1] = m > 0
+    return out
 
 
 def _outline_lines(

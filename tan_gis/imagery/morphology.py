@@ -92,8 +92,9 @@ _Plan = tuple[tuple[tuple[int, int], ...], "tuple[_Plan, tuple[int, int]] | None
 #: (measured on 1280 × 1238 uint8: 0.1–0.2 ms, against 0.035 ms per kernel point).
 _SHIFT_COST = 6
 
-#: Kernels with fewer points are not decomposed (at most a 0.5 ratio of modelled passes is
-#: worth the extra copies; below ~24 points none reaches it: the 1 m chain's kernels).
+#: Kernels with fewer points are not decomposed (a plan pays its copies from a ratio of
+#: modelled passes of about 0.75 — the 0.3 m chain's 7 × 7 and 11 × 11 disks, 0.70 and 0.65,
+#: are 12–13 % faster decomposed —; below ~24 points none reaches it: the 1 m chain's kernels).
 _MIN_POINTS = 24
 
 
@@ -239,7 +240,7 @@ def binary_morphology(mask: NDArray[np.uint8], op: int, kernel: NDArray[np.uint8
         cv2.MORPH_OPEN: (False, True),
         cv2.MORPH_CLOSE: (True, False),
     }[op]
-    if plan[1] is None or cost > 0.5 * len(pts):  # little to gain: OpenCV's own passes
+    if plan[1] is None or cost > 0.75 * len(pts):  # little to gain: OpenCV's own passes
         return np.asarray(cv2.morphologyEx(x, op, kernel), dtype=np.uint8)
     # the pad each side that the shifts' shrinking domains need
     ws = np.asarray([w for _, w in _chain(plan) if w is not None], dtype=np.int64).reshape(-1, 2)
