@@ -37,12 +37,13 @@ from tan_gis.imagery.classify import (
 from tan_gis.imagery.morphology import (
     Context,
     RoadMaskParams,
+    _filter_components,
+    _union,
     adaptive_threshold,
     binary_morphology,
     content_context,
     directional_opening,
     disk,
-    filter_components_with_skeleton,
     linear_support_with_seeds,
 )
 from tan_gis.imagery.raster import GeoImage
@@ -115,15 +116,17 @@ def _road_mask(
     )
     binary = binary_morphology(binary.view(np.uint8), cv2.MORPH_CLOSE, disk(2.0, image.gsd_m)).astype(bool)
     binary = directional_opening(binary, p.line_m, image.gsd_m)
-    mask, skeleton = filter_components_with_skeleton(binary, image.gsd_m, p)
-    if grow is not None and mask.any():
+    mask, skeleton, comps = _filter_components(binary, image.gsd_m, p)
+    if grow is not None and mask.any() and comps is not None:
         # hysteresis, second half: a component must hold min_area_m2 of fully supported road
-        # (the weak growth continues roads; alone it would also make roads of garden paths)
-        n, lab = cv2.connectedComponents(mask.view(np.uint8), connectivity=8)
-        seeded = np.bincount(lab[strong & mask], minlength=n) * image.gsd_m**2 >= p.min_area_m2
-        seeded[0] = False
-        mask = seeded[lab]
-        skeleton &= mask
+        # (the weak growth continues roads; alone it would also make roads of garden paths).
+        # The kept mask's components are the filter's kept ones: their labels are reused.
+        n = comps.stats.shape[0]
+        strong_px = np.bincount(comps.labels[strong & mask], minlength=n)
+        seeded = comps.kept[strong_px[comps.kept] * image.gsd_m**2 >= p.min_area_m2]
+        if seeded.size < comps.kept.size:
+            mask = _union(comps, seeded, mask.shape)
+            skeleton &= mask
     return mask, ctx, skeleton
 
 

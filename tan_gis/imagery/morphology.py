@@ -751,12 +751,46 @@ def filter_components_with_skeleton(
     skeleton of the kept components is that of the whole mask restricted to them — the road
     graph need not thin the mask again.
     """
+    kept, skel, _ = _filter_components(mask, gsd_m, params)
+    return kept, skel
+
+
+@dataclass(frozen=True, eq=False)
+class _Components:
+    """The 8-connected components of a mask (OpenCV's labels and stats) and those kept."""
+
+    labels: NDArray[np.int32]
+    stats: NDArray[np.int32]
+    kept: NDArray[np.int64]  # labels of the kept components
+
+
+def _union(comps: _Components, ids: NDArray[np.int64], shape: tuple[int, int]) -> NDArray[np.bool_]:
+    """The pixels of the components ``ids``: few of them, each label compared on its bounding
+    box only (a label lookup over the whole image costs 3–6 ms on these frames)."""
+    if ids.size > 16:
+        lut = np.zeros(comps.stats.shape[0], dtype=bool)
+        lut[ids] = True
+        return np.asarray(lut[comps.labels], dtype=bool)
+    out = np.zeros(shape, dtype=bool)
+    for i in ids:
+        x, y, w, h = (int(v) for v in comps.stats[i, :4])
+        sl = (slice(y, y + h), slice(x, x + w))
+        out[sl] |= comps.labels[sl] == i
+    return out
+
+
+def _filter_components(
+    mask: NDArray[np.bool_], gsd_m: float, params: RoadMaskParams
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_], _Components | None]:
+    """:func:`filter_components_with_skeleton`, and the components (None when the mask is
+    empty): the kept mask's components are the kept ones, so later steps need not label it
+    again."""
     # Components and their bounding boxes from OpenCV, second moments from pixel sums per
     # component (bincount): the ellipse axes of skimage's regionprops (4 √λ of the inertia
     # tensor's eigenvalues) without its per-region Python loop.
     n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
     if n <= 1:
-        return np.zeros_like(mask, dtype=bool), np.zeros_like(mask, dtype=bool)
+        return np.zeros_like(mask, dtype=bool), np.zeros_like(mask, dtype=bool), None
     ri, ci = np.nonzero(mask)
     lr = lab[ri, ci]
     rr, cc = ri.astype(np.float64), ci.astype(np.float64)
@@ -795,15 +829,6 @@ def filter_components_with_skeleton(
     skel_len = np.bincount(lab[skel], minlength=n) * gsd_m
     width_m = area_m2 / np.maximum(skel_len, gsd_m)
     keep &= width_m <= params.max_width_m
-    ids = np.flatnonzero(keep)
-    if ids.size > 16:
-        kept = keep[lab]
-    else:
-        # a few kept components: each one's label compared on its bounding box only (a label
-        # lookup over the whole image costs 3–6 ms on these frames)
-        kept = np.zeros_like(mask, dtype=bool)
-        for i in ids:
-            x, y, w, h = (int(v) for v in stats[i, :4])
-            sl = (slice(y, y + h), slice(x, x + w))
-            kept[sl] |= lab[sl] == i
-    return kept, skel & kept
+    comps = _Components(np.asarray(lab, np.int32), np.asarray(stats, np.int32), np.flatnonzero(keep))
+    kept = _union(comps, comps.kept, mask.shape)
+    return kept, skel & kept, comps
