@@ -37,11 +37,13 @@ from tan_gis.imagery.classify import (
 from tan_gis.imagery.morphology import (
     Context,
     RoadMaskParams,
+    _filter_components,
+    _union,
     adaptive_threshold,
+    binary_morphology,
     content_context,
     directional_opening,
     disk,
-    filter_components_with_skeleton,
     linear_support_with_seeds,
 )
 from tan_gis.imagery.raster import GeoImage
@@ -98,7 +100,7 @@ def _road_mask(
         cv2.GaussianBlur(cls.memberships[..., ROAD], (0, 0), max(0.5 / image.gsd_m, 0.5)), dtype=np.float32
     )
     binary = (mu > adaptive_threshold(mu, image.valid)) & image.valid
-    binary = cv2.morphologyEx(binary.astype(np.uint8), cv2.MORPH_CLOSE, disk(p.close_m, image.gsd_m)).astype(
+    binary = binary_morphology(binary.view(np.uint8), cv2.MORPH_CLOSE, disk(p.close_m, image.gsd_m)).astype(
         bool
     )
     grow = p.support_min_along - p.support_grow_slack if p.support_grow_slack > 0 else None
@@ -112,17 +114,19 @@ def _road_mask(
         cell_m=max(p.support_cell_m, p.support_cell_px * image.gsd_m),
         grow_min_along=grow,
     )
-    binary = cv2.morphologyEx(binary.astype(np.uint8), cv2.MORPH_CLOSE, disk(2.0, image.gsd_m)).astype(bool)
+    binary = binary_morphology(binary.view(np.uint8), cv2.MORPH_CLOSE, disk(2.0, image.gsd_m)).astype(bool)
     binary = directional_opening(binary, p.line_m, image.gsd_m)
-    mask, skeleton = filter_components_with_skeleton(binary, image.gsd_m, p)
-    if grow is not None and mask.any():
+    mask, skeleton, comps = _filter_components(binary, image.gsd_m, p)
+    if grow is not None and mask.any() and comps is not None:
         # hysteresis, second half: a component must hold min_area_m2 of fully supported road
-        # (the weak growth continues roads; alone it would also make roads of garden paths)
-        n, lab = cv2.connectedComponents(mask.view(np.uint8), connectivity=8)
-        seeded = np.bincount(lab[strong & mask], minlength=n) * image.gsd_m**2 >= p.min_area_m2
-        seeded[0] = False
-        mask = seeded[lab]
-        skeleton &= mask
+        # (the weak growth continues roads; alone it would also make roads of garden paths).
+        # The kept mask's components are the filter's kept ones: their labels are reused.
+        n = comps.stats.shape[0]
+        strong_px = np.bincount(comps.labels[strong & mask], minlength=n)
+        seeded = comps.kept[strong_px[comps.kept] * image.gsd_m**2 >= p.min_area_m2]
+        if seeded.size < comps.kept.size:
+            mask = _union(comps, seeded, mask.shape)
+            skeleton &= mask
     return mask, ctx, skeleton
 
 
@@ -244,12 +248,25 @@ def _polygons_exact(
 
 
 def _clean(mask: NDArray[np.bool_], gsd_m: float, radius_m: float) -> NDArray[np.bool_]:
-    """Opening then closing by a disk of ``radius_m`` (an empty mask stays empty)."""
+    """Opening then closing by a disk of ``radius_m`` (an empty mask stays empty).
+
+    Computed on the mask's bounding box grown by twice the disk's radius only: the result is
+    zero beyond the box grown by one radius, and every pixel there reads pixels of the grown
+    box only, so the same pixels (a sparse water mask at 0.3 m: ~9 → ~2 ms CPU)."""
     if not mask.any():
         return mask
     k = disk(radius_m, gsd_m)
-    m = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, k)
-    return cv2.morphologyEx(m, cv2.MORPH_CLOSE, k).astype(bool)
+    rows, cols = mask.shape
+    x, y, bw, bh = cv2.boundingRect(mask.view(np.uint8))
+    r = 2 * (k.shape[0] // 2)
+    y0, y1, x0, x1 = max(y - r, 0), min(y + bh + r, rows), max(x - r, 0), min(x + bw + r, cols)
+    roi = np.ascontiguousarray(mask[y0:y1, x0:x1]).view(np.uint8)
+    m = binary_morphology(binary_morphology(roi, cv2.MORPH_OPEN, k), cv2.MORPH_CLOSE, k)
+    if (y0, y1, x0, x1) == (0, rows, 0, cols):
+        return m.astype(bool)
+    out = np.zeros(mask.shape, dtype=bool)
+    out[y0:y1, x0:x1] = m > 0
+    return out
 
 
 def _outline_lines(

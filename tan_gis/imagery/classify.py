@@ -125,6 +125,8 @@ class FuzzyCMeans:
         Seed of the k-means++ initialisation and of the fitting subsample.
     sample : int
         Pixels used to fit the centres (memberships are then computed for all pixels).
+    n_iter_ : int
+        Iterations the last :meth:`fit` ran (≤ ``max_iter``).
     """
 
     n_clusters: int = 8
@@ -134,6 +136,7 @@ class FuzzyCMeans:
     seed: int = 0
     sample: int = 20_000
     centres_: NDArray[np.float64] | None = None
+    n_iter_: int = 0
     scale_: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
     def _z(self, X: NDArray[np.floating]) -> NDArray[np.float64]:
@@ -194,7 +197,8 @@ class FuzzyCMeans:
         U = np.empty((self.n_clusters, n), np.float32)
         C = np.ascontiguousarray(Z32[:, picks].T)
         power = np.float32(-1.0 / (self.m - 1.0))
-        for _ in range(self.max_iter):
+        for it in range(self.max_iter):
+            self.n_iter_ = it + 1
             np.matmul(np.hstack([-2.0 * C, (C * C).sum(axis=1)[:, None], ones_k[:, None]]), Za, out=U)
             cv2.max(U, 1e-12, dst=U)  # OpenCV's SIMD max: 7× numpy's NaN-aware np.maximum here
             if self.m == 2.0:
@@ -490,7 +494,9 @@ def classify_unsupervised(
     M = fcm._memberships_planar(P, to_class)  # cluster memberships summed per class, (6, N)
     all_valid = bool(valid.all())
     if not all_valid:
-        M[:, ~valid] = 0.0
+        invalid = ~valid
+        # a broadcast masked copy: a third of the cost of boolean indexing of the (6, N) block
+        np.copyto(M, np.float32(0.0), where=invalid[None, :])
     # argmax over the 6 class planes (first maximum wins, as np.argmax), as whole-plane
     # comparisons: numpy's argmax along a short axis is a slow per-pixel loop
     best = M[0].copy()
@@ -500,6 +506,8 @@ def classify_unsupervised(
         np.greater(M[c], best, out=better)
         np.copyto(arg, np.int8(c), where=better)
         cv2.max(best, M[c], dst=best)  # OpenCV's SIMD max (numpy's NaN-aware one is slower)
-    labels = arg if all_valid else np.where(valid, arg, np.int8(-1)).astype(np.int8)
+    if not all_valid:
+        np.copyto(arg, np.int8(-1), where=invalid)
+    labels = arg
     memberships = M.reshape(-1, rows, cols).transpose(1, 2, 0)  # (rows, cols, 6), class planes contiguous
     return Classification(memberships, labels.reshape(rows, cols), classes)

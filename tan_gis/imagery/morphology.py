@@ -17,6 +17,7 @@ __all__ = [
     "Context",
     "RoadMaskParams",
     "adaptive_threshold",
+    "binary_morphology",
     "content_context",
     "directional_opening",
     "disk",
@@ -55,15 +56,206 @@ def directional_opening(
     Keeps the pixels that belong to a straight run of at least ``length_m`` of the mask in some
     direction (roads), and drops compact blobs smaller than that in every direction (roofs,
     shadows, lawns). Curved roads survive while their radius is well above ``length_m``.
+    The openings are :func:`binary_morphology`'s (the same pixels as OpenCV's, in a fraction
+    of the passes for long lines), and each opening's dilation runs on the bounding box of its
+    erosion only, grown by the line's half length (the dilation is zero elsewhere): a line
+    direction that no road follows costs its erosion alone.
     """
     m = mask.astype(np.uint8)
+    rows, cols = m.shape
     out = np.zeros_like(m)
     for i in range(n_angles):
-        out |= np.asarray(
-            cv2.morphologyEx(m, cv2.MORPH_OPEN, line_kernel(length_m, 180.0 * i / n_angles, gsd_m)),
-            dtype=np.uint8,
+        kernel = line_kernel(length_m, 180.0 * i / n_angles, gsd_m)
+        eroded = binary_morphology(m, cv2.MORPH_ERODE, kernel)
+        x, y, bw, bh = cv2.boundingRect(eroded)
+        if bw == 0 or bh == 0:
+            continue
+        ry, rx = kernel.shape[0] // 2, kernel.shape[1] // 2
+        y0, y1, x0, x1 = max(y - ry, 0), min(y + bh + ry, rows), max(x - rx, 0), min(x + bw + rx, cols)
+        roi = np.ascontiguousarray(eroded[y0:y1, x0:x1])
+        cv2.bitwise_or(
+            out[y0:y1, x0:x1], binary_morphology(roi, cv2.MORPH_DILATE, kernel), dst=out[y0:y1, x0:x1]
         )
     return out.astype(bool)
+
+
+# A flat structuring element K (offsets from its anchor) as K = (A ⊕ {0, w}) ∪ R, recursively:
+# the erosion by K is then the erosion by A, min'ed with itself shifted by w, min'ed with the
+# erosion by the few remaining points R (dilation alike with max). A digital line of n pixels
+# becomes about log2(n) shifts instead of n passes (a Bresenham line is nearly periodic, so
+# its halves nearly coincide), a disk about its diameter's log plus its rim. Hand-written:
+# OpenCV decomposes rectangles only, scikit-image's decompositions are for its own footprints
+# and approximate others.
+_Plan = tuple[tuple[tuple[int, int], ...], "tuple[_Plan, tuple[int, int]] | None"]
+
+#: Modelled cost of one shifted min/max of a whole image, in kernel points of an OpenCV pass
+#: (measured on 1280 × 1238 uint8: 0.1–0.2 ms, against 0.035 ms per kernel point).
+_SHIFT_COST = 6
+
+#: Kernels with fewer points are not decomposed (a plan pays its copies from a ratio of
+#: modelled passes of about 0.75 — the 0.3 m chain's 7 × 7 and 11 × 11 disks, 0.70 and 0.65,
+#: are 12–13 % faster decomposed —; below ~24 points none reaches it: the 1 m chain's kernels).
+_MIN_POINTS = 24
+
+
+@functools.lru_cache(maxsize=64)
+def _plan(points: tuple[tuple[int, int], ...]) -> tuple[_Plan, int]:
+    """A decomposition of the kernel ``points`` ((dy, dx) offsets) and its modelled cost:
+    ``((rest, (sub, w)), cost)`` meaning K = (sub ⊕ {0, w}) ∪ rest, or ``((K, None), |K|)``.
+    Cached per kernel (~2 ms each; a 0.3 m frame uses ~16 kernels)."""
+    return _plan_search(points, {})
+
+
+def _plan_search(
+    points: tuple[tuple[int, int], ...], memo: dict[tuple[tuple[int, int], ...], tuple[_Plan, int]]
+) -> tuple[_Plan, int]:
+    """:func:`_plan`'s search, greedy: at each level the shift of the best score |A| + 2|R|
+    (trying the second best as well gave the same costs on the chain's kernels at 3× the
+    search time); ``memo``: the sub-kernels already planned."""
+    if points in memo:
+        return memo[points]
+    P = np.asarray(points, dtype=np.int64).reshape(-1, 2)
+    n = len(P)
+    base: tuple[_Plan, int] = ((points, None), n)
+    if n <= 3:
+        memo[points] = base
+        return base
+    lo = P.min(axis=0)
+    span = P.max(axis=0) - lo + 1
+    grid = np.zeros(3 * span, dtype=bool)  # K on a grid with a margin of one span each side
+    grid[tuple((P - lo + span).T)] = True
+    # candidate shifts: from the first and to the last point (a line's halves are among them)
+    # and the unit steps (a disk's rows and columns)
+    steps = np.array([[0, 1], [1, 0], [1, 1], [1, -1]], dtype=np.int64)
+    W = np.unique(np.vstack([P - P[0], P[-1] - P, steps, -steps]), axis=0)
+    W = W[(W != 0).any(axis=1)]
+
+    def member(Q: NDArray[np.int64]) -> NDArray[np.bool_]:
+        """K ∋ Q for points Q (..., 2), all within one span of K's bounding box."""
+        Q = Q - lo + span
+        return np.asarray(grid[Q[..., 0], Q[..., 1]], dtype=bool)
+
+    in_a = member(P[None] + W[:, None])  # (|W|, n): k + w ∈ K, i.e. k ∈ A
+    in_3 = in_a & member(P[None] - W[:, None])  # k − w, k, k + w ∈ K
+    n_a = in_a.sum(axis=1)
+    n_r = n - 2 * n_a + in_3.sum(axis=1)  # |K \ (A ∪ (A + w))|
+    score = n_a + 2 * n_r
+    best = np.argsort(score, kind="stable")[:1]  # the best-scored shift (greedy)
+    out = base
+    for j in best:
+        if n_a[j] == 0:
+            continue
+        a_pts = tuple(map(tuple, P[in_a[j]].tolist()))
+        covered = {*a_pts, *map(tuple, (P[in_a[j]] + W[j]).tolist())}
+        rest = tuple(k for k in points if k not in covered)
+        sub, c_sub = _plan_search(a_pts, memo)
+        cost = c_sub + _SHIFT_COST + (len(rest) + _SHIFT_COST if rest else 0)
+        if cost < out[1]:
+            out = ((rest, (sub, (int(W[j][0]), int(W[j][1])))), cost)
+    memo[points] = out
+    return out
+
+
+def _chain(plan: _Plan) -> list[tuple[tuple[tuple[int, int], ...], tuple[int, int] | None]]:
+    """The plan's levels from the innermost: (rest points, shift w or None)."""
+    rest, tree = plan
+    if tree is None:
+        return [(rest, None)]
+    sub, w = tree
+    return [*_chain(sub), (rest, w)]
+
+
+def _points_op(x: NDArray[np.uint8], pts: tuple[tuple[int, int], ...], dilate: bool) -> NDArray[np.uint8]:
+    """OpenCV's erosion (or dilation) of ``x`` by the kernel of offsets ``pts`` (border: 1
+    for erosion, 0 for dilation — OpenCV's defaults)."""
+    if pts == ((0, 0),):
+        return x
+    P = np.asarray(pts, dtype=np.int64).reshape(-1, 2)
+    lo = np.minimum(P.min(axis=0), 0)  # the box holds the anchor (OpenCV's requirement)
+    k = np.zeros(np.maximum(P.max(axis=0), 0) - lo + 1, dtype=np.uint8)
+    k[tuple((P - lo).T)] = 1
+    anchor = (int(-lo[1]), int(-lo[0]))
+    return np.asarray((cv2.dilate if dilate else cv2.erode)(x, k, anchor=anchor), dtype=np.uint8)
+
+
+def _run_plan(
+    x: NDArray[np.uint8], plan: _Plan, dilate: bool, pad: tuple[int, int, int, int]
+) -> NDArray[np.uint8]:
+    """Erosion (or dilation) of the padded image ``x`` by the kernel that ``plan`` decomposes,
+    on ``x``'s domain less ``pad`` = (top, bottom, left, right) pixels.
+
+    Each level's shifted min/max is taken where both operands are known only, so its domain
+    shrinks by the shift; the base erosions see the padded image, whose pad holds the border
+    value, so every value kept is exact."""
+    cmb = cv2.max if dilate else cv2.min
+    y: NDArray[np.uint8] | None = None
+    oy = ox = 0  # y's top-left corner on x
+    for rest, w in _chain(plan):
+        if w is not None and y is not None:
+            dy, dx = w
+            h, wd = y.shape
+            y = np.asarray(
+                cmb(
+                    y[max(0, -dy) : h - max(0, dy), max(0, -dx) : wd - max(0, dx)],
+                    y[max(0, dy) : h - max(0, -dy), max(0, dx) : wd - max(0, -dx)],
+                ),
+                dtype=np.uint8,
+            )
+            oy, ox = oy + max(0, -dy), ox + max(0, -dx)
+        if rest:
+            z = _points_op(x, rest, dilate)
+            if y is None:
+                y = z
+            else:
+                h, wd = y.shape
+                y = np.asarray(cmb(y, z[oy : oy + h, ox : ox + wd]), dtype=np.uint8)
+    assert y is not None
+    top, bottom, left, right = pad
+    return y[top - oy : x.shape[0] - bottom - oy, left - ox : x.shape[1] - right - ox]
+
+
+def binary_morphology(mask: NDArray[np.uint8], op: int, kernel: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """``cv2.morphologyEx(mask, op, kernel)`` (op: ``cv2.MORPH_ERODE``, ``_DILATE``, ``_OPEN``
+    or ``_CLOSE``; centred anchor, OpenCV's default borders) for a 0/1 ``(rows, cols)`` uint8
+    mask: the same pixels, in fewer image passes for long lines and large disks.
+
+    The kernel is decomposed once (cached) into shifts of halves plus a few single points
+    (see ``_plan``); the mask is padded by the kernel's radius with the border value of each
+    step (1 for erosion, 0 for dilation), so the shifted steps see OpenCV's borders.
+    """
+    if op not in (cv2.MORPH_ERODE, cv2.MORPH_DILATE, cv2.MORPH_OPEN, cv2.MORPH_CLOSE):
+        raise ValidationError(f"binary_morphology supports erode, dilate, open and close, got op={op}")
+    kh, kw = kernel.shape
+    ay, ax = kh // 2, kw // 2
+    pts = tuple((int(r) - ay, int(c) - ax) for r, c in zip(*np.nonzero(kernel), strict=True))
+    if not pts:
+        raise ValidationError("binary_morphology needs a kernel with at least one non-zero element")
+    x = np.asarray(mask, dtype=np.uint8)
+    if len(pts) < _MIN_POINTS:  # short lines and small disks: OpenCV's own passes are cheaper
+        return np.asarray(cv2.morphologyEx(x, op, kernel), dtype=np.uint8)
+    plan, cost = _plan(pts)
+    steps = {
+        cv2.MORPH_ERODE: (False,),
+        cv2.MORPH_DILATE: (True,),
+        cv2.MORPH_OPEN: (False, True),
+        cv2.MORPH_CLOSE: (True, False),
+    }[op]
+    if plan[1] is None or cost > 0.75 * len(pts):  # little to gain: OpenCV's own passes
+        return np.asarray(cv2.morphologyEx(x, op, kernel), dtype=np.uint8)
+    # the pad each side that the shifts' shrinking domains need
+    ws = np.asarray([w for _, w in _chain(plan) if w is not None], dtype=np.int64).reshape(-1, 2)
+    pad = (
+        int(np.maximum(-ws[:, 0], 0).sum()),
+        int(np.maximum(ws[:, 0], 0).sum()),
+        int(np.maximum(-ws[:, 1], 0).sum()),
+        int(np.maximum(ws[:, 1], 0).sum()),
+    )
+    for dilate in steps:
+        padded = np.asarray(
+            cv2.copyMakeBorder(x, *pad, cv2.BORDER_CONSTANT, value=0 if dilate else 1), np.uint8
+        )
+        x = _run_plan(padded, plan, dilate, pad)
+    return np.ascontiguousarray(x)
 
 
 def linear_support(
@@ -152,10 +344,14 @@ def linear_support_with_seeds(
     rows, cols = mask.shape
     step = max(cell_m, gsd_m)
     w, h = max(8, round(cols * gsd_m / step)), max(8, round(rows * gsd_m / step))
-    f = cv2.resize(mask.astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
     # fractions as 8-bit (1/255 steps): the box sums of 8-bit images into 16 bits are about
     # twice as fast as float32 ones; the thresholds below compare sums, not ratios
-    f8 = np.asarray(np.rint(f * 255.0), dtype=np.uint8)
+    same = (w, h) == (cols, rows)  # the grid is the mask's pixels (OpenCV's resize: a copy)
+    if same:
+        f8 = np.asarray(mask, dtype=bool).view(np.uint8) * np.uint8(255)
+    else:
+        f = cv2.resize(mask.astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
+        f8 = np.asarray(np.rint(f * 255.0), dtype=np.uint8)
     la = max(3, int(round(length_m / step)) | 1)
     lc = max(3, int(round(width_m / step)) | 1)
     # Line averages at angle θ are box filters in an image rotated by θ (O(1) per pixel, where
@@ -197,6 +393,7 @@ def linear_support_with_seeds(
                 min_along=min_along,
                 max_across=max_across,
                 sources=_rotated_sources(h, w, theta, dw, dh),
+                ones_integral=_rotated_ones_integral(h, w, theta, dw, dh),
             )
             continue
         rk = np.zeros((dh, dw), dtype=bool)
@@ -228,6 +425,8 @@ def linear_support_with_seeds(
         keep = hit[lab]
 
     def up(x: NDArray[np.bool_]) -> NDArray[np.bool_]:
+        if same:
+            return x
         return np.asarray(
             cv2.resize(x.view(np.uint8), (cols, rows), interpolation=cv2.INTER_NEAREST).view(bool)
         )
@@ -339,6 +538,7 @@ def _support_at(
     min_along: float,
     max_across: float,
     sources: tuple[NDArray[np.uint16], NDArray[np.uint16]] | None = None,
+    ones_integral: NDArray[np.int32 | np.float64] | None = None,
 ) -> NDArray[np.bool_]:
     """Full support, at the grid ``cells`` (flat indices into ``grid`` = (h, w)), of one rotation
     ``m`` (rotated mask and ones ``rf``, ``rn``, 8-bit, on the rotation's canvas): what the dense
@@ -348,7 +548,8 @@ def _support_at(
     the dense path uses (so the rounding is OpenCV's); the box sums ``Σ`` over boxes of
     ``lengths`` = (along, across) pixels, zero outside, come from integral images; the tests
     are the float32 arithmetic of ``cv2.addWeighted``. ``sources`` are those pixels for every
-    grid cell (:func:`_source_pixels` of ``m``; computed when not given).
+    grid cell (:func:`_source_pixels` of ``m``; computed when not given), ``ones_integral`` the
+    flat integral image of ``rn`` (:func:`_integral`; computed when not given).
     """
     dh, dw = rf.shape
     r_all, c_all = _source_pixels(m, grid, (dh, dw)) if sources is None else sources
@@ -359,20 +560,28 @@ def _support_at(
     if not inside.any():
         return out
     r, c = r_src[inside].astype(np.int64), c_src[inside].astype(np.int64)
-    depth = cv2.CV_32S if 255 * dh * dw < 2**31 else cv2.CV_64F
-    If = np.asarray(cv2.integral(rf, sdepth=depth)).reshape(-1)
-    In = np.asarray(cv2.integral(rn, sdepth=depth)).reshape(-1)
+    If = _integral(rf)
+    In = _integral(rn) if ones_integral is None else ones_integral
     stride = dw + 1
+    r *= stride  # each point's row offset into the flat integral images, once
 
     def box(kx: int, ky: int, at: NDArray[np.int64]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
         """Σ rf and Σ rn over a kx × ky box centred on the points ``at`` (indices into r, c),
-        as float32 (exact: integer sums below 2**24)."""
+        as float32 (exact: integer sums below 2**24). The box is clipped to the canvas (a
+        point lies on it, so a 1-wide side needs no clipping, a longer one one bound each)."""
         rr, cc_ = r[at], c[at]
-        r0, r1 = np.clip(rr - ky // 2, 0, dh), np.clip(rr + ky // 2 + 1, 0, dh)
-        c0, c1 = np.clip(cc_ - kx // 2, 0, dw), np.clip(cc_ + kx // 2 + 1, 0, dw)
-        a, b, cc, d = r1 * stride + c1, r0 * stride + c1, r1 * stride + c0, r0 * stride + c0
-        sf = (If[a] - If[b] - If[cc] + If[d]).astype(np.float32)
-        sn = (In[a] - In[b] - In[cc] + In[d]).astype(np.float32)
+        if ky == 1:
+            r0, r1 = rr, rr + stride
+        else:
+            r0 = np.maximum(rr - (ky // 2) * stride, 0)
+            r1 = np.minimum(rr + (ky // 2 + 1) * stride, dh * stride)
+        if kx == 1:
+            c0, c1 = cc_, cc_ + 1
+        else:
+            c0, c1 = np.maximum(cc_ - kx // 2, 0), np.minimum(cc_ + kx // 2 + 1, dw)
+        a, b, cc, d = r1 + c1, r0 + c1, r1 + c0, r0 + c0
+        sf = (If.take(a) - If.take(b) - If.take(cc) + If.take(d)).astype(np.float32)
+        sn = (In.take(a) - In.take(b) - In.take(cc) + In.take(d)).astype(np.float32)
         return sf, sn
 
     la, lc = lengths
@@ -386,6 +595,24 @@ def _support_at(
         sf, sn = box(*across, at)
         hit[at[sf - f_across * sn <= 0.0]] = True
     out[inside] = hit
+    return out
+
+
+def _integral(x: NDArray[np.uint8]) -> NDArray[np.int32 | np.float64]:
+    """The flat ``((rows + 1) · (cols + 1),)`` integral image of an 8-bit image: int32 while its
+    sums fit, float64 (exact to 2**53) beyond."""
+    depth = cv2.CV_32S if 255 * x.shape[0] * x.shape[1] < 2**31 else cv2.CV_64F
+    out = np.asarray(cv2.integral(x, sdepth=depth)).reshape(-1)
+    return out.astype(np.int32 if depth == cv2.CV_32S else np.float64, copy=False)
+
+
+@functools.lru_cache(maxsize=12)
+def _rotated_ones_integral(h: int, w: int, theta: float, dw: int, dh: int) -> NDArray[np.int32 | np.float64]:
+    """:func:`_integral` of :func:`_rotated_ones`, read-only and cached like it (7 MB per
+    angle for a 1024 × 768 grid; 12 entries: two frame sizes): one integral image per angle
+    and frame less."""
+    out = _integral(_rotated_ones(h, w, theta, dw, dh))
+    out.flags.writeable = False
     return out
 
 
@@ -519,17 +746,51 @@ def filter_components_with_skeleton(
 ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
     """:func:`filter_components`, and the skeleton of the kept components.
 
-    The filter skeletonises the whole mask to measure widths; thinning looks at 3 × 3
+    The filter thins the components to measure widths; thinning looks at 3 × 3
     neighbourhoods only, and separate 8-connected components never share one, so the
-    skeleton of the kept components is that skeleton restricted to them — the road graph
-    need not thin the mask again.
+    skeleton of the kept components is that of the whole mask restricted to them — the road
+    graph need not thin the mask again.
     """
+    kept, skel, _ = _filter_components(mask, gsd_m, params)
+    return kept, skel
+
+
+@dataclass(frozen=True, eq=False)
+class _Components:
+    """The 8-connected components of a mask (OpenCV's labels and stats) and those kept."""
+
+    labels: NDArray[np.int32]
+    stats: NDArray[np.int32]
+    kept: NDArray[np.int64]  # labels of the kept components
+
+
+def _union(comps: _Components, ids: NDArray[np.int64], shape: tuple[int, int]) -> NDArray[np.bool_]:
+    """The pixels of the components ``ids``: few of them, each label compared on its bounding
+    box only (a label lookup over the whole image costs 3–6 ms on these frames)."""
+    if ids.size > 16:
+        lut = np.zeros(comps.stats.shape[0], dtype=bool)
+        lut[ids] = True
+        return np.asarray(lut[comps.labels], dtype=bool)
+    out = np.zeros(shape, dtype=bool)
+    for i in ids:
+        x, y, w, h = (int(v) for v in comps.stats[i, :4])
+        sl = (slice(y, y + h), slice(x, x + w))
+        out[sl] |= comps.labels[sl] == i
+    return out
+
+
+def _filter_components(
+    mask: NDArray[np.bool_], gsd_m: float, params: RoadMaskParams
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_], _Components | None]:
+    """:func:`filter_components_with_skeleton`, and the components (None when the mask is
+    empty): the kept mask's components are the kept ones, so later steps need not label it
+    again."""
     # Components and their bounding boxes from OpenCV, second moments from pixel sums per
     # component (bincount): the ellipse axes of skimage's regionprops (4 √λ of the inertia
     # tensor's eigenvalues) without its per-region Python loop.
     n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
     if n <= 1:
-        return np.zeros_like(mask, dtype=bool), np.zeros_like(mask, dtype=bool)
+        return np.zeros_like(mask, dtype=bool), np.zeros_like(mask, dtype=bool), None
     ri, ci = np.nonzero(mask)
     lr = lab[ri, ci]
     rr, cc = ri.astype(np.float64), ci.astype(np.float64)
@@ -549,16 +810,25 @@ def filter_components_with_skeleton(
     area_m2 = cnt * gsd_m**2
     bbox_area = stats[:, cv2.CC_STAT_WIDTH] * stats[:, cv2.CC_STAT_HEIGHT]
     fill = cnt / np.maximum(bbox_area, 1)
-    # Mean width = area / centreline length (skeleton pixels of the component): right for
-    # branching networks too, where the ellipse's major axis is far shorter than the roads.
-    skel = skeletonize(mask)
-    skel_len = np.bincount(lab[skel], minlength=n) * gsd_m
-    width_m = area_m2 / np.maximum(skel_len, gsd_m)
     keep = (area_m2 >= params.min_area_m2) & (
         (major / minor >= params.min_elongation) | (fill <= params.max_fill)
     )
-    keep &= width_m <= params.max_width_m
     keep[0] = False
-    lut = keep
-    kept = lut[lab]
-    return kept, skel & kept
+    # Mean width = area / centreline length (skeleton pixels of the component): right for
+    # branching networks too, where the ellipse's major axis is far shorter than the roads.
+    # Only the components that pass the other tests need it, and thinning looks at 3 × 3
+    # neighbourhoods only (separate 8-connected components never share one), so each is
+    # thinned alone on its bounding box: the same skeleton pixels as thinning the whole mask,
+    # without the iterations over the rest of the image (0.3 m frames: 64 → ~25 ms).
+    skel = np.zeros_like(mask, dtype=bool)
+    for i in np.flatnonzero(keep):
+        x, y, w, h = (int(v) for v in stats[i, :4])
+        sl = (slice(y, y + h), slice(x, x + w))
+        piece = skeletonize(np.pad(lab[sl] == i, 1))[1:-1, 1:-1]
+        skel[sl] |= piece
+    skel_len = np.bincount(lab[skel], minlength=n) * gsd_m
+    width_m = area_m2 / np.maximum(skel_len, gsd_m)
+    keep &= width_m <= params.max_width_m
+    comps = _Components(np.asarray(lab, np.int32), np.asarray(stats, np.int32), np.flatnonzero(keep))
+    kept = _union(comps, comps.kept, mask.shape)
+    return kept, skel & kept, comps
