@@ -34,6 +34,7 @@ from tan_gis.imagery.classify import (
     Classification,
     classify_unsupervised,
 )
+from tan_gis.imagery.discriminate import discriminate_road_components
 from tan_gis.imagery.morphology import (
     Context,
     RoadMaskParams,
@@ -345,6 +346,7 @@ def extract_features(
     epoch: str = "",
     seed: int = 0,
     work_gsd_m: float | None = None,
+    discriminate: bool = False,
     progress: ProgressCallback | None = None,
 ) -> FeatureSet:
     """Run the whole chain on one image.
@@ -364,6 +366,10 @@ def extract_features(
         Images finer than this (metres/pixel) are area-averaged to it first (default
         :data:`tan_gis.settings.extract_work_gsd_m`); ``FeatureSet.image`` is the image worked on.
         Ignored when ``classification`` is given (it is tied to the input's pixels).
+    discriminate : bool
+        In urban scenes, hand ambiguous road-mask components whose fine-scale texture fits a
+        rival class to it (:func:`tan_gis.imagery.discriminate.discriminate_road_components`;
+        off by default).
 
     Returns
     -------
@@ -397,6 +403,9 @@ def extract_features(
     report(progress, "extract", 0.3, "road mask")
     fractions = _class_fractions(cls)
     mask, ctx, skeleton = _road_mask(image, cls, content_context(fractions))
+    if discriminate and ctx.kind == "urban":  # rural scenes lose by it (docs/extraction.md)
+        mask = discriminate_road_components(image, cls, mask).mask
+        skeleton &= mask
     t_mask = time.perf_counter(), time.process_time()
     report(progress, "extract", 0.5, "road graph")
     sg = road_graph_from_mask(mask, image.gsd_m, skeleton=skeleton)
