@@ -195,6 +195,7 @@ def discriminate_road_components(
         raise ValidationError(
             f"classification has shape {cls.labels.shape}, expected the image's {image.shape}"
         )
+    # (the labels alone: with OpenCV's statistics the labelling costs 5.4 instead of 0.8 ms)
     n, lab_cv = cv2.connectedComponents(mask.view(np.uint8), connectivity=8)
     lab: NDArray[np.int32] = np.asarray(lab_cv, dtype=np.int32)
     empty = np.zeros(n, dtype=np.int64)
@@ -202,44 +203,42 @@ def discriminate_road_components(
         return ComponentDiscrimination(
             mask.copy(), lab, np.zeros(n), empty, np.zeros(n), empty + ROAD, float("nan")
         )
-    # the statistics on a grid of about fine_sigma_m / 1 px (every step-th pixel; the tone
-    # area-averaged to it): a share is a ratio of sums over many pixels, and the band's wide
-    # Gaussian over every 0.3 m pixel would cost 40 ms of the 1.3 Mpx Vegas tile
+    # The statistics on a grid of about fine_sigma_m per pixel (the tone area-averaged to it),
+    # summed over every second row and column of that grid (a share is a ratio of sums over
+    # many pixels); the band's wide Gaussian then runs on the half-resolution pyramid level
+    # (cv2.pyrDown: a 5-tap Gaussian of variance 1 px², then decimation), whose pixels are the
+    # sampled ones. The full-resolution Gaussians cost 40 ms on the 1.3 Mpx Vegas tile.
     step = max(1, int(round(p.fine_sigma_m / image.gsd_m)))
     rows, cols = image.shape[0] // step, image.shape[1] // step
-    grey = image.grey
+    grey = _grey(image)
     if step > 1:
         grey = np.asarray(
             cv2.resize(grey[: rows * step, : cols * step], (cols, rows), interpolation=cv2.INTER_AREA),
             dtype=np.float32,
         )
-    fine, band = fine_share(grey, image.gsd_m * step, p)
-    # the sums over every second row and column of that grid when it is the image's own (the
-    # sums are means over many pixels): 36 → 10 ms CPU on a 1024 × 768 image at 1 m
-    k = 2 if step == 1 else 1
-    fine, band = fine[::k, ::k], band[::k, ::k]
-    lab_s = lab[: rows * step : step * k, : cols * step : step * k].reshape(-1)
-    cnt = np.bincount(lab_s, minlength=n).astype(np.float64)
-    sum_f = np.bincount(lab_s, weights=fine.reshape(-1), minlength=n)
-    sum_b = np.bincount(lab_s, weights=band.reshape(-1), minlength=n)
+    k = 2
+    fine, band = _sampled_energies(grey, image.gsd_m * step, p, k)
+    lab_s = lab[: rows * step : step * k, : cols * step : step * k][: fine.shape[0], : fine.shape[1]]
+    sr, sc = np.nonzero(lab_s)  # the components' sampled pixels (a few per cent of the image)
+    lr = lab_s[sr, sc]
+    cnt = np.bincount(lr, minlength=n).astype(np.float64)
+    sum_f = np.bincount(lr, weights=fine[sr, sc], minlength=n)
+    sum_b = np.bincount(lr, weights=band[sr, sc], minlength=n)
     share = sum_f / np.maximum(sum_f + sum_b, 1e-30)
     memberships = cls.memberships[: rows * step : step * k, : cols * step : step * k]
-    labels = cls.labels[: rows * step : step * k, : cols * step : step * k]
-    # mean membership of each class per component: one bincount per class plane
+    labels = cls.labels[: rows * step : step * k, : cols * step : step * k][: fine.shape[0], : fine.shape[1]]
+    # mean membership of each class per component: one bincount per class over its pixels
+    mem_px = memberships[sr, sc]
     mem = (
-        np.stack(
-            [
-                np.bincount(lab_s, weights=memberships[..., c].reshape(-1), minlength=n)
-                for c in range(len(CLASSES))
-            ],
-            axis=1,
-        )
+        np.stack([np.bincount(lr, weights=mem_px[:, c], minlength=n) for c in range(len(CLASSES))], axis=1)
         / np.maximum(cnt, 1.0)[:, None]
     )
-    lab_flat = labels.reshape(-1).astype(np.int64) + 1  # −1 (invalid) → 0
+    # the class references on every second sample again (a class's share is a mean over at
+    # least min_class_fraction of the image: thousands of samples on a frame)
+    lab_flat = labels[::2, ::2].reshape(-1).astype(np.intp) + 1  # −1 (invalid) → 0
     nk = np.bincount(lab_flat, minlength=len(CLASSES) + 1)[1:]
-    class_f = np.bincount(lab_flat, weights=fine.reshape(-1), minlength=len(CLASSES) + 1)[1:]
-    class_b = np.bincount(lab_flat, weights=band.reshape(-1), minlength=len(CLASSES) + 1)[1:]
+    class_f = np.bincount(lab_flat, weights=fine[::2, ::2].reshape(-1), minlength=len(CLASSES) + 1)[1:]
+    class_b = np.bincount(lab_flat, weights=band[::2, ::2].reshape(-1), minlength=len(CLASSES) + 1)[1:]
     present = nk >= p.min_class_fraction * max(int(nk.sum()), 1)
     present[ROAD] = False
     rival_mem = np.where(present[None, :], mem, -np.inf)
@@ -262,6 +261,44 @@ def discriminate_road_components(
     d_rival = np.abs(ls - np.log(np.maximum(class_ref[rival], 1e-9)))
     handed = ambiguous & (d_rival < d_road)
     assigned[handed] = rival[handed]
-    keep = assigned == ROAD
-    keep[0] = False
-    return ComponentDiscrimination(keep[lab], lab, share, rival, margin, assigned, road_ref)
+    if not handed.any():
+        return ComponentDiscrimination(mask.copy(), lab, share, rival, margin, assigned, road_ref)
+    out = mask.copy()
+    g = step * k  # sample spacing, image pixels
+    for i in np.flatnonzero(handed):  # a few components: each cleared in its bounding box
+        on = lr == i  # its samples bound it to within a sample spacing
+        y0, y1 = max(int(sr[on].min()) * g - g, 0), int(sr[on].max()) * g + 2 * g
+        x0, x1 = max(int(sc[on].min()) * g - g, 0), int(sc[on].max()) * g + 2 * g
+        box = out[y0:y1, x0:x1]
+        box[lab[y0:y1, x0:x1] == i] = False
+    return ComponentDiscrimination(out, lab, share, rival, margin, assigned, road_ref)
+
+
+def _grey(image: GeoImage) -> NDArray[np.float32]:
+    """:attr:`GeoImage.grey` (the same weights), by OpenCV's SIMD conversion for RGB float32
+    (a tenth of numpy's three products)."""
+    d = image.data
+    if d.ndim == 3 and d.shape[2] == 3 and d.dtype == np.float32:
+        return np.asarray(cv2.cvtColor(d, cv2.COLOR_RGB2GRAY), dtype=np.float32)
+    return image.grey
+
+
+def _sampled_energies(
+    tone: NDArray[np.float32], gsd_m: float, p: DiscriminationParams, k: int
+) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """:func:`fine_share`'s energies on every ``k``-th row and column (``k`` 1 or 2), the
+    band's wide Gaussian on the pyramid level of that grid when ``k`` is 2."""
+    if k == 1:
+        return fine_share(tone, gsd_m, p)
+    b1 = np.asarray(cv2.GaussianBlur(tone, (0, 0), p.fine_sigma_m / gsd_m), dtype=np.float32)
+    rest_px = float(np.sqrt(p.band_sigma_m**2 - p.fine_sigma_m**2)) / gsd_m
+    half = cv2.pyrDown(b1)  # pixel (i, j) is centred on b1's (2i, 2j); the 5-tap kernel: σ² = 1 px²
+    sigma_half = float(np.sqrt(max(rest_px**2 - 1.0, 0.0))) / 2.0
+    b2 = cv2.GaussianBlur(half, (0, 0), sigma_half) if sigma_half > 0.1 else half
+    r, c = half.shape
+    t1 = tone[: 2 * r : 2, : 2 * c : 2]
+    s1 = b1[: 2 * r : 2, : 2 * c : 2]
+    r, c = min(r, t1.shape[0]), min(c, t1.shape[1])
+    fine = np.subtract(t1[:r, :c], s1[:r, :c], dtype=np.float32)
+    band = np.subtract(s1[:r, :c], b2[:r, :c], dtype=np.float32)
+    return np.square(fine, out=fine), np.square(band, out=band)
