@@ -162,6 +162,69 @@ def _road_cue_seeds(rows: list[dict[str, object]], img: GeoImage, truth: gpd.Geo
         )
 
 
+def _discrimination(rows: list[dict[str, object]], img: GeoImage, truth: gpd.GeoDataFrame) -> None:
+    """Frequency-based discrimination of ambiguous road components
+    (``extract_features(discriminate=...)``, urban scenes only) on and off, over FCM seeds
+    0–4, without and with the grey road cue (same classifications), and its CPU time on a
+    1024 × 768 crop of the tile."""
+    from tan_gis import settings
+    from tan_gis.imagery.classify import classify_unsupervised
+    from tan_gis.imagery.discriminate import discriminate_road_components
+
+    work = img.resampled(settings.extract_work_gsd_m)
+    t = truth.to_crs(img.crs)
+    for cue in (False, True):
+        q: dict[bool, list[float]] = {False: [], True: []}
+        for s in range(5):
+            cls = classify_unsupervised(work, seed=s, road_cue=cue)
+            for on in (False, True):
+                fs = extract_features(work, classification=cls, discriminate=on)
+                sc = score_roads(fs.layers["road_centrelines"], t, buffer_m=2.0)
+                q[on].append(sc.quality)
+                if s == 0:
+                    for metric in ("completeness", "correctness", "quality"):
+                        rows.append(
+                            row(
+                                "roads, SpaceNet Vegas",
+                                f"discrimination {'on' if on else 'off'}, road cue {'on' if cue else 'off'}, "
+                                f"seed 0: {metric} @ 2 m",
+                                getattr(sc, metric),
+                                "",
+                                "real 11-bit grey tile, 0.3 m (urban context)",
+                            )
+                        )
+        for on in (False, True):
+            for name, fn in (("min", np.min), ("median", np.median), ("max", np.max)):
+                rows.append(
+                    row(
+                        "roads, SpaceNet Vegas",
+                        f"discrimination {'on' if on else 'off'}, road cue {'on' if cue else 'off'}, "
+                        f"over 5 seeds: {name} quality @ 2 m",
+                        float(fn(q[on])),
+                        "",
+                        "real 11-bit grey tile, 0.3 m; FCM seeds 0–4",
+                    )
+                )
+    crop = GeoImage(
+        work.data[:768, :1024], work.valid[:768, :1024], work.transform, work.crs, work.gsd_m, "c"
+    )
+    fs = extract_features(crop, seed=1)
+    runs = []
+    for _ in range(10):
+        c = time.process_time()
+        discriminate_road_components(fs.image, fs.classification, fs.road_mask)
+        runs.append(time.process_time() - c)
+    rows.append(
+        row(
+            "extraction time",
+            "1024 × 768 image, discrimination of road components",
+            1000 * min(runs),
+            "ms",
+            "Vegas crop, 0.3 m, grey, 1 core, CPU time, best of 10 (target 10 ms)",
+        )
+    )
+
+
 #: The Bali road's centreline digitised by eye on the orthophoto (EPSG:32750), the file the
 #: tests use too.
 BALI_ROAD = Path(__file__).resolve().parents[1] / "tests" / "data" / "bali_road_by_eye.geojson"
@@ -272,6 +335,7 @@ def _run() -> list[dict[str, object]]:
         _hysteresis_ablation(rows, img, truth)
         _seed_spread(rows, img, truth)
         _road_cue_seeds(rows, img, truth)
+        _discrimination(rows, img, truth)
     with tempfile.TemporaryDirectory() as tmp:
         files = write_world(WorldSpec(size_m=1200.0, gsd_m=1.0, seed=11), tmp, n_movers=0)
         for epoch in (1, 2):

@@ -346,7 +346,7 @@ def extract_features(
     epoch: str = "",
     seed: int = 0,
     work_gsd_m: float | None = None,
-    discriminate: bool = False,
+    discriminate: bool = True,
     progress: ProgressCallback | None = None,
 ) -> FeatureSet:
     """Run the whole chain on one image.
@@ -369,7 +369,8 @@ def extract_features(
     discriminate : bool
         In urban scenes, hand ambiguous road-mask components whose fine-scale texture fits a
         rival class to it (:func:`tan_gis.imagery.discriminate.discriminate_road_components`;
-        off by default).
+        on by default: SpaceNet Vegas over FCM seeds 0–4 min 0.20 → 0.30, no measured loss;
+        rural scenes are left alone, where it lost, see ``docs/extraction.md``).
 
     Returns
     -------

@@ -10,7 +10,8 @@ fine band, and compares it with the same share on the scene's confidently labell
 components and on the pixels of the component's rival class — both from the same image, so
 the rule holds across sensors and radiometry — and hands a component that fits the rival
 better to it. ``tan_gis.features.extract.extract_features(discriminate=True)`` runs it on the
-road mask (off by default: see ``docs/extraction.md``, "Where it stands").
+road mask of urban scenes (by default; rural scenes lost by it: see ``docs/extraction.md``,
+"Where it stands").
 """
 
 from __future__ import annotations
@@ -83,7 +84,7 @@ class ComponentDiscrimination:
         Mean road membership minus mean rival membership over the component.
     assigned : (n,) ndarray of int64
         The class each component ends in (``ROAD`` when kept).
-    road_reference, : float
+    road_reference : float
         The fine share of the confident road components (NaN when there was none to decide).
     """
 
@@ -165,9 +166,12 @@ def discriminate_road_components(
        and stays road otherwise. Nothing is handed over when the component is the only
        road reference there is and it is not confident (no scene-relative road texture).
 
-    Measured on SpaceNet Vegas (0.3 m) the confident streets have ``s`` ≈ 0.08–0.13, the
-    roof/paving components of FCM seed 1 0.36–0.48 (urban pixels 0.36) and the kerb line the
-    opt-in road cue follows 0.25: the geometric-mean threshold is ≈ 0.18–0.21 there.
+    Measured on SpaceNet Vegas (0.3 m): the streets have ``s`` ≈ 0.03–0.09, the roof and
+    paving components of FCM seed 1 0.27 and 0.40 (rival: urban) and the kerb line the opt-in
+    road cue follows 0.21, and all three are handed to urban; the dark street the labels do not
+    hold (0.03) stays road. The statistics are summed on every second pixel of a grid of
+    about ``fine_sigma_m`` per pixel (the tone area-averaged to it; the road-width Gaussian on
+    its ``cv2.pyrDown`` level), so the finest band seen is that grid's.
 
     Parameters
     ----------

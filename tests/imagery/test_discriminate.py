@@ -129,7 +129,7 @@ def test_vegas_seed1_roof_components_handed_to_urban() -> None:
     img = read_image(base / "road_mask_input.tif").resampled(GSD_M)  # the chain's working grid
     truth = gpd.read_file(base / "sample_roads_for_masking.geojson").to_crs(img.crs)
     cls = classify_unsupervised(img, seed=1)
-    off = extract_features(img, classification=cls)
+    off = extract_features(img, classification=cls, discriminate=False)
     on = extract_features(img, classification=cls, discriminate=True)
     assert on.road_mask.sum() < off.road_mask.sum()
     assert not (on.road_mask & ~off.road_mask).any()  # only removes
