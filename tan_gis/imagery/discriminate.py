@@ -37,7 +37,10 @@ class DiscriminationParams:
     ----------
     fine_sigma_m : float
         Gaussian σ (m) splitting the fine band (periods below ≈ 2.5 σ: car roofs, roof
-        texture, furrows, a kerb line's edges) from the road-width band.
+        texture, furrows, a kerb line's edges) from the road-width band. The statistics run
+        on a grid of ``round(fine_sigma_m / gsd_m)`` (at least 1) image pixels with the
+        pyramid's 5-tap Gaussian (σ = 1 grid pixel), so the σ used is that grid's pixel:
+        0.6 m at 0.3 m, the image's pixel when it is coarser than ``fine_sigma_m / 1.5``.
     band_sigma_m : float
         Gaussian σ (m) of the road-width band's upper edge (≈ a road's half width).
     ambiguity_margin : float
@@ -170,8 +173,10 @@ def discriminate_road_components(
     paving components of FCM seed 1 0.27 and 0.40 (rival: urban) and the kerb line the opt-in
     road cue follows 0.21, and all three are handed to urban; the dark street the labels do not
     hold (0.03) stays road. The statistics are summed on every second pixel of a grid of
-    about ``fine_sigma_m`` per pixel (the tone area-averaged to it; the road-width Gaussian on
-    its ``cv2.pyrDown`` level), so the finest band seen is that grid's.
+    about ``fine_sigma_m`` per pixel (the tone area-averaged to it; the fine Gaussian the
+    5-tap kernel of ``cv2.pyrDown``, the road-width one on that pyramid level). CPU (one
+    core): 2.8 ms on a 1024 × 768 grey image at 0.3 m, 8.2 ms on a 1024 × 768 RGB image at
+    1 m, 5.5 ms on the 1.3 Mpx Vegas tile.
 
     Parameters
     ----------
@@ -211,7 +216,8 @@ def discriminate_road_components(
     # summed over every second row and column of that grid (a share is a ratio of sums over
     # many pixels); the band's wide Gaussian then runs on the half-resolution pyramid level
     # (cv2.pyrDown: a 5-tap Gaussian of variance 1 px², then decimation), whose pixels are the
-    # sampled ones. The full-resolution Gaussians cost 40 ms on the 1.3 Mpx Vegas tile.
+    # sampled ones, and the fine Gaussian is that 5-tap kernel. Full-resolution Gaussians
+    # cost 40 ms on the 1.3 Mpx Vegas tile, this 5.5 ms.
     step = max(1, int(round(p.fine_sigma_m / image.gsd_m)))
     rows, cols = image.shape[0] // step, image.shape[1] // step
     grey = _grey(image)
@@ -290,19 +296,20 @@ def _grey(image: GeoImage) -> NDArray[np.float32]:
 def _sampled_energies(
     tone: NDArray[np.float32], gsd_m: float, p: DiscriminationParams, k: int
 ) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-    """:func:`fine_share`'s energies on every ``k``-th row and column (``k`` 1 or 2), the
-    band's wide Gaussian on the pyramid level of that grid when ``k`` is 2."""
+    """:func:`fine_share`'s energies on every ``k``-th row and column (``k`` 1 or 2); when
+    ``k`` is 2 the fine Gaussian is ``cv2.pyrDown``'s 5-tap kernel (σ = 1 px of ``tone``,
+    ``gsd_m``) and the band's wide Gaussian runs on that pyramid level."""
     if k == 1:
         return fine_share(tone, gsd_m, p)
-    b1 = np.asarray(cv2.GaussianBlur(tone, (0, 0), p.fine_sigma_m / gsd_m), dtype=np.float32)
-    rest_px = float(np.sqrt(p.band_sigma_m**2 - p.fine_sigma_m**2)) / gsd_m
-    half = cv2.pyrDown(b1)  # pixel (i, j) is centred on b1's (2i, 2j); the 5-tap kernel: σ² = 1 px²
-    sigma_half = float(np.sqrt(max(rest_px**2 - 1.0, 0.0))) / 2.0
+    # the fine Gaussian is the pyramid's own 5-tap kernel (σ = 1 px of ``tone``: the caller's
+    # grid is ≈ fine_sigma_m per pixel), evaluated at the sampled pixels only
+    half = np.asarray(cv2.pyrDown(tone), dtype=np.float32)  # (i, j) centred on tone's (2i, 2j)
+    rest_px = float(np.sqrt(max(p.band_sigma_m**2 - gsd_m**2, 0.0))) / gsd_m
+    sigma_half = rest_px / 2.0
     b2 = cv2.GaussianBlur(half, (0, 0), sigma_half) if sigma_half > 0.1 else half
     r, c = half.shape
     t1 = tone[: 2 * r : 2, : 2 * c : 2]
-    s1 = b1[: 2 * r : 2, : 2 * c : 2]
     r, c = min(r, t1.shape[0]), min(c, t1.shape[1])
-    fine = np.subtract(t1[:r, :c], s1[:r, :c], dtype=np.float32)
-    band = np.subtract(s1[:r, :c], b2[:r, :c], dtype=np.float32)
+    fine = np.subtract(t1[:r, :c], half[:r, :c], dtype=np.float32)
+    band = np.subtract(half[:r, :c], b2[:r, :c], dtype=np.float32)
     return np.square(fine, out=fine), np.square(band, out=band)
