@@ -157,7 +157,8 @@ def test_vegas_with_the_cue_is_the_same_at_every_seed() -> None:
         cls = classify_unsupervised(work, seed=seed, road_cue=True)
         lines = extract_features(work, classification=cls).layers["road_centrelines"]
         q.append(score_roads(lines, truth, buffer_m=2.0).quality)
-    # measured 0.449 / 0.445 / 0.465 / 0.458 / 0.482 (without the cue 0.57 / 0.20 / 0.52 /
-    # 0.50 / 0.51: the FCM seed decides where the tone boundaries cut the asphalt's band)
+    # measured 0.502 / 0.497 / 0.522 / 0.531 / 0.526 with the default component discrimination
+    # (0.449 / 0.445 / 0.465 / 0.458 / 0.482 without it; without the cue 0.57 / 0.30 / 0.52 /
+    # 0.54 / 0.51: the FCM seed decides where the tone boundaries cut the asphalt's band)
     assert min(q) > 0.42
     assert max(q) - min(q) < 0.1
