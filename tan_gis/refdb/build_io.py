@@ -123,8 +123,30 @@ def _metric_grid(path: str) -> tuple[Any, Any]:
     t, w, h = calculate_default_transform(
         ds.crs, dst.to_wkt(), ds.width, ds.height, *ds.bounds, resolution=res
     )
-    vrt = WarpedVRT(ds, crs=dst.to_wkt(), transform=t, width=w, height=h, resampling=Resampling.bilinear)
+    # float32, as read_image reprojects: an integer VRT would round the bilinear samples
+    vrt = WarpedVRT(
+        ds,
+        crs=dst.to_wkt(),
+        transform=t,
+        width=w,
+        height=h,
+        resampling=Resampling.bilinear,
+        dtype="float32",
+        # the warp footprint as an alpha band (the dataset mask): without it a source with
+        # no nodata value reads as valid zeros outside its footprint
+        add_alpha=True,
+    )
     return ds, vrt
+
+
+def _valid_mask(grid: Any, **read_kw: Any) -> np.ndarray:
+    """Valid pixels of a (window of a) grid: its alpha band where it has one (the float32
+    WarpedVRT's ``dataset_mask`` reports every pixel valid, footprint or not), else the
+    dataset mask. ``read_kw`` are ``window`` / ``out_shape`` as for ``read``."""
+    alpha = [i + 1 for i, c in enumerate(grid.colorinterp) if c.name == "alpha"]
+    if alpha:
+        return np.asarray(grid.read(alpha[0], **read_kw) > 0)
+    return np.asarray(grid.dataset_mask(**read_kw) > 0)
 
 
 def _colour_bands(grid: Any) -> list[int]:
@@ -132,13 +154,24 @@ def _colour_bands(grid: Any) -> list[int]:
     return colour[:3] if len(colour) >= 3 else colour[:1]
 
 
+#: Mosaics of at most this many pixels get their stretch from every valid pixel at full
+#: resolution, exactly as :func:`tan_gis.imagery.io.read_image` stretches an image (the chain is
+#: sensitive to it: on the SpaceNet Vegas tile a 1-in-255 change of the upper percentile, from
+#: a 1024-pixel overview, took the road centrelines from 33 to 2). Larger mosaics are read
+#: decimated to this many pixels.
+STRETCH_FULL_PX = 16_000_000
+
+
 def _stretch(grid: Any, bands: list[int]) -> tuple[float, float]:
-    """2nd and 98th percentiles of all colour bands together over an overview read of the
-    valid pixels: one stretch for the whole mosaic, so tiles look alike."""
-    shape = (min(grid.height, 1024), min(grid.width, 1024))
+    """2nd and 98th percentiles of all colour bands together over the valid pixels (float32,
+    as :func:`tan_gis.imagery.raster.percentile_stretch`): one stretch for the whole mosaic,
+    so tiles look alike and a one-tile mosaic is stretched as ``read_image`` stretches it.
+    Full resolution up to :data:`STRETCH_FULL_PX` pixels, a decimated read beyond."""
+    scale = min(1.0, float(np.sqrt(STRETCH_FULL_PX / max(grid.width * grid.height, 1))))
+    shape = (max(int(grid.height * scale), 1), max(int(grid.width * scale), 1))
     data = grid.read(bands, out_shape=(len(bands), *shape), masked=True)
-    valid = grid.dataset_mask(out_shape=shape) > 0
-    vals = np.ma.filled(data.astype("float64"), np.nan)[:, valid]
+    valid = _valid_mask(grid, out_shape=shape) & ~np.ma.getmaskarray(data).any(axis=0)
+    vals = np.ma.filled(data, 0).astype(np.float32)[:, valid]
     vals = vals[np.isfinite(vals)]
     if vals.size == 0:
         raise RasterError(f"imagery {grid.name}: every pixel is nodata")
@@ -160,7 +193,7 @@ def _tile_job(args: tuple[str, Tile, tuple[float, float], ImageryParams, str, st
         win = Window(tile.col0, tile.row0, tile.width, tile.height)
         bands = _colour_bands(grid)
         raw = grid.read(bands, window=win, masked=True)
-        valid = (grid.dataset_mask(window=win) > 0) & ~np.ma.getmaskarray(raw).any(axis=0)
+        valid = _valid_mask(grid, window=win) & ~np.ma.getmaskarray(raw).any(axis=0)
         data = np.clip((np.ma.filled(raw.astype("float32"), 0.0) - lo) / max(hi - lo, 1e-9), 0.0, 1.0).astype(
             np.float32
         )
