@@ -74,12 +74,26 @@ class ImageryParams:
         Line pieces meeting on a seam within this distance are joined, metres.
     seed : int
         Seed of the unsupervised classifier.
+    classifier : {"mosaic", "tile"}
+        ``"mosaic"``: the unsupervised classifier is fitted once, on the whole mosaic (or, when
+        it is larger than :data:`FIT_MAX_PX` at the extraction's working resolution, on its
+        central window of that size), and applied to every tile, so all tiles name the same
+        grey levels road; ``"tile"``: fitted on each tile (the chain as on a lone image). Per
+        tile fits give each small tile its own road cluster: on the SpaceNet Vegas tile cut
+        into 200 m tiles they kept 414 m of the 838 m of road, the mosaic fit 619 m.
     """
 
     tile_size_m: float = 1000.0
     overlap_m: float = 60.0
     seam_tol_m: float = 3.0
     seed: int = 0
+    classifier: str = "mosaic"
+
+    def __post_init__(self) -> None:
+        if self.classifier not in ("mosaic", "tile"):
+            raise ValidationError(
+                f"ImageryParams.classifier: expected 'mosaic' or 'tile', got {self.classifier!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -179,7 +193,126 @@ def _stretch(grid: Any, bands: list[int]) -> tuple[float, float]:
     return float(lo), float(hi)
 
 
-def _tile_job(args: tuple[str, Tile, tuple[float, float], ImageryParams, str, str, str]) -> str:
+#: The mosaic classifier (:attr:`ImageryParams.classifier`) is fitted on at most this many
+#: pixels at the extraction's working resolution (a central window of larger mosaics).
+FIT_MAX_PX = 4_000_000
+
+
+@dataclass(frozen=True)
+class MosaicClassifier:
+    """Unsupervised classifier fitted once on a mosaic, applied tile by tile.
+
+    Attributes
+    ----------
+    fcm : FuzzyCMeans
+        The fitted clustering (:class:`tan_gis.imagery.classify.FuzzyCMeans`).
+    classes : (n_clusters,) ndarray of int
+        The class of each cluster (:func:`tan_gis.imagery.classify.label_clusters`).
+    names : tuple of str
+        The pixel features it was fitted on (grey or colour).
+    """
+
+    fcm: Any
+    classes: np.ndarray
+    names: tuple[str, ...]
+
+
+def _work_image(image: Any) -> Any:
+    """``image`` as ``extract_features`` works on it without a classification: area-averaged
+    to the working resolution, and a grey image stored as equal RGB bands made one band (the
+    same rules as :func:`tan_gis.features.extract.extract_features`)."""
+    from tan_gis import settings
+    from tan_gis.imagery.raster import GeoImage
+
+    image = image.resampled(settings.extract_work_gsd_m)
+    d = image.data
+    if (
+        d.shape[2] == 3
+        and np.abs(d[..., 0] - d[..., 1]).max() < 1e-3
+        and np.abs(d[..., 0] - d[..., 2]).max() < 1e-3
+    ):
+        image = GeoImage(d[..., :1], image.valid, image.transform, image.crs, image.gsd_m, image.name)
+    return image
+
+
+def _fit_classifier(image: Any, seed: int, n_clusters: int = 8, retries: int = 2) -> MosaicClassifier:
+    """Fit the classifier of :func:`tan_gis.imagery.classify.classify_unsupervised` (Fuzzy
+    C-Means on the pixel features, more clusters while none is named road) on a work image."""
+    from tan_gis.imagery.classify import ROAD, FuzzyCMeans, label_clusters, pixel_features
+
+    feats, names = pixel_features(image)
+    X = feats.reshape(-1, feats.shape[2])
+    for attempt in range(retries + 1):
+        k = int(round(n_clusters * (1.0 + 0.5 * attempt)))
+        fcm = FuzzyCMeans(n_clusters=k, seed=seed).fit(X, valid=image.valid.reshape(-1))
+        classes = label_clusters(fcm.centres, names)
+        if ROAD in classes:
+            break
+    return MosaicClassifier(fcm, np.asarray(classes), tuple(names))
+
+
+def _apply_classifier(model: MosaicClassifier, image: Any) -> Any:
+    """:class:`~tan_gis.imagery.classify.Classification` of a work image by a fitted model
+    (memberships summed per class, labels their argmax, −1 where invalid)."""
+    from tan_gis.imagery.classify import CLASSES, Classification, pixel_features
+
+    feats, names = pixel_features(image)
+    if tuple(names) != model.names:
+        raise ValidationError(f"mosaic classifier fitted on {model.names}, tile has features {names}")
+    rows, cols = image.shape
+    to_class = np.zeros((len(model.classes), len(CLASSES)), dtype=np.float32)
+    to_class[np.arange(len(model.classes)), model.classes] = 1.0
+    M = model.fcm.memberships(feats.reshape(-1, feats.shape[2]), groups=to_class)  # (N, 6)
+    valid = image.valid.reshape(-1)
+    M[~valid] = 0.0
+    labels = np.where(valid, np.argmax(M, axis=1), -1).astype(np.int8)
+    return Classification(
+        np.ascontiguousarray(M.reshape(rows, cols, len(CLASSES)), dtype=np.float32),
+        labels.reshape(rows, cols),
+        model.classes,
+    )
+
+
+def _read_window(
+    grid: Any, bands: list[int], win: Any, lo: float, hi: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(data, valid): a window stretched to [0, 1] by ``lo``–``hi``, ``(rows, cols, bands)``
+    float32, and its valid pixels."""
+    raw = grid.read(bands, window=win, masked=True)
+    valid = _valid_mask(grid, window=win) & ~np.ma.getmaskarray(raw).any(axis=0)
+    data = np.clip((np.ma.filled(raw.astype("float32"), 0.0) - lo) / max(hi - lo, 1e-9), 0.0, 1.0)
+    return np.moveaxis(data.astype(np.float32), 0, -1), valid
+
+
+def _mosaic_classifier(path: str, stretch: tuple[float, float], params: ImageryParams) -> MosaicClassifier:
+    """Fit the mosaic classifier on the whole mosaic, or its central window of
+    :data:`FIT_MAX_PX` pixels at the working resolution."""
+    from rasterio.windows import Window
+
+    from tan_gis import settings
+    from tan_gis.imagery.raster import GeoImage
+
+    ds, grid = _metric_grid(path)
+    try:
+        gsd = float(np.sqrt(abs(grid.transform.a * grid.transform.e)))
+        side = int(np.sqrt(FIT_MAX_PX) * max(settings.extract_work_gsd_m / gsd, 1.0))
+        w, h = min(grid.width, side), min(grid.height, side)
+        win = Window((grid.width - w) // 2, (grid.height - h) // 2, w, h)
+        data, valid = _read_window(grid, _colour_bands(grid), win, *stretch)
+        transform = grid.window_transform(win)
+        crs = CRS.from_wkt(grid.crs.to_wkt())
+    finally:
+        if grid is not ds:
+            grid.close()
+        ds.close()
+    if valid.sum() < 64:
+        raise RasterError(f"imagery {path}: fewer than 64 valid pixels to fit the classifier on")
+    return _fit_classifier(_work_image(GeoImage(data, valid, transform, crs, gsd, name=path)), params.seed)
+
+
+def _tile_job(
+    args: tuple[str, Tile, tuple[float, float], ImageryParams, str, str, str, MosaicClassifier | None],
+) -> str:
     """Extract one tile and cache its core's layers; returns the cache file (pure but for
     its own read and cache write, so it can run in any worker)."""
     from rasterio.windows import Window
@@ -187,16 +320,11 @@ def _tile_job(args: tuple[str, Tile, tuple[float, float], ImageryParams, str, st
     from tan_gis.features.extract import extract_features
     from tan_gis.imagery.raster import GeoImage
 
-    path, tile, (lo, hi), params, source, epoch, cache = args
+    path, tile, (lo, hi), params, source, epoch, cache, model = args
     ds, grid = _metric_grid(path)
     try:
         win = Window(tile.col0, tile.row0, tile.width, tile.height)
-        bands = _colour_bands(grid)
-        raw = grid.read(bands, window=win, masked=True)
-        valid = _valid_mask(grid, window=win) & ~np.ma.getmaskarray(raw).any(axis=0)
-        data = np.clip((np.ma.filled(raw.astype("float32"), 0.0) - lo) / max(hi - lo, 1e-9), 0.0, 1.0).astype(
-            np.float32
-        )
+        data, valid = _read_window(grid, _colour_bands(grid), win, lo, hi)
         transform = grid.window_transform(win)
         crs = CRS.from_wkt(grid.crs.to_wkt())
     finally:
@@ -209,10 +337,13 @@ def _tile_job(args: tuple[str, Tile, tuple[float, float], ImageryParams, str, st
         layers = {n: empty_layer(n, crs) for n in FEATURE_LAYERS}
     else:
         gsd = float(np.sqrt(abs(transform.a * transform.e)))
-        image = GeoImage(
-            np.moveaxis(data, 0, -1), valid, transform, crs, gsd, name=f"{path} tile {tile.index}"
-        )
-        fs = extract_features(image, source=source, epoch=epoch, seed=params.seed)
+        image = GeoImage(data, valid, transform, crs, gsd, name=f"{path} tile {tile.index}")
+        if model is None:
+            fs = extract_features(image, source=source, epoch=epoch, seed=params.seed)
+        else:
+            image = _work_image(image)
+            cls = _apply_classifier(model, image)
+            fs = extract_features(image, classification=cls, source=source, epoch=epoch, seed=params.seed)
         layers = tile_layers(fs.layers, tile)
     target = Path(cache)
     with atomic_path(target) as tmp:
@@ -249,7 +380,8 @@ def _imagery_layers(
         ds.close()
     source = f"imagery:{path.name}"
     work_dir.mkdir(parents=True, exist_ok=True)
-    jobs, cached = [], 0
+    pending: list[tuple[Tile, Path]] = []
+    cached = 0
     caches = [
         work_dir / f"tile_{t.index[0]}_{t.index[1]}_{_tile_key(t, checksum, params, epoch)}.gpkg"
         for t in tiles
@@ -258,7 +390,11 @@ def _imagery_layers(
         if cache.exists():
             cached += 1
         else:
-            jobs.append((str(path), t, stretch, params, source, epoch, str(cache)))
+            pending.append((t, cache))
+    model = (
+        _mosaic_classifier(str(path), stretch, params) if pending and params.classifier == "mosaic" else None
+    )
+    jobs = [(str(path), t, stretch, params, source, epoch, str(c), model) for t, c in pending]
     done = cached
     report(progress, "imagery", done / len(tiles), f"{path.name}: {len(tiles)} tiles ({cached} cached)")
     if workers > 1 and len(jobs) > 1:
