@@ -85,3 +85,59 @@ def test_orthophoto_tiles_have_no_duplicate_intersections(tmp_path: Path) -> Non
     info2 = again.metadata["build_parameters"]["imagery_tiles"]["bali_pix4d_0p35m.tif"]
     assert info2["tiles_cached"] == tiles
     assert again.counts == result.counts
+
+
+def _vegas_ortho(tmp_path: Path) -> Path:
+    """The SpaceNet Vegas tile as the registration benchmark's imagery-DB source: read and
+    stretched by ``read_image`` (UTM), 8-bit grey in three bands, nodata 0 outside."""
+    import rasterio
+
+    from tan_gis.imagery.io import read_image
+
+    img = read_image(shared_file("spacenet_vegas_gray/road_mask_input.tif"))
+    grey = np.clip(img.grey * 255, 0, 255).astype(np.uint8)
+    data = np.where(img.valid[None], np.maximum(np.stack([grey] * 3), 1), 0).astype(np.uint8)
+    path = tmp_path / "vegas.tif"
+    with rasterio.open(
+        path, "w", driver="GTiff", width=data.shape[2], height=data.shape[1], count=3,
+        dtype="uint8", crs=img.crs, transform=img.transform, nodata=0,
+    ) as dst:  # fmt: skip
+        dst.write(data)
+    return path
+
+
+def test_vegas_imagery_db_keeps_what_the_chain_finds(tmp_path: Path) -> None:
+    """One tile-sized image: the DB holds what extract_features finds on the image (it kept
+    263 of 838 m when the stretch came from a 1024-pixel overview); cut into 200 m tiles it
+    keeps most of it (414 m with per-tile classifier fits)."""
+    import geopandas as gpd
+
+    from tan_gis.features.extract import extract_features
+    from tan_gis.imagery.io import read_image
+
+    ortho = _vegas_ortho(tmp_path)
+    direct = extract_features(read_image(ortho)).layers["road_centrelines"].length.sum()
+    one = build_reference_db(tmp_path / "one.gpkg", imagery=[ortho])
+    assert one.metadata["build_parameters"]["imagery_tiles"]["vegas.tif"]["tiles"] == 1
+    one_m = gpd.read_file(one.path, layer="road_centrelines").length.sum()
+    assert one_m >= 0.9 * direct, (one_m, direct)
+    four = build_reference_db(
+        tmp_path / "four.gpkg", imagery=[ortho], params=ImageryParams(tile_size_m=200.0)
+    )
+    four_m = gpd.read_file(four.path, layer="road_centrelines").length.sum()
+    assert four_m >= 0.65 * direct, (four_m, direct)
+
+
+def test_vegas_geographic_tile_db_keeps_what_the_chain_finds(tmp_path: Path) -> None:
+    """The EPSG:4326 11-bit tile itself, warped to UTM by the builder (float32, alpha
+    footprint): ≥ 85 % of the direct extraction's road length."""
+    import geopandas as gpd
+
+    from tan_gis.features.extract import extract_features
+    from tan_gis.imagery.io import read_image
+
+    tif = shared_file("spacenet_vegas_gray/road_mask_input.tif")
+    direct = extract_features(read_image(tif)).layers["road_centrelines"].length.sum()
+    r = build_reference_db(tmp_path / "geo.gpkg", imagery=[tif])
+    built = gpd.read_file(r.path, layer="road_centrelines").length.sum()
+    assert built >= 0.85 * direct, (built, direct)
