@@ -65,6 +65,12 @@ def _imagery(
         ),
         row("imagery build: intersections", r.counts["intersections"], "features", label),
         row("imagery build: centrelines", r.counts["road_centrelines"], "features", label),
+        row(
+            "imagery build: centreline length",
+            float(gpd.read_file(r.path, layer="road_centrelines").length.sum()),
+            "m",
+            label,
+        ),
         row("imagery build: DB size / source GeoTIFF", 100.0 * size / tif.stat().st_size, "%", label),
         row(
             "imagery build: DB size",
@@ -74,6 +80,56 @@ def _imagery(
         ),
     ]
     return rows, r.path
+
+
+def _vs_direct(tmp: Path) -> list[dict[str, object]]:
+    """Road length of the imagery DB against ``extract_features`` on the same image (issue 6):
+    the raw Vegas tile (EPSG:4326, 11-bit) and the registration benchmark's 8-bit grey RGB ortho
+    of it (UTM, nodata 0), one tile and 200 m tiles."""
+    import rasterio
+
+    from tan_gis.features.extract import extract_features
+    from tan_gis.imagery.io import read_image
+
+    tif = DATA / "spacenet_vegas_gray" / "road_mask_input.tif"
+    if not tif.exists():
+        return []
+    img = read_image(tif)
+    grey = np.clip(img.grey * 255, 0, 255).astype(np.uint8)
+    data = np.where(img.valid[None], np.maximum(np.stack([grey] * 3), 1), 0).astype(np.uint8)
+    ortho = tmp / "vegas_ortho8.tif"
+    with rasterio.open(
+        ortho, "w", driver="GTiff", width=data.shape[2], height=data.shape[1], count=3,
+        dtype="uint8", crs=img.crs, transform=img.transform, nodata=0,
+    ) as dst:  # fmt: skip
+        dst.write(data)
+    rows = []
+    for src, label in ((tif, "Vegas tile (EPSG:4326, 11-bit)"), (ortho, "Vegas 8-bit grey RGB ortho (UTM)")):
+        direct = extract_features(read_image(src)).layers["road_centrelines"]
+        rows.append(row("imagery vs direct: direct extraction centrelines", len(direct), "features", label))
+        rows.append(
+            row("imagery vs direct: direct extraction length", float(direct.length.sum()), "m", label)
+        )
+        for ts in (1000.0, 200.0):
+            c0, t0 = time.process_time(), time.perf_counter()
+            r = build_reference_db(
+                tmp / f"vd_{src.stem}_{ts:g}.gpkg", imagery=[src], params=ImageryParams(ts)
+            )
+            cpu, wall = time.process_time() - c0, time.perf_counter() - t0
+            g = gpd.read_file(r.path, layer="road_centrelines")
+            what = f"{label}, {ts:g} m tiles, 1 worker"
+            rows += [
+                row("imagery vs direct: DB centrelines", len(g), "features", what),
+                row(
+                    "imagery vs direct: DB length / direct length",
+                    100 * g.length.sum() / direct.length.sum(),
+                    "%",
+                    what,
+                ),
+                row("imagery vs direct: build CPU", cpu, "s", what),
+                row("imagery vs direct: build wall", wall, "s", what),
+            ]
+    return rows
 
 
 def _cross_source(tmp: Path) -> list[dict[str, object]]:
@@ -206,6 +262,7 @@ def run() -> list[dict[str, object]]:
             )
         )
         rows += _cross_source(tmp)
+        rows += _vs_direct(tmp)
         rows += _queries(tmp)
     return rows
 
