@@ -251,6 +251,13 @@ def _fit_classifier(image: Any, seed: int, n_clusters: int = 8, retries: int = 2
     return MosaicClassifier(fcm, np.asarray(classes), tuple(names))
 
 
+def _feature_names(image: Any) -> tuple[str, ...]:
+    """Names of the pixel features of a work image (grey or colour set)."""
+    from tan_gis.imagery.classify import FEATURES_GREY, FEATURES_RGB
+
+    return tuple(FEATURES_GREY if image.data.shape[2] == 1 else FEATURES_RGB)
+
+
 def _apply_classifier(model: MosaicClassifier, image: Any) -> Any:
     """:class:`~tan_gis.imagery.classify.Classification` of a work image by a fitted model
     (memberships summed per class, labels their argmax, −1 where invalid)."""
@@ -284,9 +291,12 @@ def _read_window(
     return np.moveaxis(data.astype(np.float32), 0, -1), valid
 
 
-def _mosaic_classifier(path: str, stretch: tuple[float, float], params: ImageryParams) -> MosaicClassifier:
+def _mosaic_classifier(
+    path: str, stretch: tuple[float, float], params: ImageryParams
+) -> MosaicClassifier | None:
     """Fit the mosaic classifier on the whole mosaic, or its central window of
-    :data:`FIT_MAX_PX` pixels at the working resolution."""
+    :data:`FIT_MAX_PX` pixels at the working resolution (None when that window holds fewer
+    than 64 valid pixels: the tiles then fit their own)."""
     from rasterio.windows import Window
 
     from tan_gis import settings
@@ -306,7 +316,8 @@ def _mosaic_classifier(path: str, stretch: tuple[float, float], params: ImageryP
             grid.close()
         ds.close()
     if valid.sum() < 64:
-        raise RasterError(f"imagery {path}: fewer than 64 valid pixels to fit the classifier on")
+        log.info("imagery %s: the central window has no data to fit on; per-tile classifiers", path)
+        return None
     return _fit_classifier(_work_image(GeoImage(data, valid, transform, crs, gsd, name=path)), params.seed)
 
 
@@ -338,12 +349,14 @@ def _tile_job(
     else:
         gsd = float(np.sqrt(abs(transform.a * transform.e)))
         image = GeoImage(data, valid, transform, crs, gsd, name=f"{path} tile {tile.index}")
-        if model is None:
+        work = _work_image(image) if model is not None else image
+        if model is None or _feature_names(work) != model.names:
+            # no mosaic model, or a tile whose bands differ in kind from the fit window's
+            # (grey-as-RGB there, colour here): the tile's own fit
             fs = extract_features(image, source=source, epoch=epoch, seed=params.seed)
         else:
-            image = _work_image(image)
-            cls = _apply_classifier(model, image)
-            fs = extract_features(image, classification=cls, source=source, epoch=epoch, seed=params.seed)
+            cls = _apply_classifier(model, work)
+            fs = extract_features(work, classification=cls, source=source, epoch=epoch, seed=params.seed)
         layers = tile_layers(fs.layers, tile)
     target = Path(cache)
     with atomic_path(target) as tmp:
