@@ -85,7 +85,7 @@ def _imagery(
 def _vs_direct(tmp: Path) -> list[dict[str, object]]:
     """Road length of the imagery DB against ``extract_features`` on the same image (issue 6):
     the raw Vegas tile (EPSG:4326, 11-bit) and the registration benchmark's 8-bit grey RGB ortho
-    of it (UTM, nodata 0), one tile and 200 m tiles."""
+    of it (UTM, nodata 0), one tile and 200 m tiles (per-tile and mosaic classifier fits)."""
     import rasterio
 
     from tan_gis.features.extract import extract_features
@@ -110,14 +110,16 @@ def _vs_direct(tmp: Path) -> list[dict[str, object]]:
         rows.append(
             row("imagery vs direct: direct extraction length", float(direct.length.sum()), "m", label)
         )
-        for ts in (1000.0, 200.0):
+        for ts, mode in ((1000.0, "tile"), (200.0, "tile"), (200.0, "mosaic")):
             c0, t0 = time.process_time(), time.perf_counter()
             r = build_reference_db(
-                tmp / f"vd_{src.stem}_{ts:g}.gpkg", imagery=[src], params=ImageryParams(ts)
+                tmp / f"vd_{src.stem}_{ts:g}_{mode}.gpkg",
+                imagery=[src],
+                params=ImageryParams(ts, classifier=mode),
             )
             cpu, wall = time.process_time() - c0, time.perf_counter() - t0
             g = gpd.read_file(r.path, layer="road_centrelines")
-            what = f"{label}, {ts:g} m tiles, 1 worker"
+            what = f"{label}, {ts:g} m tiles, {mode} classifier, 1 worker"
             rows += [
                 row("imagery vs direct: DB centrelines", len(g), "features", what),
                 row(

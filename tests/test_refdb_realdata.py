@@ -109,7 +109,7 @@ def _vegas_ortho(tmp_path: Path) -> Path:
 def test_vegas_imagery_db_keeps_what_the_chain_finds(tmp_path: Path) -> None:
     """One tile-sized image: the DB holds what extract_features finds on the image (it kept
     263 of 838 m when the stretch came from a 1024-pixel overview); cut into 200 m tiles it
-    keeps most of it (414 m with per-tile classifier fits)."""
+    keeps most of it with the mosaic-wide classifier fit (414 m with per-tile fits)."""
     import geopandas as gpd
 
     from tan_gis.features.extract import extract_features
@@ -122,7 +122,7 @@ def test_vegas_imagery_db_keeps_what_the_chain_finds(tmp_path: Path) -> None:
     one_m = gpd.read_file(one.path, layer="road_centrelines").length.sum()
     assert one_m >= 0.9 * direct, (one_m, direct)
     four = build_reference_db(
-        tmp_path / "four.gpkg", imagery=[ortho], params=ImageryParams(tile_size_m=200.0)
+        tmp_path / "four.gpkg", imagery=[ortho], params=ImageryParams(tile_size_m=200.0, classifier="mosaic")
     )
     four_m = gpd.read_file(four.path, layer="road_centrelines").length.sum()
     assert four_m >= 0.65 * direct, (four_m, direct)

@@ -74,20 +74,24 @@ class ImageryParams:
         Line pieces meeting on a seam within this distance are joined, metres.
     seed : int
         Seed of the unsupervised classifier.
-    classifier : {"mosaic", "tile"}
-        ``"mosaic"``: the unsupervised classifier is fitted once, on the whole mosaic (or, when
-        it is larger than :data:`FIT_MAX_PX` at the extraction's working resolution, on its
-        central window of that size), and applied to every tile, so all tiles name the same
-        grey levels road; ``"tile"``: fitted on each tile (the chain as on a lone image). Per
-        tile fits give each small tile its own road cluster: on the SpaceNet Vegas tile cut
-        into 200 m tiles they kept 414 m of the 838 m of road, the mosaic fit 619 m.
+    classifier : {"tile", "mosaic"}
+        ``"tile"`` (default): the unsupervised classifier is fitted on each tile (the chain as
+        on a lone image); ``"mosaic"``: fitted once, on the whole mosaic (or, when it is larger
+        than :data:`FIT_MAX_PX` at the extraction's working resolution, on its central window
+        of that size), and applied to every tile, so all tiles name the same grey levels road.
+        Neither wins everywhere, so the default keeps the per-tile fit: on the SpaceNet Vegas
+        tile cut into 200 m tiles the per-tile fits kept 414 m of the 838 m of road the whole
+        image gives, the mosaic fit 619 m; on the simulated 1 km world (seed 0, 400 m tiles)
+        the per-tile fits keep 9.1 km within 5 m of the 10.8 km of true road, the mosaic fit
+        6.7 km (as little as one whole-image extraction, 6.0 km); on the 1.6 km world (seed 7,
+        800 m tiles) both keep 15.9 km of 15.8 km.
     """
 
     tile_size_m: float = 1000.0
     overlap_m: float = 60.0
     seam_tol_m: float = 3.0
     seed: int = 0
-    classifier: str = "mosaic"
+    classifier: str = "tile"
 
     def __post_init__(self) -> None:
         if self.classifier not in ("mosaic", "tile"):
