@@ -74,12 +74,30 @@ class ImageryParams:
         Line pieces meeting on a seam within this distance are joined, metres.
     seed : int
         Seed of the unsupervised classifier.
+    classifier : {"tile", "mosaic"}
+        ``"tile"`` (default): the unsupervised classifier is fitted on each tile (the chain as
+        on a lone image); ``"mosaic"``: fitted once, on the whole mosaic (or, when it is larger
+        than :data:`FIT_MAX_PX` at the extraction's working resolution, on its central window
+        of that size), and applied to every tile, so all tiles name the same grey levels road.
+        Neither wins everywhere, so the default keeps the per-tile fit: on the SpaceNet Vegas
+        tile cut into 200 m tiles the per-tile fits kept 414 m of the 838 m of road the whole
+        image gives, the mosaic fit 619 m; on the simulated 1 km world (seed 0, 400 m tiles)
+        the per-tile fits keep 9.1 km within 5 m of the 10.8 km of true road, the mosaic fit
+        6.7 km (as little as one whole-image extraction, 6.0 km); on the 1.6 km world (seed 7,
+        800 m tiles) both keep 15.9 km of 15.8 km.
     """
 
     tile_size_m: float = 1000.0
     overlap_m: float = 60.0
     seam_tol_m: float = 3.0
     seed: int = 0
+    classifier: str = "tile"
+
+    def __post_init__(self) -> None:
+        if self.classifier not in ("mosaic", "tile"):
+            raise ValidationError(
+                f"ImageryParams.classifier: expected 'mosaic' or 'tile', got {self.classifier!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -123,8 +141,30 @@ def _metric_grid(path: str) -> tuple[Any, Any]:
     t, w, h = calculate_default_transform(
         ds.crs, dst.to_wkt(), ds.width, ds.height, *ds.bounds, resolution=res
     )
-    vrt = WarpedVRT(ds, crs=dst.to_wkt(), transform=t, width=w, height=h, resampling=Resampling.bilinear)
+    # float32, as read_image reprojects: an integer VRT would round the bilinear samples
+    vrt = WarpedVRT(
+        ds,
+        crs=dst.to_wkt(),
+        transform=t,
+        width=w,
+        height=h,
+        resampling=Resampling.bilinear,
+        dtype="float32",
+        # the warp footprint as an alpha band (the dataset mask): without it a source with
+        # no nodata value reads as valid zeros outside its footprint
+        add_alpha=True,
+    )
     return ds, vrt
+
+
+def _valid_mask(grid: Any, **read_kw: Any) -> np.ndarray:
+    """Valid pixels of a (window of a) grid: its alpha band where it has one (the float32
+    WarpedVRT's ``dataset_mask`` reports every pixel valid, footprint or not), else the
+    dataset mask. ``read_kw`` are ``window`` / ``out_shape`` as for ``read``."""
+    alpha = [i + 1 for i, c in enumerate(grid.colorinterp) if c.name == "alpha"]
+    if alpha:
+        return np.asarray(grid.read(alpha[0], **read_kw) > 0)
+    return np.asarray(grid.dataset_mask(**read_kw) > 0)
 
 
 def _colour_bands(grid: Any) -> list[int]:
@@ -132,13 +172,24 @@ def _colour_bands(grid: Any) -> list[int]:
     return colour[:3] if len(colour) >= 3 else colour[:1]
 
 
+#: Mosaics of at most this many pixels get their stretch from every valid pixel at full
+#: resolution, exactly as :func:`tan_gis.imagery.io.read_image` stretches an image (the chain is
+#: sensitive to it: on the SpaceNet Vegas tile a 1-in-255 change of the upper percentile, from
+#: a 1024-pixel overview, took the road centrelines from 33 to 2). Larger mosaics are read
+#: decimated to this many pixels.
+STRETCH_FULL_PX = 16_000_000
+
+
 def _stretch(grid: Any, bands: list[int]) -> tuple[float, float]:
-    """2nd and 98th percentiles of all colour bands together over an overview read of the
-    valid pixels: one stretch for the whole mosaic, so tiles look alike."""
-    shape = (min(grid.height, 1024), min(grid.width, 1024))
+    """2nd and 98th percentiles of all colour bands together over the valid pixels (float32,
+    as :func:`tan_gis.imagery.raster.percentile_stretch`): one stretch for the whole mosaic,
+    so tiles look alike and a one-tile mosaic is stretched as ``read_image`` stretches it.
+    Full resolution up to :data:`STRETCH_FULL_PX` pixels, a decimated read beyond."""
+    scale = min(1.0, float(np.sqrt(STRETCH_FULL_PX / max(grid.width * grid.height, 1))))
+    shape = (max(int(grid.height * scale), 1), max(int(grid.width * scale), 1))
     data = grid.read(bands, out_shape=(len(bands), *shape), masked=True)
-    valid = grid.dataset_mask(out_shape=shape) > 0
-    vals = np.ma.filled(data.astype("float64"), np.nan)[:, valid]
+    valid = _valid_mask(grid, out_shape=shape) & ~np.ma.getmaskarray(data).any(axis=0)
+    vals = np.ma.filled(data, 0).astype(np.float32)[:, valid]
     vals = vals[np.isfinite(vals)]
     if vals.size == 0:
         raise RasterError(f"imagery {grid.name}: every pixel is nodata")
@@ -146,7 +197,137 @@ def _stretch(grid: Any, bands: list[int]) -> tuple[float, float]:
     return float(lo), float(hi)
 
 
-def _tile_job(args: tuple[str, Tile, tuple[float, float], ImageryParams, str, str, str]) -> str:
+#: The mosaic classifier (:attr:`ImageryParams.classifier`) is fitted on at most this many
+#: pixels at the extraction's working resolution (a central window of larger mosaics).
+FIT_MAX_PX = 4_000_000
+
+
+@dataclass(frozen=True)
+class MosaicClassifier:
+    """Unsupervised classifier fitted once on a mosaic, applied tile by tile.
+
+    Attributes
+    ----------
+    fcm : FuzzyCMeans
+        The fitted clustering (:class:`tan_gis.imagery.classify.FuzzyCMeans`).
+    classes : (n_clusters,) ndarray of int
+        The class of each cluster (:func:`tan_gis.imagery.classify.label_clusters`).
+    names : tuple of str
+        The pixel features it was fitted on (grey or colour).
+    """
+
+    fcm: Any
+    classes: np.ndarray
+    names: tuple[str, ...]
+
+
+def _work_image(image: Any) -> Any:
+    """``image`` as ``extract_features`` works on it without a classification: area-averaged
+    to the working resolution, and a grey image stored as equal RGB bands made one band (the
+    same rules as :func:`tan_gis.features.extract.extract_features`)."""
+    from tan_gis import settings
+    from tan_gis.imagery.raster import GeoImage
+
+    image = image.resampled(settings.extract_work_gsd_m)
+    d = image.data
+    if (
+        d.shape[2] == 3
+        and np.abs(d[..., 0] - d[..., 1]).max() < 1e-3
+        and np.abs(d[..., 0] - d[..., 2]).max() < 1e-3
+    ):
+        image = GeoImage(d[..., :1], image.valid, image.transform, image.crs, image.gsd_m, image.name)
+    return image
+
+
+def _fit_classifier(image: Any, seed: int, n_clusters: int = 8, retries: int = 2) -> MosaicClassifier:
+    """Fit the classifier of :func:`tan_gis.imagery.classify.classify_unsupervised` (Fuzzy
+    C-Means on the pixel features, more clusters while none is named road) on a work image."""
+    from tan_gis.imagery.classify import ROAD, FuzzyCMeans, label_clusters, pixel_features
+
+    feats, names = pixel_features(image)
+    X = feats.reshape(-1, feats.shape[2])
+    for attempt in range(retries + 1):
+        k = int(round(n_clusters * (1.0 + 0.5 * attempt)))
+        fcm = FuzzyCMeans(n_clusters=k, seed=seed).fit(X, valid=image.valid.reshape(-1))
+        classes = label_clusters(fcm.centres, names)
+        if ROAD in classes:
+            break
+    return MosaicClassifier(fcm, np.asarray(classes), tuple(names))
+
+
+def _feature_names(image: Any) -> tuple[str, ...]:
+    """Names of the pixel features of a work image (grey or colour set)."""
+    from tan_gis.imagery.classify import FEATURES_GREY, FEATURES_RGB
+
+    return tuple(FEATURES_GREY if image.data.shape[2] == 1 else FEATURES_RGB)
+
+
+def _apply_classifier(model: MosaicClassifier, image: Any) -> Any:
+    """:class:`~tan_gis.imagery.classify.Classification` of a work image by a fitted model
+    (memberships summed per class, labels their argmax, −1 where invalid)."""
+    from tan_gis.imagery.classify import CLASSES, Classification, pixel_features
+
+    feats, names = pixel_features(image)
+    if tuple(names) != model.names:
+        raise ValidationError(f"mosaic classifier fitted on {model.names}, tile has features {names}")
+    rows, cols = image.shape
+    to_class = np.zeros((len(model.classes), len(CLASSES)), dtype=np.float32)
+    to_class[np.arange(len(model.classes)), model.classes] = 1.0
+    M = model.fcm.memberships(feats.reshape(-1, feats.shape[2]), groups=to_class)  # (N, 6)
+    valid = image.valid.reshape(-1)
+    M[~valid] = 0.0
+    labels = np.where(valid, np.argmax(M, axis=1), -1).astype(np.int8)
+    return Classification(
+        np.ascontiguousarray(M.reshape(rows, cols, len(CLASSES)), dtype=np.float32),
+        labels.reshape(rows, cols),
+        model.classes,
+    )
+
+
+def _read_window(
+    grid: Any, bands: list[int], win: Any, lo: float, hi: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(data, valid): a window stretched to [0, 1] by ``lo``–``hi``, ``(rows, cols, bands)``
+    float32, and its valid pixels."""
+    raw = grid.read(bands, window=win, masked=True)
+    valid = _valid_mask(grid, window=win) & ~np.ma.getmaskarray(raw).any(axis=0)
+    data = np.clip((np.ma.filled(raw.astype("float32"), 0.0) - lo) / max(hi - lo, 1e-9), 0.0, 1.0)
+    return np.moveaxis(data.astype(np.float32), 0, -1), valid
+
+
+def _mosaic_classifier(
+    path: str, stretch: tuple[float, float], params: ImageryParams
+) -> MosaicClassifier | None:
+    """Fit the mosaic classifier on the whole mosaic, or its central window of
+    :data:`FIT_MAX_PX` pixels at the working resolution (None when that window holds fewer
+    than 64 valid pixels: the tiles then fit their own)."""
+    from rasterio.windows import Window
+
+    from tan_gis import settings
+    from tan_gis.imagery.raster import GeoImage
+
+    ds, grid = _metric_grid(path)
+    try:
+        gsd = float(np.sqrt(abs(grid.transform.a * grid.transform.e)))
+        side = int(np.sqrt(FIT_MAX_PX) * max(settings.extract_work_gsd_m / gsd, 1.0))
+        w, h = min(grid.width, side), min(grid.height, side)
+        win = Window((grid.width - w) // 2, (grid.height - h) // 2, w, h)
+        data, valid = _read_window(grid, _colour_bands(grid), win, *stretch)
+        transform = grid.window_transform(win)
+        crs = CRS.from_wkt(grid.crs.to_wkt())
+    finally:
+        if grid is not ds:
+            grid.close()
+        ds.close()
+    if valid.sum() < 64:
+        log.info("imagery %s: the central window has no data to fit on; per-tile classifiers", path)
+        return None
+    return _fit_classifier(_work_image(GeoImage(data, valid, transform, crs, gsd, name=path)), params.seed)
+
+
+def _tile_job(
+    args: tuple[str, Tile, tuple[float, float], ImageryParams, str, str, str, MosaicClassifier | None],
+) -> str:
     """Extract one tile and cache its core's layers; returns the cache file (pure but for
     its own read and cache write, so it can run in any worker)."""
     from rasterio.windows import Window
@@ -154,16 +335,11 @@ def _tile_job(args: tuple[str, Tile, tuple[float, float], ImageryParams, str, st
     from tan_gis.features.extract import extract_features
     from tan_gis.imagery.raster import GeoImage
 
-    path, tile, (lo, hi), params, source, epoch, cache = args
+    path, tile, (lo, hi), params, source, epoch, cache, model = args
     ds, grid = _metric_grid(path)
     try:
         win = Window(tile.col0, tile.row0, tile.width, tile.height)
-        bands = _colour_bands(grid)
-        raw = grid.read(bands, window=win, masked=True)
-        valid = (grid.dataset_mask(window=win) > 0) & ~np.ma.getmaskarray(raw).any(axis=0)
-        data = np.clip((np.ma.filled(raw.astype("float32"), 0.0) - lo) / max(hi - lo, 1e-9), 0.0, 1.0).astype(
-            np.float32
-        )
+        data, valid = _read_window(grid, _colour_bands(grid), win, lo, hi)
         transform = grid.window_transform(win)
         crs = CRS.from_wkt(grid.crs.to_wkt())
     finally:
@@ -176,10 +352,15 @@ def _tile_job(args: tuple[str, Tile, tuple[float, float], ImageryParams, str, st
         layers = {n: empty_layer(n, crs) for n in FEATURE_LAYERS}
     else:
         gsd = float(np.sqrt(abs(transform.a * transform.e)))
-        image = GeoImage(
-            np.moveaxis(data, 0, -1), valid, transform, crs, gsd, name=f"{path} tile {tile.index}"
-        )
-        fs = extract_features(image, source=source, epoch=epoch, seed=params.seed)
+        image = GeoImage(data, valid, transform, crs, gsd, name=f"{path} tile {tile.index}")
+        work = _work_image(image) if model is not None else image
+        if model is None or _feature_names(work) != model.names:
+            # no mosaic model, or a tile whose bands differ in kind from the fit window's
+            # (grey-as-RGB there, colour here): the tile's own fit
+            fs = extract_features(image, source=source, epoch=epoch, seed=params.seed)
+        else:
+            cls = _apply_classifier(model, work)
+            fs = extract_features(work, classification=cls, source=source, epoch=epoch, seed=params.seed)
         layers = tile_layers(fs.layers, tile)
     target = Path(cache)
     with atomic_path(target) as tmp:
@@ -216,7 +397,8 @@ def _imagery_layers(
         ds.close()
     source = f"imagery:{path.name}"
     work_dir.mkdir(parents=True, exist_ok=True)
-    jobs, cached = [], 0
+    pending: list[tuple[Tile, Path]] = []
+    cached = 0
     caches = [
         work_dir / f"tile_{t.index[0]}_{t.index[1]}_{_tile_key(t, checksum, params, epoch)}.gpkg"
         for t in tiles
@@ -225,7 +407,11 @@ def _imagery_layers(
         if cache.exists():
             cached += 1
         else:
-            jobs.append((str(path), t, stretch, params, source, epoch, str(cache)))
+            pending.append((t, cache))
+    model = (
+        _mosaic_classifier(str(path), stretch, params) if pending and params.classifier == "mosaic" else None
+    )
+    jobs = [(str(path), t, stretch, params, source, epoch, str(c), model) for t, c in pending]
     done = cached
     report(progress, "imagery", done / len(tiles), f"{path.name}: {len(tiles)} tiles ({cached} cached)")
     if workers > 1 and len(jobs) > 1:
