@@ -127,6 +127,17 @@ class FuzzyCMeans:
         Pixels used to fit the centres (memberships are then computed for all pixels).
     n_iter_ : int
         Iterations the last :meth:`fit` ran (≤ ``max_iter``).
+    init_sampling : {"inverse_cdf", "race"}
+        How k-means++ draws each next centre with probability ∝ d² (squared distance to the
+        nearest centre so far). ``"inverse_cdf"`` (default): ``rng.choice(p=d²/Σd²)``.
+        ``"race"``: an exponential race, the sample with the smallest ``E_i / d²_i`` with
+        ``E_i ~ Exp(1)`` drawn once per pick — the same distribution, but continuous in the
+        data: inverse-CDF sampling over the randomly ordered subsample jumps to an unrelated
+        sample when the cumulative sum shifts by one sample's share (~1/n), which a 1-level
+        change of an 8-bit stretch does (SpaceNet Vegas 8-bit ortho, seeds 0, 1, 3, 4: centre
+        tones 13–20 apart after one iteration, 0.2–0.3 with the race). Opt-in: over FCM
+        seeds 0–9 the chain's Vegas quality at 2 m fell from a mean of 0.47 to 0.30 with it
+        (other draws; see ``docs/extraction.md``).
     """
 
     n_clusters: int = 8
@@ -138,6 +149,7 @@ class FuzzyCMeans:
     centres_: NDArray[np.float64] | None = None
     n_iter_: int = 0
     scale_: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+    init_sampling: str = "inverse_cdf"
 
     def _z(self, X: NDArray[np.floating]) -> NDArray[np.float64]:
         assert self.scale_ is not None
@@ -147,6 +159,10 @@ class FuzzyCMeans:
     def fit(self, X: NDArray[np.floating], *, valid: NDArray[np.bool_] | None = None) -> FuzzyCMeans:
         """Fit centres to samples ``X`` ``(N, F)`` (only the rows where ``valid`` ``(N,)`` is
         True, when given: the same as ``fit(X[valid])`` without copying every valid row)."""
+        if self.init_sampling not in ("inverse_cdf", "race"):
+            raise ValidationError(
+                f"FCM init_sampling must be 'inverse_cdf' or 'race', got {self.init_sampling!r}"
+            )
         if self.m <= 1:
             raise ValidationError(f"FCM fuzzifier m must be > 1, got {self.m}")
         if not (np.isfinite(self.tol) and self.tol >= 0):
@@ -177,10 +193,20 @@ class FuzzyCMeans:
         first = int(rng.integers(n))
         picks = [first]
         d2 = _sq_dist(Zt, Zt[:, first])
-        for _ in range(1, self.n_clusters):
-            total = d2.sum()
-            picks.append(int(rng.choice(n, p=d2 / total)) if total > 0 else int(rng.integers(n)))
-            np.minimum(d2, _sq_dist(Zt, Zt[:, picks[-1]]), out=d2)
+        if self.init_sampling == "race":
+            # each pick ∝ d² as an exponential race (see the class docstring): the sample with
+            # the smallest E_i / d²_i, E_i ~ Exp(1) drawn once per pick and sample
+            race = rng.exponential(size=(self.n_clusters - 1, n))
+            with np.errstate(divide="ignore"):
+                for j in range(1, self.n_clusters):
+                    key = race[j - 1] / d2  # +inf where d² = 0 (a sample already picked)
+                    picks.append(int(np.argmin(key)) if np.isfinite(key).any() else int(rng.integers(n)))
+                    np.minimum(d2, _sq_dist(Zt, Zt[:, picks[-1]]), out=d2)
+        else:
+            for _ in range(1, self.n_clusters):
+                total = d2.sum()
+                picks.append(int(rng.choice(n, p=d2 / total)) if total > 0 else int(rng.integers(n)))
+                np.minimum(d2, _sq_dist(Zt, Zt[:, picks[-1]]), out=d2)
         # The iterations run in float32 on reformulated products, samples as columns (numpy's
         # reductions and broadcasts along a short axis are slow): squared distances
         # |z|² + |c|² − 2 z·c as ONE matrix product of the centres augmented with [|c|², 1] and
