@@ -46,6 +46,7 @@ from tan_gis.imagery.morphology import (
     directional_opening,
     disk,
     linear_support_with_seeds,
+    soft_keep,
 )
 from tan_gis.imagery.raster import GeoImage
 from tan_gis.progress import ProgressCallback, report
@@ -124,7 +125,16 @@ def _road_mask(
         # The kept mask's components are the filter's kept ones: their labels are reused.
         n = comps.stats.shape[0]
         strong_px = np.bincount(comps.labels[strong & mask], minlength=n)
-        seeded = comps.kept[strong_px[comps.kept] * image.gsd_m**2 >= p.min_area_m2]
+        if p.component_margin > 0:
+            # soft: surely seeded components, and those near the margin next to one
+            cand = np.zeros(n, dtype=bool)
+            cand[comps.kept] = True
+            score = np.log(np.maximum(strong_px * image.gsd_m**2, 1e-12) / p.min_area_m2)
+            near_px = int(round(p.component_near_m / image.gsd_m))
+            ok = soft_keep(comps.labels, comps.stats, score, p.component_margin, near_px, cand)
+            seeded = np.flatnonzero(ok)
+        else:
+            seeded = comps.kept[strong_px[comps.kept] * image.gsd_m**2 >= p.min_area_m2]
         if seeded.size < comps.kept.size:
             mask = _union(comps, seeded, mask.shape)
             skeleton &= mask

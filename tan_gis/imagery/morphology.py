@@ -26,6 +26,7 @@ __all__ = [
     "line_kernel",
     "linear_support",
     "linear_support_with_seeds",
+    "soft_keep",
 ]
 
 
@@ -711,6 +712,14 @@ class RoadMaskParams:
     # 0.8 there) gain nothing measurable with 0.1 (seed-11 world, quality 0.332 → 0.333 and
     # 0.405 → 0.405) and lose a registration fix of 15 on the seed-7 world, so they keep 0
     support_grow_slack: float = 0.0
+    # soft component decisions (issue 4, opt-in): the shape tests (area, elongation or fill,
+    # width) and the hysteresis' strong-area test keep a component whose worst criterion
+    # clears its threshold by a factor (1 + component_margin), drop one that misses it by
+    # that factor, and decide the components in between by their neighbours: kept when
+    # within component_near_m of a surely kept one. 0 = the hard thresholds (bitwise the
+    # chain before). See docs/extraction.md, "Stability under a 1-level radiometric change"
+    component_margin: float = 0.0
+    component_near_m: float = 6.0
 
     @staticmethod
     def for_context(ctx: Context) -> RoadMaskParams:
@@ -779,6 +788,64 @@ def _union(comps: _Components, ids: NDArray[np.int64], shape: tuple[int, int]) -
     return out
 
 
+def soft_keep(
+    labels: NDArray[np.int32],
+    stats: NDArray[np.int32],
+    score: NDArray[np.float64],
+    margin: float,
+    near_px: int,
+    candidates: NDArray[np.bool_] | None = None,
+) -> NDArray[np.bool_]:
+    """Keep/drop decision per component with a margin (hysteresis), decided by neighbours
+    in between.
+
+    Parameters
+    ----------
+    labels : (rows, cols) ndarray of int32
+        8-connected component labels (0 = background), OpenCV's.
+    stats : (n, 5) ndarray of int32
+        OpenCV's component stats (bounding boxes x, y, w, h and area, pixels).
+    score : (n,) ndarray of float64
+        Log margin of each component's worst criterion over its threshold (dimensionless):
+        ≥ 0 passes the hard rule.
+    margin : float
+        Relative margin m ≥ 0: surely kept when ``score ≥ log(1 + m)``, surely dropped when
+        ``score < −log(1 + m)``; m = 0 is the hard rule ``score ≥ 0``.
+    near_px : int
+        A component in between is kept when one of its pixels lies within ``near_px`` pixels
+        (a disk) of a surely kept component.
+    candidates : (n,) ndarray of bool, optional
+        Components eligible at all (others are dropped); label 0 never is.
+
+    Returns
+    -------
+    (n,) ndarray of bool
+        The kept components.
+    """
+    if margin < 0 or near_px < 0:
+        raise ValidationError(f"soft_keep needs margin ≥ 0 and near_px ≥ 0, got {margin}, {near_px}")
+    ok = np.ones(score.shape, dtype=bool) if candidates is None else candidates.copy()
+    ok[0] = False
+    if margin == 0:
+        return ok & (score >= 0.0)
+    t = math.log1p(margin)
+    sure = ok & (score >= t)
+    between = ok & ~sure & (score >= -t)
+    if not between.any() or not sure.any():
+        return sure
+    comps = _Components(labels, stats, np.flatnonzero(sure))
+    sure_px = _union(comps, comps.kept, (labels.shape[0], labels.shape[1]))
+    near = binary_morphology(sure_px.view(np.uint8), cv2.MORPH_DILATE, disk(float(near_px), 1.0))
+    touched = np.bincount(labels[near.astype(bool) & ~sure_px], minlength=score.size) > 0
+    return sure | (between & touched)
+
+
+def _log_ratio(num: float | NDArray[np.float64], den: float | NDArray[np.float64]) -> NDArray[np.float64]:
+    """``log(num / den)``, −inf where ``num`` is 0 (no division warnings)."""
+    with np.errstate(divide="ignore"):
+        return np.asarray(np.log(np.maximum(num, 0.0)) - np.log(den), dtype=np.float64)
+
+
 def _filter_components(
     mask: NDArray[np.bool_], gsd_m: float, params: RoadMaskParams
 ) -> tuple[NDArray[np.bool_], NDArray[np.bool_], _Components | None]:
@@ -810,9 +877,18 @@ def _filter_components(
     area_m2 = cnt * gsd_m**2
     bbox_area = stats[:, cv2.CC_STAT_WIDTH] * stats[:, cv2.CC_STAT_HEIGHT]
     fill = cnt / np.maximum(bbox_area, 1)
-    keep = (area_m2 >= params.min_area_m2) & (
-        (major / minor >= params.min_elongation) | (fill <= params.max_fill)
-    )
+    soft = params.component_margin > 0
+    if soft:
+        # the hard tests as log margins: score ≥ 0 ⇔ the hard rule passes
+        shape_score = np.minimum(
+            _log_ratio(area_m2, params.min_area_m2),
+            np.maximum(_log_ratio(major / minor, params.min_elongation), _log_ratio(params.max_fill, fill)),
+        )
+        keep = shape_score >= -math.log1p(params.component_margin)  # candidates: not surely dropped
+    else:
+        keep = (area_m2 >= params.min_area_m2) & (
+            (major / minor >= params.min_elongation) | (fill <= params.max_fill)
+        )
     keep[0] = False
     # Mean width = area / centreline length (skeleton pixels of the component): right for
     # branching networks too, where the ellipse's major axis is far shorter than the roads.
@@ -828,7 +904,19 @@ def _filter_components(
         skel[sl] |= piece
     skel_len = np.bincount(lab[skel], minlength=n) * gsd_m
     width_m = area_m2 / np.maximum(skel_len, gsd_m)
-    keep &= width_m <= params.max_width_m
+    if soft:
+        score = np.minimum(shape_score, _log_ratio(params.max_width_m, width_m))
+        near_px = int(round(params.component_near_m / gsd_m))
+        keep = soft_keep(
+            np.asarray(lab, np.int32),
+            np.asarray(stats, np.int32),
+            score,
+            params.component_margin,
+            near_px,
+            candidates=keep,
+        )
+    else:
+        keep &= width_m <= params.max_width_m
     comps = _Components(np.asarray(lab, np.int32), np.asarray(stats, np.int32), np.flatnonzero(keep))
     kept = _union(comps, comps.kept, mask.shape)
     return kept, skel & kept, comps
