@@ -16,8 +16,9 @@ import hashlib
 import json
 import logging
 import shutil
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
@@ -122,7 +123,20 @@ def _open_imagery(path: str | Path) -> Any:
         raise RasterError(f"imagery {path}: not a readable raster ({e})") from e
 
 
-def _metric_grid(path: str) -> tuple[Any, Any]:
+@contextmanager
+def _metric_grid(path: str) -> Iterator[Any]:
+    """The raster opened as a metric grid: itself, or a WarpedVRT of it in UTM (square
+    pixels); both are closed on exit."""
+    ds, grid = _open_metric_grid(path)
+    try:
+        yield grid
+    finally:
+        if grid is not ds:
+            grid.close()
+        ds.close()
+
+
+def _open_metric_grid(path: str) -> tuple[Any, Any]:
     """(dataset, grid): the raster, and itself or a WarpedVRT of it in UTM (square pixels)."""
     import rasterio
     from rasterio.enums import Resampling
@@ -284,15 +298,18 @@ def _apply_classifier(model: MosaicClassifier, image: Any) -> Any:
     )
 
 
-def _read_window(
-    grid: Any, bands: list[int], win: Any, lo: float, hi: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """(data, valid): a window stretched to [0, 1] by ``lo``–``hi``, ``(rows, cols, bands)``
-    float32, and its valid pixels."""
-    raw = grid.read(bands, window=win, masked=True)
+def _read_grid_window(
+    grid: Any, win: Any, stretch: tuple[float, float]
+) -> tuple[np.ndarray, np.ndarray, Any, CRS]:
+    """(data, valid, transform, crs) of a window of a metric grid: its colour bands stretched
+    to [0, 1] by ``stretch`` = (lo, hi), ``(rows, cols, bands)`` float32, its valid pixels
+    ``(rows, cols)``, the window's affine transform and the grid's CRS."""
+    lo, hi = stretch
+    raw = grid.read(_colour_bands(grid), window=win, masked=True)
     valid = _valid_mask(grid, window=win) & ~np.ma.getmaskarray(raw).any(axis=0)
     data = np.clip((np.ma.filled(raw.astype("float32"), 0.0) - lo) / max(hi - lo, 1e-9), 0.0, 1.0)
-    return np.moveaxis(data.astype(np.float32), 0, -1), valid
+    crs = CRS.from_wkt(grid.crs.to_wkt())
+    return np.moveaxis(data.astype(np.float32), 0, -1), valid, grid.window_transform(win), crs
 
 
 def _mosaic_classifier(
@@ -306,19 +323,12 @@ def _mosaic_classifier(
     from tan_gis import settings
     from tan_gis.imagery.raster import GeoImage
 
-    ds, grid = _metric_grid(path)
-    try:
+    with _metric_grid(path) as grid:
         gsd = float(np.sqrt(abs(grid.transform.a * grid.transform.e)))
         side = int(np.sqrt(FIT_MAX_PX) * max(settings.extract_work_gsd_m / gsd, 1.0))
         w, h = min(grid.width, side), min(grid.height, side)
         win = Window((grid.width - w) // 2, (grid.height - h) // 2, w, h)
-        data, valid = _read_window(grid, _colour_bands(grid), win, *stretch)
-        transform = grid.window_transform(win)
-        crs = CRS.from_wkt(grid.crs.to_wkt())
-    finally:
-        if grid is not ds:
-            grid.close()
-        ds.close()
+        data, valid, transform, crs = _read_grid_window(grid, win, stretch)
     if valid.sum() < 64:
         log.info("imagery %s: the central window has no data to fit on; per-tile classifiers", path)
         return None
@@ -336,16 +346,9 @@ def _tile_job(
     from tan_gis.imagery.raster import GeoImage
 
     path, tile, (lo, hi), params, source, epoch, cache, model = args
-    ds, grid = _metric_grid(path)
-    try:
+    with _metric_grid(path) as grid:
         win = Window(tile.col0, tile.row0, tile.width, tile.height)
-        data, valid = _read_window(grid, _colour_bands(grid), win, lo, hi)
-        transform = grid.window_transform(win)
-        crs = CRS.from_wkt(grid.crs.to_wkt())
-    finally:
-        if grid is not ds:
-            grid.close()
-        ds.close()
+        data, valid, transform, crs = _read_grid_window(grid, win, (lo, hi))
     from tan_gis.refdb.topology import empty_layer
 
     if valid.sum() < 64 or min(valid.shape) < 16:
@@ -379,8 +382,7 @@ def _imagery_layers(
     crs: CRS,
     progress: ProgressCallback | None,
 ) -> tuple[Layers, dict[str, Any]]:
-    ds, grid = _metric_grid(str(path))
-    try:
+    with _metric_grid(str(path)) as grid:
         grid_crs = CRS.from_wkt(grid.crs.to_wkt())
         tiles = tile_grid(
             grid.width,
@@ -391,10 +393,6 @@ def _imagery_layers(
         )
         stretch = _stretch(grid, _colour_bands(grid))
         area_km2 = grid.width * grid.height * abs(grid.transform.a * grid.transform.e) / 1e6
-    finally:
-        if grid is not ds:
-            grid.close()
-        ds.close()
     source = f"imagery:{path.name}"
     work_dir.mkdir(parents=True, exist_ok=True)
     pending: list[tuple[Tile, Path]] = []
