@@ -86,23 +86,15 @@ def _vs_direct(tmp: Path) -> list[dict[str, object]]:
     """Road length of the imagery DB against ``extract_features`` on the same image (issue 6):
     the raw Vegas tile (EPSG:4326, 11-bit) and the registration benchmark's 8-bit grey RGB ortho
     of it (UTM, nodata 0), one tile and 200 m tiles (per-tile and mosaic classifier fits)."""
-    import rasterio
 
     from tan_gis.features.extract import extract_features
-    from tan_gis.imagery.io import read_image
+    from tan_gis.imagery.io import read_image, write_rgb8
 
     tif = DATA / "spacenet_vegas_gray" / "road_mask_input.tif"
     if not tif.exists():
         return []
     img = read_image(tif)
-    grey = np.clip(img.grey * 255, 0, 255).astype(np.uint8)
-    data = np.where(img.valid[None], np.maximum(np.stack([grey] * 3), 1), 0).astype(np.uint8)
-    ortho = tmp / "vegas_ortho8.tif"
-    with rasterio.open(
-        ortho, "w", driver="GTiff", width=data.shape[2], height=data.shape[1], count=3,
-        dtype="uint8", crs=img.crs, transform=img.transform, nodata=0,
-    ) as dst:  # fmt: skip
-        dst.write(data)
+    ortho = write_rgb8(img.to_rgb8(), img.valid, img.transform, img.crs, tmp / "vegas_ortho8.tif")
     rows = []
     for src, label in ((tif, "Vegas tile (EPSG:4326, 11-bit)"), (ortho, "Vegas 8-bit grey RGB ortho (UTM)")):
         direct = extract_features(read_image(src)).layers["road_centrelines"]

@@ -33,6 +33,7 @@ from tan_gis.camera.ground import footprint
 from tan_gis.frames import Pose
 from tan_gis.frames.crs import from_projected, to_projected
 from tan_gis.imagery import ArraySource, GeoImage, open_raster, read_image
+from tan_gis.imagery.io import write_rgb8
 from tan_gis.matching import register_frame
 from tan_gis.refdb import ImageryParams, ReferenceDB, build_reference_db
 from tan_gis.refdb.build import layers_from_vectors
@@ -292,18 +293,6 @@ def _world(rows: list[dict[str, object]], tmp: Path) -> None:
         )
 
 
-def _write_ortho(path: Path, rgb: np.ndarray, transform: Affine, crs: Any, valid: np.ndarray) -> Path:
-    """A 3-band uint8 GeoTIFF (nodata 0 outside ``valid``) for the imagery-DB build and the
-    baselines, from an in-memory raster in a projected CRS."""
-    data = np.where(valid[None], np.maximum(rgb, 1), 0).astype(np.uint8)
-    with rasterio.open(
-        path, "w", driver="GTiff", width=data.shape[2], height=data.shape[1], count=3,
-        dtype="uint8", crs=crs, transform=transform, nodata=0,
-    ) as dst:  # fmt: skip
-        dst.write(data)
-    return path
-
-
 def _real(
     rows: list[dict[str, object]],
     tmp: Path,
@@ -375,10 +364,9 @@ def _vegas(rows: list[dict[str, object]], tmp: Path) -> None:
         return
     img = read_image(tif)
     crs = img.crs
-    grey = np.clip(img.grey * 255, 0, 255).astype(np.uint8)
-    rgb = np.stack([grey] * 3)
+    rgb = img.to_rgb8()
     src = ArraySource(rgb, img.transform, crs, valid=img.valid)
-    ortho = _write_ortho(tmp / "vegas.tif", rgb, img.transform, crs, img.valid)
+    ortho = write_rgb8(rgb, img.valid, img.transform, crs, tmp / "vegas.tif")
     truth = gpd.read_file(DATA / "spacenet_vegas_gray" / "sample_roads_for_masking.geojson").to_crs(crs)
     region = Region.from_layers(
         layers_from_vectors(crs=crs, source="SpaceNet labels", roads=truth[["geometry"]])
@@ -405,7 +393,7 @@ def _bali(rows: list[dict[str, object]], tmp: Path) -> None:
         transform, crs = s.transform, s.crs
     valid = rgba[3] > 0
     src = ArraySource(rgba[:3], transform, crs, valid=valid)
-    ortho = _write_ortho(tmp / "bali.tif", rgba[:3], transform, crs, valid)
+    ortho = write_rgb8(rgba[:3], valid, transform, crs, tmp / "bali.tif")
     cam = PinholeCamera(320, 240, 500.0, 500.0, 159.5, 119.5, name="uav_tiny")
     b = rasterio.transform.array_bounds(rgba.shape[1], rgba.shape[2], transform)
     west, south, east, north = b[0], b[1], b[2], b[3]

@@ -90,20 +90,10 @@ def test_orthophoto_tiles_have_no_duplicate_intersections(tmp_path: Path) -> Non
 def _vegas_ortho(tmp_path: Path) -> Path:
     """The SpaceNet Vegas tile as the registration benchmark's imagery-DB source: read and
     stretched by ``read_image`` (UTM), 8-bit grey in three bands, nodata 0 outside."""
-    import rasterio
-
-    from tan_gis.imagery.io import read_image
+    from tan_gis.imagery.io import read_image, write_rgb8
 
     img = read_image(shared_file("spacenet_vegas_gray/road_mask_input.tif"))
-    grey = np.clip(img.grey * 255, 0, 255).astype(np.uint8)
-    data = np.where(img.valid[None], np.maximum(np.stack([grey] * 3), 1), 0).astype(np.uint8)
-    path = tmp_path / "vegas.tif"
-    with rasterio.open(
-        path, "w", driver="GTiff", width=data.shape[2], height=data.shape[1], count=3,
-        dtype="uint8", crs=img.crs, transform=img.transform, nodata=0,
-    ) as dst:  # fmt: skip
-        dst.write(data)
-    return path
+    return write_rgb8(img.to_rgb8(), img.valid, img.transform, img.crs, tmp_path / "vegas.tif")
 
 
 def test_vegas_imagery_db_keeps_what_the_chain_finds(tmp_path: Path) -> None:

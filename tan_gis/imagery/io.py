@@ -23,6 +23,7 @@ __all__ = [
     "read_plain_image",
     "write_dem",
     "write_mask",
+    "write_rgb8",
 ]
 
 
@@ -287,6 +288,50 @@ def write_mask(mask: np.ndarray, image: GeoImage, path: str | Path) -> Path:
     if image.crs is None:
         raise RasterError(f"image {image.name} has no CRS: its mask cannot be written as a GeoTIFF")
     return _write_band(mask.astype(np.uint8) * 255, image.transform, image.crs.to_wkt(), path, nodata=None)
+
+
+def write_rgb8(rgb: np.ndarray, valid: np.ndarray, transform: object, crs: object, path: str | Path) -> Path:
+    """Write a 3-band 8-bit image as a GeoTIFF with nodata 0 outside ``valid``, atomically.
+
+    Parameters
+    ----------
+    rgb : ndarray
+        ``(3, rows, cols)`` uint8 band-first (rasterio's order).
+    valid : ndarray
+        ``(rows, cols)`` bool; valid pixels are raised to at least 1 so that none reads as
+        nodata.
+    transform : affine.Affine
+        Pixel-to-CRS transform of the grid.
+    crs : pyproj.CRS or rasterio.crs.CRS
+        The grid's CRS.
+    path : str or Path
+        Output GeoTIFF.
+    """
+    rgb = np.asarray(rgb)
+    valid = np.asarray(valid, dtype=bool)
+    if rgb.ndim != 3 or rgb.shape[0] != 3 or rgb.dtype != np.uint8:
+        raise RasterError(f"image for {path}: expected (3, rows, cols) uint8, got {rgb.shape} {rgb.dtype}")
+    if valid.shape != rgb.shape[1:]:
+        raise RasterError(
+            f"image for {path}: valid mask {valid.shape} does not match the image {rgb.shape[1:]}"
+        )
+    if crs is None:
+        raise RasterError(f"image for {path} has no CRS: it cannot be written as a GeoTIFF")
+    data = np.where(valid[None], np.maximum(rgb, 1), 0).astype(np.uint8)
+    profile = {
+        "driver": "GTiff",
+        "width": data.shape[2],
+        "height": data.shape[1],
+        "count": 3,
+        "dtype": "uint8",
+        "crs": crs.to_wkt() if hasattr(crs, "to_wkt") else crs,
+        "transform": transform,
+        "nodata": 0,
+    }
+    path = Path(path)
+    with atomic_path(path) as tmp, rasterio.open(tmp, "w", **profile) as dst:
+        dst.write(data)
+    return path
 
 
 def read_plain_image(path: str | Path, *, gsd_m: float) -> GeoImage:

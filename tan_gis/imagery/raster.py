@@ -90,6 +90,14 @@ class GeoImage:
     def shape(self) -> tuple[int, int]:
         return int(self.data.shape[0]), int(self.data.shape[1])
 
+    def to_rgb8(self) -> NDArray[np.uint8]:
+        """The image as ``(3, rows, cols)`` uint8, band-first (grey repeated in three bands);
+        values in [0, 1] scaled by 255 and truncated. Invalid pixels are left as they are."""
+        d = np.clip(self.data * 255.0, 0.0, 255.0).astype(np.uint8)
+        if d.shape[2] == 1:
+            d = np.repeat(d, 3, axis=2)
+        return np.ascontiguousarray(np.moveaxis(d, -1, 0))
+
     @property
     def grey(self) -> NDArray[np.float32]:
         """Luminance (rows, cols) in [0, 1]."""
