@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import cv2
 import numpy as np
@@ -720,6 +720,19 @@ class RoadMaskParams:
     # chain before). See docs/extraction.md, "Stability under a 1-level radiometric change"
     component_margin: float = 0.0
     component_near_m: float = 6.0
+
+    def __post_init__(self) -> None:
+        # a NaN or negative value would silently switch a test off (e.g. margin NaN > 0 is
+        # False: the hard rule), so every field is checked once here
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ValidationError(f"RoadMaskParams.{f.name} must be a finite number ≥ 0, got {v!r}")
+        for name in ("max_fill", "support_min_along", "support_max_across", "support_grow_slack"):
+            if getattr(self, name) > 1:
+                raise ValidationError(
+                    f"RoadMaskParams.{name} is a fraction in [0, 1], got {getattr(self, name)!r}"
+                )
 
     @staticmethod
     def for_context(ctx: Context) -> RoadMaskParams:

@@ -78,3 +78,19 @@ def test_soft_keep_between_needs_a_sure_neighbour() -> None:
     assert soft_keep(labels, stats, score, 0.0, 3).tolist() == [False, True, True, True]
     with pytest.raises(ValidationError, match="margin"):
         soft_keep(labels, stats, score, -0.1, 3)
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"component_margin": float("nan")},
+        {"component_margin": -0.1},
+        {"component_near_m": -3.0},
+        {"min_area_m2": float("inf")},
+        {"max_fill": 1.5},
+    ],
+)
+def test_road_mask_params_refuse_values_that_would_switch_a_test_off(kw: dict[str, float]) -> None:
+    name = next(iter(kw))
+    with pytest.raises(ValidationError, match=f"RoadMaskParams.{name}"):
+        RoadMaskParams(**kw)
