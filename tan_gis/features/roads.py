@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import bisect
+import functools
 import json
 import math
 from dataclasses import dataclass
@@ -11,6 +12,11 @@ import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import splev, splprep
+
+try:  # FITPACK's own wrappers, what splprep and splev call (see _parametric_fit)
+    from scipy.interpolate import _dfitpack, _fitpack
+except ImportError:  # pragma: no cover - a SciPy without them: the public calls
+    _dfitpack = _fitpack = None
 from scipy.spatial import cKDTree
 from skimage.morphology import skeletonize
 
@@ -674,9 +680,7 @@ def centreline_splines(
         if len(p) < 4 or length < 2.0:
             short[i] = p
             continue
-        tck, _ = splprep([p[:, 0], p[:, 1]], k=3, s=len(p) * smooth_m**2)
-        u = np.linspace(0, 1, max(int(length), 8))
-        fits.append((i, [*splev(u, tck), *splev(u, tck, der=1), *splev(u, tck, der=2)]))
+        fits.append((i, _parametric_fit(p, len(p) * smooth_m**2, max(int(length), 8))))
     if fits:
         x, y, dx, dy, ddx, ddy = (np.concatenate([f[1][j] for f in fits]) for j in range(6))
         curv = (dx * ddy - dy * ddx) / np.maximum((dx * dx + dy * dy) ** 1.5, 1e-12)
@@ -708,6 +712,60 @@ def centreline_splines(
         else:
             p = short[i]
             out.append((p, p[[0, -1]] if len(p) else p, np.zeros(len(p))))
+    return out
+
+
+@functools.lru_cache(maxsize=512)
+def _unit_steps(n: int) -> NDArray[np.float64]:
+    """``np.linspace(0, 1, n)``, read-only and cached per ``n`` (roads of one length share it;
+    a fresh ``linspace`` costs ~25 µs, a tenth of a road's fit)."""
+    u = np.linspace(0, 1, n)
+    u.flags.writeable = False
+    return u
+
+
+def _parametric_fit(p: NDArray[np.float64], s: float, n: int) -> list[NDArray[np.float64]]:
+    """A smoothing cubic B-spline of the path ``p`` ``(m, 2)`` (smoothing ``s``), sampled at
+    ``n`` equal parameter steps over [0, 1]: ``[x, y, dx, dy, ddx, ddy]``, each ``(n,)``.
+
+    ``splprep([p[:, 0], p[:, 1]], k=3, s=s)`` then ``splev`` at ``der`` = 0, 1, 2, as the very
+    FITPACK routines those call (``_fitpack._parcur``, ``_dfitpack.splev``/``splder``) with
+    the arguments they pass: the same numbers (``tests/features/test_roads_splines.py``), without
+    the wrappers' ~25 µs of Python per call (9 calls per road: 27 → ~15 ms for the 138 roads of
+    the 1024 × 768 benchmark crop). Hand-written because SciPy has no batched parametric fit;
+    falls back to the public calls when the private modules are missing."""
+    k = 3
+    m = len(p)
+    if _fitpack is None or _dfitpack is None or m <= k:
+        tck, _ = splprep([p[:, 0], p[:, 1]], k=k, s=s)
+        u = np.linspace(0, 1, n)
+        return [*splev(u, tck), *splev(u, tck, der=1), *splev(u, tck, der=2)]
+    nest = max(m + 2 * k if s != 0 else m + k + 1, 2 * k + 3)
+    t, c, o = _fitpack._parcur(
+        np.ascontiguousarray(p, dtype=float).reshape(-1),
+        np.ones(m, float),
+        np.zeros(m, float),
+        0,
+        1,
+        k,
+        0,
+        0,
+        s,
+        np.array([], float),
+        nest,
+        np.array([], float),
+        np.array([], _dfitpack.types.intvar.dtype),
+        0,
+    )
+    ier = int(o["ier"])
+    if ier > 0:  # splprep's warnings and errors (rare: a degenerate path); let it report them
+        tck, _ = splprep([p[:, 0], p[:, 1]], k=k, s=s)
+        t, c = tck[0], np.concatenate(tck[1])
+    cx, cy = np.asarray(c).reshape(2, len(t) - k - 1)
+    u = _unit_steps(n)
+    out = [_dfitpack.splev(t, cx, k, u, 0)[0], _dfitpack.splev(t, cy, k, u, 0)[0]]
+    for der in (1, 2):
+        out += [_dfitpack.splder(t, cx, k, u, der, 0)[0], _dfitpack.splder(t, cy, k, u, der, 0)[0]]
     return out
 
 
