@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import connected_components, depth_first_order
 
 __all__ = ["SkeletonGraph", "prune_spurs", "skeleton_graph"]
 
@@ -158,32 +158,93 @@ def skeleton_graph(skeleton: NDArray[np.bool_]) -> SkeletonGraph:
     order_start: dict[int, list[tuple[int, int]]] = {}
     for e_lab, n_lab, px in att.tolist():
         order_start.setdefault(int(e_lab), []).append((int(n_lab), int(px)))
+    starts = [ends[0][1] for ends in order_start.values()]
+    if not starts:
+        return SkeletonGraph(G)
+    chains = None
+    if bool((nbr[starts, 1] < 0).all()):
+        chains = _chains_from_ends(ea, eb, starts, edge_lab[is_edge], list(order_start))
+    # else a walk starting mid-chain (not seen on the chain's skeletons): the Python walk
+    order, bounds = _walk(nbr, starts) if chains is None else chains
+    # every edge's path [start node, chain pixels, end node] as rows of one array, built in
+    # a few vectorised steps (each path a view of its rows; their rows never overlap)
+    lens = np.diff(bounds)
+    ends_of = list(order_start.values())
+    last = order[np.maximum(np.asarray(bounds[1:]) - 1, 0)].tolist()
+    n0s, n1s = [], []
+    for j, ends in enumerate(ends_of):
+        n0 = ends[0][0]
+        n1 = next((n for n, p in ends[1:] if p == last[j]), None)
+        if n1 is None:
+            n1 = ends[1][0] if len(ends) > 1 else n0
+        n0s.append(n0)
+        n1s.append(n1)
+    slot = np.asarray(bounds[:-1]) + 2 * np.arange(len(ends_of))  # each path's first row
+    rr, cc = np.divmod(flat[order], w)
+    paths = np.empty((len(order) + 2 * len(ends_of), 2))
+    node_xy = np.column_stack([cx, cy])
+    paths[slot] = node_xy[n0s]
+    paths[slot + lens + 1] = node_xy[n1s]
+    rows = np.repeat(slot + 1 - np.asarray(bounds[:-1]), lens) + np.arange(len(order))
+    paths[rows, 0] = cc
+    paths[rows, 1] = rr
+    G.add_edges_from(
+        (n0s[j], n1s[j], {"path": paths[slot[j] : slot[j] + lens[j] + 2]})
+        for j in range(len(ends_of))
+        if lens[j] > 0
+    )
+    return SkeletonGraph(G)
+
+
+def _chains_from_ends(
+    ea: NDArray[np.int64],
+    eb: NDArray[np.int64],
+    starts: list[int],
+    chain_of: NDArray[np.int64],
+    labels: list[int],
+) -> tuple[NDArray[np.int64], list[int]] | None:
+    """The pixels of each chain in walk order from its start, when every start is an end of
+    its chain (at most one chain neighbour): :func:`_walk`'s result, from one depth-first
+    traversal (scipy) of the chain pixels' adjacency (pairs ``ea``–``eb``) from a virtual
+    root joined to the ``starts``. On a chain (a path: every pixel has at most two chain
+    neighbours) the depth-first order from an end is the walk itself, and the traversal
+    finishes one chain before it starts the next; a stable sort by chain label ``chain_of``
+    (per chain pixel) then puts the chains in the order of ``labels`` (ascending, the chains
+    of the ``starts``). Returns the concatenated pixel indices and the chain bounds."""
+    n = chain_of.size
+    root = n
+    src = np.concatenate([ea, np.full(len(starts), root, dtype=np.int64)])
+    dst = np.concatenate([eb, np.asarray(starts, dtype=np.int64)])
+    g = coo_matrix((np.ones(src.size), (src, dst)), shape=(n + 1, n + 1)).tocsr()
+    seen = depth_first_order(g, root, directed=False, return_predecessors=False)[1:]
+    lab = chain_of[seen]
+    order = seen[np.argsort(lab, kind="stable")]
+    counts = np.bincount(lab, minlength=max(labels) + 1)[labels]
+    return order.astype(np.int64), [0, *np.cumsum(counts).tolist()]
+
+
+def _walk(nbr: NDArray[np.int64], starts: list[int]) -> tuple[NDArray[np.int64], list[int]]:
+    """The pixels of each chain in walk order from its start pixel (``nbr``: each chain
+    pixel's first two chain neighbours, −1 for none), concatenated, and the chain bounds; a
+    pixel already walked ends a walk."""
     # the walk on Python lists: numpy scalar indexing costs ~10× more per step
     nbr_a, nbr_b = nbr[:, 0].tolist(), nbr[:, 1].tolist()
-    visited = [False] * flat.size
-    for ends in order_start.values():
-        n0, p0 = ends[0]
+    visited = [False] * len(nbr_a)
+    order: list[int] = []
+    bounds = [0]
+    for p0 in starts:
         cur, prev = p0, -1
-        chain = []
         while cur >= 0 and not visited[cur]:
             visited[cur] = True
-            chain.append(cur)
+            order.append(cur)
             n_a, n_b = nbr_a[cur], nbr_b[cur]
             nxt = n_a if n_a != prev else n_b
             if nxt >= 0 and visited[nxt]:
                 nxt = n_b if nxt == n_a else n_a
                 nxt = nxt if nxt >= 0 and not visited[nxt] else -1
             prev, cur = cur, nxt
-        if not chain:
-            continue
-        rr, cc = np.divmod(flat[np.asarray(chain)], w)
-        path = np.column_stack([cc, rr]).astype(float)
-        last_px = chain[-1]
-        n1 = next((n for n, p in ends[1:] if p == last_px), None)
-        if n1 is None:
-            n1 = ends[1][0] if len(ends) > 1 else n0
-        G.add_edge(n0, n1, path=np.vstack([G.nodes[n0]["xy"], path, G.nodes[n1]["xy"]]))
-    return SkeletonGraph(G)
+        bounds.append(len(order))
+    return np.asarray(order, dtype=np.int64), bounds
 
 
 def _path_length(path: NDArray[np.float64]) -> float:
