@@ -74,8 +74,15 @@ def _feature_planes(image: GeoImage) -> tuple[NDArray[np.float32], tuple[str, ..
         # grey tone in 0–100 (= image.grey · 100) and the excess green's numerator and
         # denominator (2g − r − b, r + g + b + 1e-6), each one pass of cv2.transform
         L = cv2.transform(data, np.array([[29.9, 58.7, 11.4]], dtype=np.float32))
-        nd = cv2.transform(data, np.array([[-1, 2, -1, 0], [1, 1, 1, 1e-6]], dtype=np.float32))
-        num, den = cv2.split(nd)
+        # the numerator by a one-output transform (OpenCV's 3 → 1 path: a quarter of the
+        # 3 → 2 one's cost plus its split), the denominator summed as the 3 → 2 transform
+        # sums it, offset first: ((1e-6 + r) + g) + b in float32 (checked bit for bit in
+        # tests/imagery/test_feature_planes.py): 7 → 4 ms on a 1024 × 768 colour frame
+        num = cv2.transform(data, np.array([[-1, 2, -1, 0]], dtype=np.float32))
+        den = tmp
+        np.add(data[..., 0], np.float32(1e-6), out=den)
+        den += data[..., 1]
+        den += data[..., 2]
         cv2.divide(num, den, dst=out[3])
         cv2.split(cv2.cvtColor(data, cv2.COLOR_RGB2Lab), [out[0], out[1], out[2]])
         texture = out[4]
@@ -524,16 +531,21 @@ def classify_unsupervised(
         # a broadcast masked copy: a third of the cost of boolean indexing of the (6, N) block
         np.copyto(M, np.float32(0.0), where=invalid[None, :])
     # argmax over the 6 class planes (first maximum wins, as np.argmax), as whole-plane
-    # comparisons: numpy's argmax along a short axis is a slow per-pixel loop
+    # comparisons: numpy's argmax along a short axis is a slow per-pixel loop. In OpenCV: a
+    # 0/255 mask of "better" by cv2.compare and the class written through it by cv2.copyTo
+    # (numpy's masked copy branches per pixel: 5.7 → ~3 ms on the benchmark crop, 5× on
+    # noisy memberships); the same labels, tests/imagery/test_feature_planes.py
+    N = M.shape[1]
     best = M[0].copy()
-    arg = np.zeros(M.shape[1], dtype=np.int8)
-    better = np.empty(M.shape[1], dtype=bool)
+    arg = np.zeros((1, N), dtype=np.uint8)
+    fill = np.empty((1, N), dtype=np.uint8)
     for c in range(1, M.shape[0]):
-        np.greater(M[c], best, out=better)
-        np.copyto(arg, np.int8(c), where=better)
+        better = cv2.compare(M[c], best, cv2.CMP_GT).reshape(1, N)
         cv2.max(best, M[c], dst=best)  # OpenCV's SIMD max (numpy's NaN-aware one is slower)
+        fill[...] = c
+        cv2.copyTo(fill, better, dst=arg)
+    labels = arg.reshape(N).view(np.int8)
     if not all_valid:
-        np.copyto(arg, np.int8(-1), where=invalid)
-    labels = arg
+        np.copyto(labels, np.int8(-1), where=invalid)
     memberships = M.reshape(-1, rows, cols).transpose(1, 2, 0)  # (rows, cols, 6), class planes contiguous
     return Classification(memberships, labels.reshape(rows, cols), classes)
