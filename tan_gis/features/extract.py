@@ -42,6 +42,7 @@ from tan_gis.imagery.morphology import (
     _union,
     adaptive_threshold,
     binary_morphology,
+    components_with_stats,
     content_context,
     directional_opening,
     disk,
@@ -227,7 +228,7 @@ def _polygons_exact(
     transform = image.transform
     sub = mask
     if mask.mean() < 0.05:
-        _, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+        _, lab, stats = components_with_stats(mask)
         area = stats[:, cv2.CC_STAT_AREA] * image.gsd_m**2
         could = area + 4.0 * area / image.gsd_m * tol + slack >= min_area_m2
         could[0] = False

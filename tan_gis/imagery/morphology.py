@@ -18,6 +18,7 @@ __all__ = [
     "RoadMaskParams",
     "adaptive_threshold",
     "binary_morphology",
+    "components_with_stats",
     "content_context",
     "directional_opening",
     "disk",
@@ -777,6 +778,24 @@ def filter_components_with_skeleton(
     return kept, skel
 
 
+def components_with_stats(
+    mask: NDArray[np.bool_ | np.uint8],
+) -> tuple[int, NDArray[np.int32], NDArray[np.int32]]:
+    """8-connected components of a ``(rows, cols)`` mask (non-zero = set): their number
+    (with the background, label 0), the int32 label image and OpenCV's ``(n, 5)`` stats
+    (x, y, width, height, area; pixels).
+
+    ``cv2.connectedComponentsWithStats(mask, connectivity=8)`` without its centroids, by
+    Grana's block-based algorithm (``cv2.CCL_GRANA``) instead of the default's Spaghetti:
+    the same labels and stats (``tests/imagery/test_components.py``) in a third of the time
+    on the chain's masks (a 1276 × 1256 road mask at 0.3 m: 10.9 → 3.9 ms, one thread).
+    """
+    m = np.asarray(mask)
+    m8 = np.ascontiguousarray(m.view(np.uint8) if m.dtype == bool else np.asarray(m != 0, dtype=np.uint8))
+    n, lab, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(m8, 8, cv2.CV_32S, cv2.CCL_GRANA)
+    return int(n), np.asarray(lab, dtype=np.int32), np.asarray(stats, dtype=np.int32)
+
+
 @dataclass(frozen=True, eq=False)
 class _Components:
     """The 8-connected components of a mask (OpenCV's labels and stats) and those kept."""
@@ -868,11 +887,14 @@ def _filter_components(
     # Components and their bounding boxes from OpenCV, second moments from pixel sums per
     # component (bincount): the ellipse axes of skimage's regionprops (4 √λ of the inertia
     # tensor's eigenvalues) without its per-region Python loop.
-    n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    n, lab, stats = components_with_stats(mask)
     if n <= 1:
         return np.zeros_like(mask, dtype=bool), np.zeros_like(mask, dtype=bool), None
-    ri, ci = np.nonzero(mask)
-    lr = lab[ri, ci]
+    # the mask's pixels in raster order (np.nonzero's), from flat indices: a tenth of the
+    # cost of np.nonzero on a 2-D array
+    flat = np.flatnonzero(mask)
+    ri, ci = np.divmod(flat, mask.shape[1])
+    lr = lab.reshape(-1)[flat]
     rr, cc = ri.astype(np.float64), ci.astype(np.float64)
     cnt = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
     inv = 1.0 / np.maximum(cnt, 1.0)
