@@ -227,7 +227,7 @@ def _polygons_exact(
         return []
     transform = image.transform
     sub = mask
-    if mask.mean() < 0.05:
+    if np.count_nonzero(mask) / mask.size < 0.05:  # mask.mean() without a float64 copy
         _, lab, stats = components_with_stats(mask)
         area = stats[:, cv2.CC_STAT_AREA] * image.gsd_m**2
         could = area + 4.0 * area / image.gsd_m * tol + slack >= min_area_m2
