@@ -333,19 +333,29 @@ def _centrelines(sg: SkeletonGraph, image: GeoImage, common: dict[str, str]) -> 
     allp = np.concatenate([p for *_, p in edges])
     x, y = image.pixel_to_xy(allp[:, 0], allp[:, 1])
     xy = np.split(np.column_stack([x, y]), np.cumsum([len(p) for *_, p in edges])[:-1])
-    start, end, cm, cx, nodes_json, samples = [], [], [], [], [], []
+    start, end, curvs, node_sets, samples = [], [], [], [], []
     for (u, v, _), (s, nodes, curv) in zip(edges, centreline_splines(xy), strict=True):
         if len(s) < 2:
             continue
         start.append(u)
         end.append(v)
-        a = np.abs(curv)
-        cm.append(float(np.mean(a)))
-        cx.append(float(np.max(a)))
-        nodes_json.append(json.dumps(np.round(nodes, 3).tolist()))
+        curvs.append(curv)
+        node_sets.append(nodes)
         samples.append(s)
     if not samples:
         return gpd.GeoDataFrame(columns=_CENTRELINE_COLUMNS, geometry="geometry", crs=image.crs)
+    # per-line attributes over all lines at once (a few µs of numpy and json overhead per
+    # line otherwise): |curvature|'s mean as np.mean sums it (np.add.reduce of the line's
+    # values, divided by their count) and its maximum by one reduceat; the node lists
+    # rounded in one call and written by one json.dumps, then cut into the lines' lists
+    # (numbers only, so "], [" separates the points): the same strings as a json.dumps per line
+    a = np.abs(np.concatenate(curvs))
+    cb = np.concatenate([[0], np.cumsum([len(c) for c in curvs])]).tolist()
+    cm = [float(np.add.reduce(a[cb[i] : cb[i + 1]]) / (cb[i + 1] - cb[i])) for i in range(len(curvs))]
+    cx = np.maximum.reduceat(a, cb[:-1]).tolist()
+    nb = np.concatenate([[0], np.cumsum([len(n) for n in node_sets])]).tolist()
+    points = json.dumps(np.round(np.concatenate(node_sets), 3).tolist())[2:-2].split("], [")
+    nodes_json = ["[[" + "], [".join(points[nb[i] : nb[i + 1]]) + "]]" for i in range(len(node_sets))]
     lines = shapely.linestrings(
         np.concatenate(samples), indices=np.repeat(np.arange(len(samples)), [len(s) for s in samples])
     )

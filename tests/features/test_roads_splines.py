@@ -38,3 +38,40 @@ def test_parametric_fit_differs_with_smoothing() -> None:
     a = _parametric_fit(p, 0.0, 30)
     b = _parametric_fit(p, 60.0, 30)
     assert not np.array_equal(a[1], b[1])
+
+
+def test_centreline_attributes_are_the_per_line_reference() -> None:
+    """The layer's curvature statistics and node JSON, computed over all lines at once, are
+    what np.mean, np.max and json.dumps give line by line."""
+    import json
+
+    import cv2
+    from affine import Affine
+
+    from tan_gis.features.extract import _centrelines
+    from tan_gis.features.roads import centreline_splines, road_graph_from_mask
+    from tan_gis.imagery.raster import GeoImage
+
+    mask = np.zeros((200, 240), np.uint8)
+    cv2.line(mask, (5, 100), (235, 100), 1, 5)
+    cv2.line(mask, (120, 5), (120, 195), 1, 5)
+    cv2.ellipse(mask, (60, 50), (40, 25), 20, 0, 300, 1, 4)
+    cv2.line(mask, (150, 150), (230, 185), 1, 4)
+    image = GeoImage(
+        np.zeros((200, 240, 1), np.float32),
+        np.ones((200, 240), bool),
+        Affine(0.5, 0, 1e5, 0, -0.5, 5e5),
+        None,
+        0.5,
+        "t",
+    )
+    sg = road_graph_from_mask(mask.astype(bool), 0.5)
+    layer = _centrelines(sg, image, {"source": "s", "epoch": ""})
+    paths = [d["path"] for *_, d in sg.graph.edges(data=True)]
+    xy = [np.column_stack(image.pixel_to_xy(p[:, 0], p[:, 1])) for p in paths]
+    ref = [r for r in centreline_splines(xy) if len(r[0]) >= 2]
+    assert len(layer) == len(ref) >= 4
+    for (_, nodes, curv), (_, row) in zip(ref, layer.iterrows(), strict=True):
+        assert row["curvature_mean"] == float(np.mean(np.abs(curv)))
+        assert row["curvature_max"] == float(np.max(np.abs(curv)))
+        assert row["spline_nodes"] == json.dumps(np.round(nodes, 3).tolist())
