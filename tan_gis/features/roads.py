@@ -21,7 +21,7 @@ from scipy.spatial import cKDTree
 from skimage.morphology import skeletonize
 
 from tan_gis._errors import ValidationError
-from tan_gis.features.skeleton import SkeletonGraph, _close, prune_spurs, skeleton_graph
+from tan_gis.features.skeleton import SkeletonGraph, _close, _path_lengths, prune_spurs, skeleton_graph
 
 __all__ = [
     "Intersection",
@@ -303,11 +303,9 @@ def _merge_close_junctions(sg: SkeletonGraph, max_px: float) -> None:
     candidates, each checked again when its turn comes, as earlier merges change the graph)."""
     G = sg.graph
     deg = dict(G.degree())
-    candidates = [
-        (u, v)
-        for u, v, d in G.edges(data=True)
-        if u != v and deg[u] >= 3 and deg[v] >= 3 and _length(d["path"]) <= max_px
-    ]
+    between = [(u, v, d["path"]) for u, v, d in G.edges(data=True) if u != v and deg[u] >= 3 and deg[v] >= 3]
+    lengths = _path_lengths([p for *_, p in between])
+    candidates = [(u, v) for (u, v, _), n in zip(between, lengths, strict=True) if n <= max_px]
     for u, v in candidates:
         if u not in G or v not in G or not G.has_edge(u, v) or G.degree(u) < 3 or G.degree(v) < 3:
             continue

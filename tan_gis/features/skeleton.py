@@ -8,6 +8,7 @@ is a Python walk, linear in the number of skeleton pixels.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -251,6 +252,18 @@ def _path_length(path: NDArray[np.float64]) -> float:
     return float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
 
 
+def _path_lengths(paths: list[NDArray[np.float64]]) -> list[float]:
+    """:func:`_path_length` of each ``(K, 2)`` path: the steps of all of them in one
+    ``np.hypot`` call, each path's summed by ``np.sum`` over its own steps (the same
+    pairwise sum, so the same floats), without three numpy calls per path."""
+    if not paths:
+        return []
+    bounds = np.cumsum([0, *(len(p) for p in paths)]).tolist()
+    allp = np.concatenate(paths)
+    steps = np.hypot(*np.diff(allp, axis=0).T) if len(allp) > 1 else np.zeros(0)
+    return [float(np.sum(steps[a : b - 1])) if b - a > 1 else 0.0 for a, b in itertools.pairwise(bounds)]
+
+
 def _close(a: NDArray[np.float64], b: tuple[float, float]) -> bool:
     """``np.allclose(a, b)`` for two 2-vectors, in plain floats (a tenth of its cost)."""
     return all(abs(float(x) - y) <= 1e-8 + 1e-5 * abs(y) for x, y in zip(a, b, strict=True))
@@ -262,11 +275,13 @@ def prune_spurs(sg: SkeletonGraph, min_length_px: float, *, rounds: int = 3) -> 
     G = sg.graph
     for _ in range(rounds):
         deg = dict(G.degree())
-        spurs = [
-            (u, v, k)
+        ends = [
+            (u, v, k, d["path"])
             for u, v, k, d in G.edges(keys=True, data=True)
-            if (deg[u] == 1) != (deg[v] == 1) and _path_length(d["path"]) < min_length_px
+            if (deg[u] == 1) != (deg[v] == 1)
         ]
+        lengths = _path_lengths([p for *_, p in ends])
+        spurs = [(u, v, k) for (u, v, k, _), n in zip(ends, lengths, strict=True) if n < min_length_px]
         if not spurs:
             break
         for u, v, k in spurs:

@@ -49,3 +49,13 @@ def test_walk_orders_a_chain_from_its_start() -> None:
     )
     assert order.tolist() == [3, 2, 1, 0, 4]
     assert bounds == [0, 4, 5]
+
+
+def test_path_lengths_are_each_paths_own_sum() -> None:
+    rng = np.random.default_rng(5)
+    paths = [np.cumsum(rng.normal(size=(int(n), 2)), axis=0) for n in rng.integers(1, 300, 40)]
+    paths.insert(3, np.zeros((1, 2)))
+    got = S._path_lengths(paths)
+    assert got == [S._path_length(p) for p in paths]
+    assert S._path_lengths([]) == []
+    assert got[3] == 0.0 and min(got[:3]) > 0.0
