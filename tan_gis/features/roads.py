@@ -475,16 +475,37 @@ def _refine_junctions(sg: SkeletonGraph, fit_px: float) -> None:
     for b, j in enumerate(reach["owner"].astype(np.int64).tolist()):
         by_node.setdefault(j, []).append(b)
     moved: dict[int, float] = {}  # node → how far it moved, px
+    # The junctions to solve again are solved in batches, not one by one: a junction's fit
+    # reads its own branches only, which only its neighbours' moves change, so a batch of
+    # junctions no two of which are neighbours, none of whose neighbours has moved since it
+    # joined, solved together on the graph as it is, gives each the result of its own solve
+    # in turn (each node's sums in _branch_lines are its own). The batch is solved, and its
+    # junctions moved, before the first junction next to one of them is decided or moved.
+    pending: list[int] = []
+    pending_set: set[int] = set()
+
+    def flush() -> None:
+        if pending:
+            fix, fix_ok = _junction_fixes(sg, pending, fit_px)
+            for i, p in enumerate(pending):
+                if fix_ok[i]:
+                    moved[p] = _move_node(sg, p, fix[i])
+            pending.clear()
+            pending_set.clear()
+
     for j, n in enumerate(nodes):
+        branches = by_node.get(j, ())
+        if pending_set and any(far[b] in pending_set for b in branches):
+            flush()
         if any(
             far[b] != n and far[b] in moved and (total[b] - moved[far[b]] <= fit_px + 1e-6 or inner[b] < 2)
-            for b in by_node.get(j, ())
+            for b in branches
         ):
-            one, one_ok = _junction_fixes(sg, [n], fit_px)
-            if one_ok[0]:
-                moved[n] = _move_node(sg, n, one[0])
+            pending.append(n)
+            pending_set.add(n)
         elif ok[j]:
             moved[n] = _move_node(sg, n, new_xy[j])
+    flush()
 
 
 def _length(path: NDArray[np.float64]) -> float:
