@@ -384,8 +384,11 @@ def linear_support_with_seeds(
         )
         rn = _rotated_ones(h, w, theta, dw, dh)
         if needed is not None:
-            needed = needed[~keep.flat[needed]]  # a kept cell stays kept (an OR over angles)
-            keep.flat[needed] |= _support_at(
+            # a kept cell stays kept (an OR over angles); the cells through a flat view
+            # (ndarray.flat's indexing is 6× slower: ~7 → 1 ms on the benchmark crop)
+            keep_flat = keep.reshape(-1)
+            needed = needed[~keep_flat[needed]]
+            keep_flat[needed] |= _support_at(
                 rf,
                 rn,
                 np.asarray(m, dtype=np.float64),
@@ -646,7 +649,9 @@ def _excess(
 
 def adaptive_threshold(membership: NDArray[np.floating], valid: NDArray[np.bool_]) -> float:
     """Otsu threshold of a membership map over the valid pixels (clamped to [0.3, 0.7])."""
-    vals = np.clip(membership[valid] * 255.0, 0, 255).astype(np.uint8)
+    # (every pixel valid: the raster-order values without the boolean gather's copy)
+    picked = membership.reshape(-1) if valid.all() else membership[valid]
+    vals = np.clip(picked * 255.0, 0, 255).astype(np.uint8)
     if vals.size == 0:
         return 0.5
     t, _ = cv2.threshold(vals.reshape(-1, 1), 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
