@@ -686,14 +686,16 @@ def centreline_splines(
     keep_all = np.concatenate([[True], seg > 1e-9]) if len(allp) else np.zeros(0, bool)
     fits: list[tuple[int, list[NDArray[np.float64]]]] = []  # (path, [x, y, dx, dy, ddx, ddy])
     short: dict[int, NDArray[np.float64]] = {}
+    # repeated points per path, after its first (whose seg is the previous path's gap): one
+    # cumulative count for all paths instead of a copy and a test per path
+    repeats = np.concatenate([[0], np.cumsum(~keep_all)]).tolist()
     for i, p in enumerate(ps):
         s, e = bounds[i], bounds[i + 1]
-        keep = keep_all[s:e].copy()
-        if len(keep):
-            keep[0] = True
-        if keep.all():
+        if e - s < 2 or repeats[e] == repeats[s + 1]:  # no repeated point
             length = float(np.sum(seg[s : e - 1])) if e - s > 1 else 0.0
         else:
+            keep = keep_all[s:e].copy()
+            keep[0] = True
             p = p[keep]
             length = float(np.sum(np.hypot(*np.diff(p, axis=0).T))) if len(p) > 1 else 0.0
         if len(p) < 4 or length < 2.0:
