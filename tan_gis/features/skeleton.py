@@ -136,7 +136,13 @@ def skeleton_graph(skeleton: NDArray[np.bool_]) -> SkeletonGraph:
     for p, q in ((ia, ib), (ib, ia)):
         m = (node_lab[p] > 0) & (edge_lab[q] > 0)
         attach.append(np.column_stack([edge_lab[q[m]], node_lab[p[m]], eidx[q[m]]]))
-    att = np.unique(np.vstack(attach), axis=0)
+    # the unique rows in lexicographic order (np.unique(axis=0)'s), as unique int64 keys: a
+    # fifth of the cost of the row-wise unique
+    rows3 = np.vstack(attach)
+    n_lab_span, px_span = int(n_nodes) + 1, int(flat.size) + 1
+    keys = np.unique((rows3[:, 0] * n_lab_span + rows3[:, 1]) * px_span + rows3[:, 2])
+    el, rest = np.divmod(keys, n_lab_span * px_span)
+    att = np.column_stack([el, *np.divmod(rest, px_span)])
     # Direct node-node adjacency (two junction clusters touching diagonally, or an end next to a junction).
     la, lb = node_lab[ia], node_lab[ib]
     mnn = (la > 0) & (lb > 0) & (la != lb)
