@@ -65,7 +65,15 @@ def _feature_planes(image: GeoImage) -> tuple[NDArray[np.float32], tuple[str, ..
     19 ms CPU on a 1024 × 768 colour frame.
     """
     win = max(3, int(round(1.5 / image.gsd_m)) | 1)
-    data = np.ascontiguousarray(image.data, dtype=np.float32)  # one copy when given a view
+    data = np.asarray(image.data)
+    if not (
+        data.dtype == np.float32
+        and data.strides[2] == 4
+        and data.strides[1] == 4 * data.shape[2]
+        and data.strides[0] > 0
+    ):
+        data = np.ascontiguousarray(data, dtype=np.float32)
+    # else contiguous rows, e.g. a window of a larger image: OpenCV reads it in place (no copy)
     rows, cols, bands = data.shape
     colour = bands == 3
     out = np.empty((5 if colour else 3, rows, cols), dtype=np.float32)

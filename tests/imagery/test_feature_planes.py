@@ -48,3 +48,13 @@ def test_labels_are_the_first_maximum_of_the_memberships(seed: int) -> None:
     ref[~valid] = -1
     np.testing.assert_array_equal(cls.labels, ref)
     assert len(np.unique(cls.labels[valid])) > 1
+
+
+@pytest.mark.parametrize("bands", [1, 3])
+def test_a_window_view_gives_the_planes_of_its_copy(bands: int) -> None:
+    big = _colour(21, (120, 150))[..., :bands]
+    for view in (big[10:90, 20:140], big[::-1][5:70, 3:99], big[:, ::2][:50]):
+        a, names_a = _feature_planes(_image(view))
+        b, names_b = _feature_planes(_image(np.ascontiguousarray(view)))
+        assert names_a == names_b
+        np.testing.assert_array_equal(a, b)
