@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import bisect
+import functools
 import json
 import math
 from dataclasses import dataclass
@@ -11,11 +12,16 @@ import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import splev, splprep
+
+try:  # FITPACK's own wrappers, what splprep and splev call (see _parametric_fit)
+    from scipy.interpolate import _dfitpack, _fitpack
+except ImportError:  # pragma: no cover - a SciPy without them: the public calls
+    _dfitpack = _fitpack = None
 from scipy.spatial import cKDTree
 from skimage.morphology import skeletonize
 
 from tan_gis._errors import ValidationError
-from tan_gis.features.skeleton import SkeletonGraph, _close, prune_spurs, skeleton_graph
+from tan_gis.features.skeleton import SkeletonGraph, _close, _path_lengths, prune_spurs, skeleton_graph
 
 __all__ = [
     "Intersection",
@@ -297,11 +303,9 @@ def _merge_close_junctions(sg: SkeletonGraph, max_px: float) -> None:
     candidates, each checked again when its turn comes, as earlier merges change the graph)."""
     G = sg.graph
     deg = dict(G.degree())
-    candidates = [
-        (u, v)
-        for u, v, d in G.edges(data=True)
-        if u != v and deg[u] >= 3 and deg[v] >= 3 and _length(d["path"]) <= max_px
-    ]
+    between = [(u, v, d["path"]) for u, v, d in G.edges(data=True) if u != v and deg[u] >= 3 and deg[v] >= 3]
+    lengths = _path_lengths([p for *_, p in between])
+    candidates = [(u, v) for (u, v, _), n in zip(between, lengths, strict=True) if n <= max_px]
     for u, v in candidates:
         if u not in G or v not in G or not G.has_edge(u, v) or G.degree(u) < 3 or G.degree(v) < 3:
             continue
@@ -471,16 +475,37 @@ def _refine_junctions(sg: SkeletonGraph, fit_px: float) -> None:
     for b, j in enumerate(reach["owner"].astype(np.int64).tolist()):
         by_node.setdefault(j, []).append(b)
     moved: dict[int, float] = {}  # node → how far it moved, px
+    # The junctions to solve again are solved in batches, not one by one: a junction's fit
+    # reads its own branches only, which only its neighbours' moves change, so a batch of
+    # junctions no two of which are neighbours, none of whose neighbours has moved since it
+    # joined, solved together on the graph as it is, gives each the result of its own solve
+    # in turn (each node's sums in _branch_lines are its own). The batch is solved, and its
+    # junctions moved, before the first junction next to one of them is decided or moved.
+    pending: list[int] = []
+    pending_set: set[int] = set()
+
+    def flush() -> None:
+        if pending:
+            fix, fix_ok = _junction_fixes(sg, pending, fit_px)
+            for i, p in enumerate(pending):
+                if fix_ok[i]:
+                    moved[p] = _move_node(sg, p, fix[i])
+            pending.clear()
+            pending_set.clear()
+
     for j, n in enumerate(nodes):
+        branches = by_node.get(j, ())
+        if pending_set and any(far[b] in pending_set for b in branches):
+            flush()
         if any(
             far[b] != n and far[b] in moved and (total[b] - moved[far[b]] <= fit_px + 1e-6 or inner[b] < 2)
-            for b in by_node.get(j, ())
+            for b in branches
         ):
-            one, one_ok = _junction_fixes(sg, [n], fit_px)
-            if one_ok[0]:
-                moved[n] = _move_node(sg, n, one[0])
+            pending.append(n)
+            pending_set.add(n)
         elif ok[j]:
             moved[n] = _move_node(sg, n, new_xy[j])
+    flush()
 
 
 def _length(path: NDArray[np.float64]) -> float:
@@ -661,22 +686,22 @@ def centreline_splines(
     keep_all = np.concatenate([[True], seg > 1e-9]) if len(allp) else np.zeros(0, bool)
     fits: list[tuple[int, list[NDArray[np.float64]]]] = []  # (path, [x, y, dx, dy, ddx, ddy])
     short: dict[int, NDArray[np.float64]] = {}
+    # repeated points per path, after its first (whose seg is the previous path's gap): one
+    # cumulative count for all paths instead of a copy and a test per path
+    repeats = np.concatenate([[0], np.cumsum(~keep_all)]).tolist()
     for i, p in enumerate(ps):
         s, e = bounds[i], bounds[i + 1]
-        keep = keep_all[s:e].copy()
-        if len(keep):
-            keep[0] = True
-        if keep.all():
+        if e - s < 2 or repeats[e] == repeats[s + 1]:  # no repeated point
             length = float(np.sum(seg[s : e - 1])) if e - s > 1 else 0.0
         else:
+            keep = keep_all[s:e].copy()
+            keep[0] = True
             p = p[keep]
             length = float(np.sum(np.hypot(*np.diff(p, axis=0).T))) if len(p) > 1 else 0.0
         if len(p) < 4 or length < 2.0:
             short[i] = p
             continue
-        tck, _ = splprep([p[:, 0], p[:, 1]], k=3, s=len(p) * smooth_m**2)
-        u = np.linspace(0, 1, max(int(length), 8))
-        fits.append((i, [*splev(u, tck), *splev(u, tck, der=1), *splev(u, tck, der=2)]))
+        fits.append((i, _parametric_fit(p, len(p) * smooth_m**2, max(int(length), 8))))
     if fits:
         x, y, dx, dy, ddx, ddy = (np.concatenate([f[1][j] for f in fits]) for j in range(6))
         curv = (dx * ddy - dy * ddx) / np.maximum((dx * dx + dy * dy) ** 1.5, 1e-12)
@@ -708,6 +733,60 @@ def centreline_splines(
         else:
             p = short[i]
             out.append((p, p[[0, -1]] if len(p) else p, np.zeros(len(p))))
+    return out
+
+
+@functools.lru_cache(maxsize=512)
+def _unit_steps(n: int) -> NDArray[np.float64]:
+    """``np.linspace(0, 1, n)``, read-only and cached per ``n`` (roads of one length share it;
+    a fresh ``linspace`` costs ~25 µs, a tenth of a road's fit)."""
+    u = np.linspace(0, 1, n)
+    u.flags.writeable = False
+    return u
+
+
+def _parametric_fit(p: NDArray[np.float64], s: float, n: int) -> list[NDArray[np.float64]]:
+    """A smoothing cubic B-spline of the path ``p`` ``(m, 2)`` (smoothing ``s``), sampled at
+    ``n`` equal parameter steps over [0, 1]: ``[x, y, dx, dy, ddx, ddy]``, each ``(n,)``.
+
+    ``splprep([p[:, 0], p[:, 1]], k=3, s=s)`` then ``splev`` at ``der`` = 0, 1, 2, as the very
+    FITPACK routines those call (``_fitpack._parcur``, ``_dfitpack.splev``/``splder``) with
+    the arguments they pass: the same numbers (``tests/features/test_roads_splines.py``), without
+    the wrappers' ~25 µs of Python per call (9 calls per road: 27 → ~15 ms for the 138 roads of
+    the 1024 × 768 benchmark crop). Hand-written because SciPy has no batched parametric fit;
+    falls back to the public calls when the private modules are missing."""
+    k = 3
+    m = len(p)
+    if _fitpack is None or _dfitpack is None or m <= k:
+        tck, _ = splprep([p[:, 0], p[:, 1]], k=k, s=s)
+        u = np.linspace(0, 1, n)
+        return [*splev(u, tck), *splev(u, tck, der=1), *splev(u, tck, der=2)]
+    nest = max(m + 2 * k if s != 0 else m + k + 1, 2 * k + 3)
+    t, c, o = _fitpack._parcur(
+        np.ascontiguousarray(p, dtype=float).reshape(-1),
+        np.ones(m, float),
+        np.zeros(m, float),
+        0,
+        1,
+        k,
+        0,
+        0,
+        s,
+        np.array([], float),
+        nest,
+        np.array([], float),
+        np.array([], _dfitpack.types.intvar.dtype),
+        0,
+    )
+    ier = int(o["ier"])
+    if ier > 0:  # splprep's warnings and errors (rare: a degenerate path); let it report them
+        tck, _ = splprep([p[:, 0], p[:, 1]], k=k, s=s)
+        t, c = tck[0], np.concatenate(tck[1])
+    cx, cy = np.asarray(c).reshape(2, len(t) - k - 1)
+    u = _unit_steps(n)
+    out = [_dfitpack.splev(t, cx, k, u, 0)[0], _dfitpack.splev(t, cy, k, u, 0)[0]]
+    for der in (1, 2):
+        out += [_dfitpack.splder(t, cx, k, u, der, 0)[0], _dfitpack.splder(t, cy, k, u, der, 0)[0]]
     return out
 
 
