@@ -745,6 +745,32 @@ def _unit_steps(n: int) -> NDArray[np.float64]:
     return u
 
 
+_FAST_FITPACK: list[bool] = []  # the self-check's verdict, once per process
+
+
+def _fast_fitpack_ok() -> bool:
+    """Whether the private FITPACK calls of :func:`_parametric_fit` exist and give what the
+    public ``splprep``/``splev`` give, checked once per process on a small curved path: a SciPy
+    whose private signatures changed then falls back to the public calls instead of failing."""
+    if not _FAST_FITPACK:
+        ok = _fitpack is not None and _dfitpack is not None
+        if ok:
+            t = np.linspace(0.0, 3.0, 12)
+            p = np.column_stack([10.0 * t, 4.0 * np.sin(t)])
+            try:
+                _FAST_FITPACK.append(True)  # so the fast path runs below
+                fast = _parametric_fit(p, 2.0, 7)
+                tck, _ = splprep([p[:, 0], p[:, 1]], k=3, s=2.0)
+                u = np.linspace(0, 1, 7)
+                ref = [*splev(u, tck), *splev(u, tck, der=1), *splev(u, tck, der=2)]
+                ok = all(np.array_equal(a, b) for a, b in zip(fast, ref, strict=True))
+            except Exception:  # any failure of a private API means: do not use it
+                ok = False
+            _FAST_FITPACK.clear()
+        _FAST_FITPACK.append(ok)
+    return _FAST_FITPACK[0]
+
+
 def _parametric_fit(p: NDArray[np.float64], s: float, n: int) -> list[NDArray[np.float64]]:
     """A smoothing cubic B-spline of the path ``p`` ``(m, 2)`` (smoothing ``s``), sampled at
     ``n`` equal parameter steps over [0, 1]: ``[x, y, dx, dy, ddx, ddy]``, each ``(n,)``.
@@ -757,7 +783,7 @@ def _parametric_fit(p: NDArray[np.float64], s: float, n: int) -> list[NDArray[np
     falls back to the public calls when the private modules are missing."""
     k = 3
     m = len(p)
-    if _fitpack is None or _dfitpack is None or m <= k:
+    if not _fast_fitpack_ok() or m <= k:
         tck, _ = splprep([p[:, 0], p[:, 1]], k=k, s=s)
         u = np.linspace(0, 1, n)
         return [*splev(u, tck), *splev(u, tck, der=1), *splev(u, tck, der=2)]

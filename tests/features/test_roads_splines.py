@@ -75,3 +75,20 @@ def test_centreline_attributes_are_the_per_line_reference() -> None:
         assert row["curvature_mean"] == float(np.mean(np.abs(curv)))
         assert row["curvature_max"] == float(np.max(np.abs(curv)))
         assert row["spline_nodes"] == json.dumps(np.round(nodes, 3).tolist())
+
+
+def test_a_broken_private_fitpack_falls_back_to_the_public_calls(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A SciPy whose private FITPACK signatures changed: the self-check refuses the fast path and
+    the public calls give the same spline, instead of a TypeError from deep inside SciPy."""
+    from tan_gis.features import roads
+
+    class _Broken:
+        def _parcur(self, *args: object) -> None:
+            raise TypeError("changed signature")
+
+    monkeypatch.setattr(roads, "_fitpack", _Broken())
+    monkeypatch.setattr(roads, "_FAST_FITPACK", [])
+    assert not roads._fast_fitpack_ok()
+    p = np.column_stack([np.arange(30.0), np.sin(np.arange(30.0) / 5)])
+    for g, w in zip(_parametric_fit(p, 3.0, 12), _reference(p, 3.0, 12), strict=True):
+        np.testing.assert_array_equal(g, w)
