@@ -120,8 +120,12 @@ def distance_map(
         dist = np.full((rows, cols), max_m, np.float32)
     else:
         mask = cv2.DIST_MASK_PRECISE if precise else cv2.DIST_MASK_5
-        dist = cv2.distanceTransform(canvas, cv2.DIST_L2, mask).astype(np.float32) * res
-    return DistanceMap(np.minimum(dist, max_m), x0, y1, res)
+        # in place (float32 × res, then the clip): the same values as fresh copies, without
+        # faulting in new pages for each of them (~1.5 MB a field)
+        dist = cv2.distanceTransform(canvas, cv2.DIST_L2, mask).astype(np.float32, copy=False)
+        dist *= np.float32(res)
+        np.minimum(dist, np.float32(max_m), out=dist)
+    return DistanceMap(dist, x0, y1, res)
 
 
 @dataclass(frozen=True)
@@ -383,6 +387,42 @@ class DistanceField:
         out[1:, far] = 0.0  # no gradient where clipped
         return out[0], out[1], out[2]
 
+    def sampler(
+        self, n: int, clip_m: float
+    ) -> Callable[[NDArray[np.float64], NDArray[np.float64]], tuple[NDArray[np.float64], ...]]:
+        """:meth:`sample` for ``n`` points at a time, given as easting and northing arrays
+        ``(n,)``, with its buffers allocated once (a fit samples ~15 times): the same values
+        as :meth:`sample`, bit for bit."""
+        g = self.grid
+        w = 512
+        rows = max((n + w - 1) // w, 1)
+        m = np.full((rows * w, 2), -10.0, np.float32)
+        m3 = m.reshape(rows, w, 2)
+        inv = 1.0 / g.res
+        k0, k1 = -g.x0 * inv - 0.5, g.y1 * inv - 0.5
+        clip = min(clip_m, self.max_m)
+        border = (self.max_m, 0.0, 0.0, 0.0)
+        layers = self.layers
+        tmp = np.empty(n)
+
+        def at(x: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+            np.multiply(x, inv, out=tmp)
+            np.add(tmp, k0, out=tmp)
+            m[:n, 0] = tmp
+            np.multiply(y, -inv, out=tmp)
+            np.add(tmp, k1, out=tmp)
+            m[:n, 1] = tmp
+            v = cv2.remap(
+                layers, m3, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=border
+            ).reshape(-1, 3)[:n]
+            out = v.T.astype(float)
+            far = out[0] >= clip
+            np.minimum(out[0], clip, out=out[0])
+            out[1:, far] = 0.0
+            return out[0], out[1], out[2]
+
+        return at
+
 
 def distance_field(
     geoms: Iterable[shapely.Geometry],
@@ -400,7 +440,9 @@ def distance_field(
     dm = distance_map(geoms, bounds, res, max_m=max_m, precise=precise)
     k = np.array([[-0.5, 0.0, 0.5]], np.float32) / np.float32(res)
     gx = cv2.filter2D(dm.dist, cv2.CV_32F, k, borderType=cv2.BORDER_REPLICATE)
-    gy = -cv2.filter2D(dm.dist, cv2.CV_32F, k.T, borderType=cv2.BORDER_REPLICATE)  # rows run south
+    # rows run south: the northing derivative with the kernel negated (bit for bit the negated
+    # result, rounding being symmetric, without a negated copy)
+    gy = cv2.filter2D(dm.dist, cv2.CV_32F, -k.T, borderType=cv2.BORDER_REPLICATE)
     return DistanceField(dm, np.asarray(cv2.merge([dm.dist, gx, gy]), dtype=np.float32), max_m)
 
 
@@ -423,23 +465,29 @@ def _cauchy_lm(
     raw Jacobian at the end.
     """
 
-    def rho(r: NDArray[np.float64]) -> float:
-        return float(np.sum(np.log1p((r / f_scale) ** 2)))
+    def zed(r: NDArray[np.float64]) -> NDArray[np.float64]:
+        z = r / f_scale
+        z *= z  # (r / f)², computed once per evaluation for the cost and the weights
+        return z
 
     p = np.asarray(p0, dtype=float).copy()
     r, J = fun(p)
-    cost = rho(r)
+    z = zed(r)
+    cost = float(np.sum(np.log1p(z)))
     lam = 1e-3
     for _ in range(max_iter):
-        w = 1.0 / (1.0 + (r / f_scale) ** 2)
+        w = 1.0 / (1.0 + z)
         Jw = J * w[:, None]
         A = Jw.T @ J
         g = Jw.T @ r
         diag = np.maximum(np.diag(A), 1e-12)
+        neg_g = -g
         accepted = converged = False
         for _ in range(8):
+            damped = A.copy()
+            damped.flat[::4] += lam * diag  # A + λ diag(diag), the off-diagonal untouched
             try:
-                step = np.linalg.solve(A + lam * np.diag(diag), -g)
+                step = np.linalg.solve(damped, neg_g)
             except np.linalg.LinAlgError:
                 lam *= 10.0
                 continue
@@ -450,7 +498,8 @@ def _cauchy_lm(
                 break
             pn = p + step
             rn, Jn = fun(pn)
-            cn = rho(rn)
+            zn = zed(rn)
+            cn = float(np.sum(np.log1p(zn)))
             if cn <= cost:
                 accepted = True
                 break
@@ -458,7 +507,7 @@ def _cauchy_lm(
         if converged or not accepted:
             break
         small = cost - cn <= 1e-9 * max(cost, 1.0)
-        p, r, J, cost = pn, rn, Jn, cn
+        p, r, J, z, cost = pn, rn, Jn, zn, cn
         lam = max(lam / 3.0, 1e-9)
         if small:
             break
@@ -506,11 +555,10 @@ def refine_lines(
         x0, y0 = moved.min(axis=0) - margin_m
         x1, y1 = moved.max(axis=0) + margin_m
         field = distance_field(db, (x0, y0, x1, y1), res, max_m=clip_m)
-    dist_field = field
     return _rigid_fit(
         pts,
         start,
-        lambda q: dist_field.sample(q, clip_m),
+        field.sampler(len(pts), clip_m),
         f_scale_m=f_scale_m,
         inlier_m=inlier_m,
         correlation_m=correlation_m,
@@ -525,7 +573,7 @@ def refine_lines(
 def _rigid_fit(
     pts: NDArray[np.float64],
     start: Rigid2D,
-    residual: Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], ...]],
+    residual: Callable[[NDArray[np.float64], NDArray[np.float64]], tuple[NDArray[np.float64], ...]],
     *,
     f_scale_m: float,
     inlier_m: float,
@@ -538,8 +586,8 @@ def _rigid_fit(
 ) -> LineFit:
     """The rigid fit shared by :func:`refine_lines` and :func:`polish_lines`.
 
-    ``residual(q)`` gives, for moved samples ``q`` ``(N, 2)``, the truncated distances ``r``
-    ``(N,)`` and their gradient ``(gx, gy)`` with respect to ``q``; the chain rule through the
+    ``residual(qx, qy)`` gives, for the moved samples' eastings and northings ``(N,)``, the
+    truncated distances ``r`` ``(N,)`` and their gradient ``(gx, gy)``; the chain rule through the
     rotation about ``(start.cx, start.cy)`` gives the Jacobian in (θ, tx, ty). Cauchy
     Levenberg–Marquardt from ``start``, then the covariance ``s² (JᵀJ)⁻¹`` (``s²`` the inliers'
     mean squared residual, floored at ``sigma_floor_m²``, inflated by ``correlation_m / step_m``).
@@ -548,17 +596,29 @@ def _rigid_fit(
     d = pts - (cx, cy)
 
     dx, dy = np.ascontiguousarray(d[:, 0]), np.ascontiguousarray(d[:, 1])
-    q = np.empty((len(pts), 2))
-    jac_out = np.empty((len(pts), 3))
+    n = len(pts)
+    rx, ry, qx, qy, t = (np.empty(n) for _ in range(5))
+    jac_out = np.empty((n, 3))
 
     def fun(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        # the motion of Rigid2D.apply written out (this runs ~15 times per fit)
+        # the motion of Rigid2D.apply written out (this runs ~15 times per fit), into buffers
+        # allocated once: the same operations, in the same order, as
+        # rx, ry = c dx − s dy, s dx + c dy; q = (rx + cx + tx, ry + cy + ty)
         c, s = np.cos(p[0]), np.sin(p[0])
-        rx, ry = c * dx - s * dy, s * dx + c * dy  # rotated offsets from the centre
-        q[:, 0] = rx + (cx + p[1])
-        q[:, 1] = ry + (cy + p[2])
-        r, gx, gy = residual(q)
-        jac_out[:, 0] = gy * rx - gx * ry  # d/dθ of the rotated point, dotted with the gradient
+        np.multiply(c, dx, out=rx)
+        np.multiply(s, dy, out=t)
+        np.subtract(rx, t, out=rx)  # rotated offsets from the centre
+        np.multiply(s, dx, out=ry)
+        np.multiply(c, dy, out=t)
+        np.add(ry, t, out=ry)
+        np.add(rx, cx + p[1], out=qx)
+        np.add(ry, cy + p[2], out=qy)
+        r, gx, gy = residual(qx, qy)
+        # d/dθ of the rotated point, dotted with the gradient: gy rx − gx ry
+        np.multiply(gy, rx, out=t)
+        jac_out[:, 0] = t
+        np.multiply(gx, ry, out=t)
+        jac_out[:, 0] -= t
         jac_out[:, 1] = gx
         jac_out[:, 2] = gy
         return r, jac_out.copy()
@@ -636,7 +696,8 @@ def polish_lines(
     nrm = np.column_stack([-tan[:, 1], tan[:, 0]])
     tree = cKDTree(xy)
 
-    def residual(q: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    def residual(qx: NDArray[np.float64], qy: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        q = np.column_stack([qx, qy])
         dist, k = tree.query(q, distance_upper_bound=clip_m + spacing_m)
         near = np.isfinite(dist)
         k = np.where(near, k, 0)
