@@ -20,6 +20,7 @@ chamfer match, robust to missing and extra lines on either side.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -191,24 +192,36 @@ def search_lines(
     cx, cy = centre
     bounds = (cx - reach, cy - reach, cx + reach, cy + reach)
     dm = distance_map(db, bounds, res, max_m=6 * sigma_m)
-    prox = np.exp(-(dm.dist**2) / (2 * sigma_m**2)).astype(np.float32)
+    prox = np.exp(-(dm.dist**2) / (2 * sigma_m**2)).astype(np.float32, copy=False)
     n_yaw = max(int(np.floor(yaw_range_deg / yaw_step_deg)), 0)
     r2 = radius_m**2
     f = max(int(round(coarse_res / res)), 1) if refine_yaw else 1
     if f > 1:  # the proximity averaged over f × f cells (the coarse level)
         hc, wc = prox.shape[0] // f, prox.shape[1] // f
-        level = prox[: hc * f, : wc * f].reshape(hc, f, wc, f).mean(axis=(1, 3))
+        if f == 2:  # the same sums in the same order as the mean below, without its strided reduce
+            h2, w2 = hc * 2, wc * 2
+            level = (
+                (prox[0:h2:2, 0:w2:2] + prox[0:h2:2, 1:w2:2]) + (prox[1:h2:2, 0:w2:2] + prox[1:h2:2, 1:w2:2])
+            ) / np.float32(4)
+        else:
+            level = prox[: hc * f, : wc * f].reshape(hc, f, wc, f).mean(axis=(1, 3))
     else:
         level = prox
     lres = res * f
 
+    d0, d1 = pts[:, 0] - cx, pts[:, 1] - cy
+
     def cells(k: int, cell: float) -> tuple[NDArray[np.intp], NDArray[np.intp], float, float]:
         """Cells (col, row) of the samples rotated by heading step ``k`` relative to their
         bounding box's top-left, and the grid cell (u0, v0) of that corner at zero shift."""
-        q = Rigid2D(np.radians(k * yaw_step_deg), 0.0, 0.0, cx, cy).apply(pts)
-        qx0, qy1 = q[:, 0].min(), q[:, 1].max()
-        tc = np.floor((q[:, 0] - qx0) / cell).astype(np.intp)
-        tr = np.floor((qy1 - q[:, 1]) / cell).astype(np.intp)
+        # Rigid2D(θ, 0, 0, cx, cy).apply(pts) written out, the same operations in its order
+        th = np.radians(k * yaw_step_deg)
+        c, s = np.cos(th), np.sin(th)
+        qx = c * d0 - s * d1 + cx + 0.0
+        qy = s * d0 + c * d1 + cy + 0.0
+        qx0, qy1 = qx.min(), qy.max()
+        tc = np.floor((qx - qx0) / cell).astype(np.intp)
+        tr = np.floor((qy1 - qy) / cell).astype(np.intp)
         return tc, tr, (qx0 - dm.x0) / cell, (dm.y1 - qy1) / cell
 
     peaks: list[tuple[float, Rigid2D]] = []
@@ -446,6 +459,38 @@ def distance_field(
     return DistanceField(dm, np.asarray(cv2.merge([dm.dist, gx, gy]), dtype=np.float32), max_m)
 
 
+def _solve3(
+    a: list[list[float]], diag: list[float], lam: float, b: list[float]
+) -> NDArray[np.float64] | None:
+    """``(A + lam diag(diag)) x = b`` for one symmetric 3 × 3 system (Python floats; None when
+    singular), by the adjugate (Cramer's rule) written out.
+
+    ``np.linalg.solve`` spent ~20 µs of argument checking and LAPACK dispatch per call on a
+    3 × 3 system, about 20 calls per fit; this takes ~2 µs and gives the same solution to
+    rounding (relative differences below 1e-9 on the fits' systems, see the tests).
+    """
+    a00, a01, a02 = a[0][0] + lam * diag[0], a[0][1], a[0][2]
+    a11, a12 = a[1][1] + lam * diag[1], a[1][2]
+    a22 = a[2][2] + lam * diag[2]
+    c00 = a11 * a22 - a12 * a12  # cofactors of the symmetric matrix
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    if not (det != 0.0 and math.isfinite(det)):
+        return None
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    b0, b1, b2 = b
+    return np.array(
+        [
+            (c00 * b0 + c01 * b1 + c02 * b2) / det,
+            (c01 * b0 + c11 * b1 + c12 * b2) / det,
+            (c02 * b0 + c12 * b1 + c22 * b2) / det,
+        ]
+    )
+
+
 def _cauchy_lm(
     fun: Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]],
     p0: NDArray[np.float64],
@@ -480,15 +525,13 @@ def _cauchy_lm(
         Jw = J * w[:, None]
         A = Jw.T @ J
         g = Jw.T @ r
-        diag = np.maximum(np.diag(A), 1e-12)
-        neg_g = -g
+        a = A.tolist()
+        diag = [max(a[0][0], 1e-12), max(a[1][1], 1e-12), max(a[2][2], 1e-12)]
+        neg_g = (-g).tolist()
         accepted = converged = False
         for _ in range(8):
-            damped = A.copy()
-            damped.flat[::4] += lam * diag  # A + λ diag(diag), the off-diagonal untouched
-            try:
-                step = np.linalg.solve(damped, neg_g)
-            except np.linalg.LinAlgError:
+            step = _solve3(a, diag, lam, neg_g)
+            if step is None:  # singular
                 lam *= 10.0
                 continue
             # a step below the tolerance is not worth an evaluation (damped steps that the
