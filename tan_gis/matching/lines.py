@@ -51,9 +51,21 @@ __all__ = [
 ]
 
 
+def _present(geoms: Iterable[shapely.Geometry | None]) -> NDArray[np.object_]:
+    """The geometries that are neither None nor empty, in order, ``(K,)`` of object: the
+    filter ``[g for g in geoms if g is not None and not g.is_empty]`` as one vectorised test
+    (a Python-level ``is_empty`` per DB geometry cost ~1 µs each, several times per frame)."""
+    seq = geoms if isinstance(geoms, list | tuple) else list(geoms)
+    arr = np.empty(len(seq), dtype=object)
+    arr[:] = seq
+    if len(arr) == 0:
+        return arr
+    return arr[~(shapely.is_missing(arr) | shapely.is_empty(arr))]
+
+
 def sample_lines(geoms: Iterable[shapely.Geometry], step_m: float) -> NDArray[np.float64]:
     """Points every ``step_m`` metres along (multi)line or polygon-boundary geometries, ``(N, 2)``."""
-    arr = np.asarray([g for g in geoms if g is not None and not g.is_empty], dtype=object)
+    arr = _present(geoms)
     if len(arr) == 0:
         return np.empty((0, 2))
     dense = shapely.segmentize(arr, step_m)
@@ -103,7 +115,7 @@ def distance_map(
         raise ValidationError(f"distance map {cols} × {rows} at {res} m is too large; search a smaller area")
     canvas = np.full((rows, cols), 255, np.uint8)
     dm = DistanceMap(np.zeros((1, 1), np.float32), x0, y1, res)
-    arr = np.asarray([g for g in geoms if g is not None and not g.is_empty], dtype=object)
+    arr = _present(geoms)
     if len(arr):
         # polygons by their outlines; only what reaches the grid (drawing clips the rest anyway)
         poly = np.isin(shapely.get_type_id(arr), (3, 6))
@@ -183,8 +195,8 @@ def search_lines(
     Returns None when there is nothing to match (no samples, or no DB line near).
     """
     pts = np.asarray(frame_xy, dtype=float)
-    db = [g for g in db_lines if g is not None and not g.is_empty]
-    if len(pts) < 10 or not db:
+    db = _present(db_lines)
+    if len(pts) < 10 or not len(db):
         return None
     fx0, fy0 = pts.min(axis=0)
     fx1, fy1 = pts.max(axis=0)
@@ -591,8 +603,8 @@ def refine_lines(
     if len(pts) < 10:
         return None
     if field is None:
-        db = [g for g in db_lines if g is not None and not g.is_empty]
-        if not db:
+        db = _present(db_lines)
+        if not len(db):
             return None
         moved = start.apply(pts)
         x0, y0 = moved.min(axis=0) - margin_m
@@ -715,7 +727,7 @@ def polish_lines(
     moved = start.apply(pts)
     lo, hi = moved.min(axis=0) - 4 * clip_m, moved.max(axis=0) + 4 * clip_m
     box = shapely.box(lo[0], lo[1], hi[0], hi[1])
-    arr = np.asarray([g for g in db_lines if g is not None and not g.is_empty], dtype=object)
+    arr = _present(db_lines)
     if len(arr) == 0:
         return None
     poly = np.isin(shapely.get_type_id(arr), (3, 6))
@@ -812,7 +824,7 @@ def _dist_at(
         return np.empty(0)
     x0, y0 = xy.min(axis=0) - clip_m - res
     x1, y1 = xy.max(axis=0) + clip_m + res
-    arr = np.asarray([g for g in targets if g is not None and not g.is_empty], dtype=object)
+    arr = _present(targets)
     if len(arr):
         poly = np.isin(shapely.get_type_id(arr), (3, 6))
         arr[poly] = shapely.boundary(arr[poly])
@@ -864,8 +876,8 @@ def line_evidence(
     LineEvidence
     """
     pts = np.asarray(frame_xy, dtype=float).reshape(-1, 2)
-    db = [g for g in db_lines if g is not None and not g.is_empty]
-    fr = [g for g in frame_lines if g is not None and not g.is_empty]
+    db = list(_present(db_lines))
+    fr = list(_present(frame_lines))
     fwd = _dist_at(db, motion.apply(pts), res, clip_m) if db else np.full(len(pts), clip_m)
     # DB samples in view: sample the DB lines clipped to the moved, shrunk footprint, then take
     # them back to the prior placement, where the frame lines are.
@@ -879,7 +891,7 @@ def line_evidence(
                    motion.cy + motion.ty - s * motion.cx - c * motion.cy]
         )  # fmt: skip
         clipped = shapely.intersection(np.asarray(db, dtype=object), m)
-        dbs = sample_lines([g for g in clipped if not g.is_empty], step_m)
+        dbs = sample_lines(clipped, step_m)  # (empty pieces dropped there)
         back = _inverse(motion).apply(dbs) if len(dbs) else dbs
         bwd = _dist_at(fr, back, res, clip_m) if fr else np.full(len(back), clip_m)
     return LineEvidence(

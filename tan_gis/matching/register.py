@@ -25,6 +25,7 @@
 from __future__ import annotations
 
 import time
+import weakref
 from concurrent.futures import ThreadPoolExecutor
 from concurrent.futures import TimeoutError as FutureTimeout
 from dataclasses import dataclass
@@ -166,6 +167,40 @@ class RegistrationParams:
     min_samples_per_radius: float = 1.0
     polish_max_m: float = 1.0
     vegetation_tiebreak: bool = True
+
+
+@dataclass(frozen=True)
+class _DBSide:
+    """What the association needs of a region's DB, whatever the frame: its line geometries
+    (road centrelines and shorelines, or water outlines), its imagery-drawn vegetation edges,
+    and its intersections with grid azimuths (true azimuths + the grid convergence)."""
+
+    lines: list[shapely.Geometry]
+    vegetation: list[shapely.Geometry]
+    intersections: IntersectionSet
+
+
+# Per loaded region, kept as long as the Region object lives (keyed by identity: a Region's
+# layers are not modified after loading). ~3 ms per frame of GeoDataFrame access, JSON parsing
+# of the branch azimuths and pyproj convergence, the same for every frame of a region.
+_DB_SIDES: weakref.WeakKeyDictionary[Region, _DBSide] = weakref.WeakKeyDictionary()
+
+
+def _db_side(region: Region) -> _DBSide:
+    """The region's :class:`_DBSide`, made on first use."""
+    got = _DB_SIDES.get(region)
+    if got is None:
+        db_pts = region.layers[INTERSECTIONS]
+        if len(db_pts):
+            conv = grid_north_offset_deg(
+                region.crs, db_pts.geometry.x.to_numpy(), db_pts.geometry.y.to_numpy()
+            )
+            d_int = IntersectionSet.from_frame(db_pts, azimuth_offset_deg=conv)
+        else:
+            d_int = IntersectionSet(np.empty((0, 2)), ())
+        got = _DBSide(_line_geoms(region.layers), _imagery_vegetation(region.layers), d_int)
+        _DB_SIDES[region] = got
+    return got
 
 
 def _layer_geoms(layers: dict[str, Any], name: str) -> list[shapely.Geometry]:
@@ -352,17 +387,18 @@ def register_features(
     p = params or RegistrationParams()
     t0 = time.perf_counter()
     frame_lines = _line_geoms(features)
-    db_lines = _line_geoms(region.layers)
+    db = _db_side(region)
+    db_lines = db.lines
     kw: dict[str, Any] = dict(
         sigma_h_m=sigma_h_m, sigma_yaw_deg=sigma_yaw_deg, p=p, parallel=parallel,
-        time_budget_s=time_budget_s, footprint=footprint,
+        time_budget_s=time_budget_s, footprint=footprint, d_int=db.intersections, shared={},
     )  # fmt: skip
     out = _associate(features, region, centre, frame_lines, db_lines, **kw)
     if not (
         p.vegetation_tiebreak and isinstance(out, FailedRegistration) and out.details.get("ambiguous_lines")
     ):
         return out
-    db_veg = _imagery_vegetation(region.layers)
+    db_veg = db.vegetation
     frame_veg = _layer_geoms(features, VEGETATION_EDGES)
     if not db_veg or not frame_veg:
         return out
@@ -402,8 +438,14 @@ def _associate(
     parallel: bool,
     time_budget_s: float | None,
     footprint: shapely.Geometry | None,
+    d_int: IntersectionSet,
+    shared: dict[str, Any],
 ) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
-    """:func:`register_features` on the given frame and DB lines (metres, the region's CRS)."""
+    """:func:`register_features` on the given frame and DB lines (metres, the region's CRS).
+
+    ``d_int`` are the region's intersections (grid azimuths); ``shared`` keeps the intersection
+    module's outcome for a second run on the same frame (the vegetation tie-break changes only
+    the lines: the same frame and DB intersections give the same polygons)."""
     t0 = time.perf_counter()
     radius = p.search_sigmas * sigma_h_m
     yaw_range = p.search_sigmas * sigma_yaw_deg
@@ -412,15 +454,23 @@ def _associate(
     samples = sample_lines(frame_lines, p.sample_step_m)
     # Frame intersections: grid azimuths of the frame CRS (= the region's CRS). DB azimuths are
     # from true North: grid = true + convergence.
-    f_int = IntersectionSet.from_frame(features.get(INTERSECTIONS, region.layers[INTERSECTIONS].iloc[:0]))
-    db_pts = region.layers[INTERSECTIONS]
-    if len(db_pts):
-        conv = grid_north_offset_deg(region.crs, db_pts.geometry.x.to_numpy(), db_pts.geometry.y.to_numpy())
-        d_int = IntersectionSet.from_frame(db_pts, azimuth_offset_deg=conv)
-    else:
-        d_int = IntersectionSet(np.empty((0, 2)), ())
+    if "f_int" not in shared:
+        shared["f_int"] = IntersectionSet.from_frame(
+            features.get(INTERSECTIONS, region.layers[INTERSECTIONS].iloc[:0])
+        )
+    f_int: IntersectionSet = shared["f_int"]
 
     def run_intersections() -> tuple[list[Rigid2D] | None, str]:
+        if "intersections" in shared:  # a second run on the same frame
+            h, why, info = shared["intersections"]
+            if info is not None:
+                details["intersections"] = dict(info)
+            return (None if h is None else list(h)), why
+        out = _run_intersections()
+        shared["intersections"] = (out[0], out[1], details.get("intersections"))
+        return out
+
+    def _run_intersections() -> tuple[list[Rigid2D] | None, str]:
         if len(f_int) < 3:
             return None, f"{len(f_int)} intersections in the frame (3 needed)"
         best, second = match_intersections(
