@@ -141,6 +141,20 @@ def distance_map(
     return DistanceMap(dist, x0, y1, res)
 
 
+def _block_mean(img: NDArray[np.float32], f: int) -> NDArray[np.float32]:
+    """Mean over ``f × f`` blocks of ``img`` ``(H, W)``, ``(H // f, W // f)`` (the trailing
+    rows and columns that do not fill a block dropped), bit for bit numpy's
+    ``img.reshape(h, f, w, f).mean(axis=(1, 3))``: for f = 2 (the coarse level of
+    :func:`search_lines`) the same sums in the same order, ``((a + b) + (c + d)) / 4``, on
+    strided views, without the strided reduction (about 2 ms a frame)."""
+    hc, wc = img.shape[0] // f, img.shape[1] // f
+    if f != 2:
+        return np.asarray(img[: hc * f, : wc * f].reshape(hc, f, wc, f).mean(axis=(1, 3)), dtype=img.dtype)
+    h2, w2 = hc * 2, wc * 2
+    s = (img[0:h2:2, 0:w2:2] + img[0:h2:2, 1:w2:2]) + (img[1:h2:2, 0:w2:2] + img[1:h2:2, 1:w2:2])
+    return np.asarray(s / np.float32(4), dtype=img.dtype)
+
+
 @dataclass(frozen=True)
 class LineHypothesis:
     """Best coarse alignment of the frame's lines.
@@ -208,17 +222,7 @@ def search_lines(
     n_yaw = max(int(np.floor(yaw_range_deg / yaw_step_deg)), 0)
     r2 = radius_m**2
     f = max(int(round(coarse_res / res)), 1) if refine_yaw else 1
-    if f > 1:  # the proximity averaged over f × f cells (the coarse level)
-        hc, wc = prox.shape[0] // f, prox.shape[1] // f
-        if f == 2:  # the same sums in the same order as the mean below, without its strided reduce
-            h2, w2 = hc * 2, wc * 2
-            level = (
-                (prox[0:h2:2, 0:w2:2] + prox[0:h2:2, 1:w2:2]) + (prox[1:h2:2, 0:w2:2] + prox[1:h2:2, 1:w2:2])
-            ) / np.float32(4)
-        else:
-            level = prox[: hc * f, : wc * f].reshape(hc, f, wc, f).mean(axis=(1, 3))
-    else:
-        level = prox
+    level = _block_mean(prox, f) if f > 1 else prox  # the coarse level
     lres = res * f
 
     d0, d1 = pts[:, 0] - cx, pts[:, 1] - cy
