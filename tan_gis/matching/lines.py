@@ -20,6 +20,7 @@ chamfer match, robust to missing and extra lines on either side.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -50,9 +51,21 @@ __all__ = [
 ]
 
 
+def _present(geoms: Iterable[shapely.Geometry | None]) -> NDArray[np.object_]:
+    """The geometries that are neither None nor empty, in order, ``(K,)`` of object: the
+    filter ``[g for g in geoms if g is not None and not g.is_empty]`` as one vectorised test
+    (a Python-level ``is_empty`` per DB geometry cost ~1 µs each, several times per frame)."""
+    seq = geoms if isinstance(geoms, list | tuple) else list(geoms)
+    arr = np.empty(len(seq), dtype=object)
+    arr[:] = seq
+    if len(arr) == 0:
+        return arr
+    return arr[~(shapely.is_missing(arr) | shapely.is_empty(arr))]
+
+
 def sample_lines(geoms: Iterable[shapely.Geometry], step_m: float) -> NDArray[np.float64]:
     """Points every ``step_m`` metres along (multi)line or polygon-boundary geometries, ``(N, 2)``."""
-    arr = np.asarray([g for g in geoms if g is not None and not g.is_empty], dtype=object)
+    arr = _present(geoms)
     if len(arr) == 0:
         return np.empty((0, 2))
     dense = shapely.segmentize(arr, step_m)
@@ -102,7 +115,7 @@ def distance_map(
         raise ValidationError(f"distance map {cols} × {rows} at {res} m is too large; search a smaller area")
     canvas = np.full((rows, cols), 255, np.uint8)
     dm = DistanceMap(np.zeros((1, 1), np.float32), x0, y1, res)
-    arr = np.asarray([g for g in geoms if g is not None and not g.is_empty], dtype=object)
+    arr = _present(geoms)
     if len(arr):
         # polygons by their outlines; only what reaches the grid (drawing clips the rest anyway)
         poly = np.isin(shapely.get_type_id(arr), (3, 6))
@@ -120,8 +133,26 @@ def distance_map(
         dist = np.full((rows, cols), max_m, np.float32)
     else:
         mask = cv2.DIST_MASK_PRECISE if precise else cv2.DIST_MASK_5
-        dist = cv2.distanceTransform(canvas, cv2.DIST_L2, mask).astype(np.float32) * res
-    return DistanceMap(np.minimum(dist, max_m), x0, y1, res)
+        # in place (float32 × res, then the clip): the same values as fresh copies, without
+        # faulting in new pages for each of them (~1.5 MB a field)
+        dist = cv2.distanceTransform(canvas, cv2.DIST_L2, mask).astype(np.float32, copy=False)
+        dist *= np.float32(res)
+        np.minimum(dist, np.float32(max_m), out=dist)
+    return DistanceMap(dist, x0, y1, res)
+
+
+def _block_mean(img: NDArray[np.float32], f: int) -> NDArray[np.float32]:
+    """Mean over ``f × f`` blocks of ``img`` ``(H, W)``, ``(H // f, W // f)`` (the trailing
+    rows and columns that do not fill a block dropped), bit for bit numpy's
+    ``img.reshape(h, f, w, f).mean(axis=(1, 3))``: for f = 2 (the coarse level of
+    :func:`search_lines`) the same sums in the same order, ``((a + b) + (c + d)) / 4``, on
+    strided views, without the strided reduction (about 2 ms a frame)."""
+    hc, wc = img.shape[0] // f, img.shape[1] // f
+    if f != 2:
+        return np.asarray(img[: hc * f, : wc * f].reshape(hc, f, wc, f).mean(axis=(1, 3)), dtype=img.dtype)
+    h2, w2 = hc * 2, wc * 2
+    s = (img[0:h2:2, 0:w2:2] + img[0:h2:2, 1:w2:2]) + (img[1:h2:2, 0:w2:2] + img[1:h2:2, 1:w2:2])
+    return np.asarray(s / np.float32(4), dtype=img.dtype)
 
 
 @dataclass(frozen=True)
@@ -178,8 +209,8 @@ def search_lines(
     Returns None when there is nothing to match (no samples, or no DB line near).
     """
     pts = np.asarray(frame_xy, dtype=float)
-    db = [g for g in db_lines if g is not None and not g.is_empty]
-    if len(pts) < 10 or not db:
+    db = _present(db_lines)
+    if len(pts) < 10 or not len(db):
         return None
     fx0, fy0 = pts.min(axis=0)
     fx1, fy1 = pts.max(axis=0)
@@ -187,24 +218,26 @@ def search_lines(
     cx, cy = centre
     bounds = (cx - reach, cy - reach, cx + reach, cy + reach)
     dm = distance_map(db, bounds, res, max_m=6 * sigma_m)
-    prox = np.exp(-(dm.dist**2) / (2 * sigma_m**2)).astype(np.float32)
+    prox = np.exp(-(dm.dist**2) / (2 * sigma_m**2)).astype(np.float32, copy=False)
     n_yaw = max(int(np.floor(yaw_range_deg / yaw_step_deg)), 0)
     r2 = radius_m**2
     f = max(int(round(coarse_res / res)), 1) if refine_yaw else 1
-    if f > 1:  # the proximity averaged over f × f cells (the coarse level)
-        hc, wc = prox.shape[0] // f, prox.shape[1] // f
-        level = prox[: hc * f, : wc * f].reshape(hc, f, wc, f).mean(axis=(1, 3))
-    else:
-        level = prox
+    level = _block_mean(prox, f) if f > 1 else prox  # the coarse level
     lres = res * f
+
+    d0, d1 = pts[:, 0] - cx, pts[:, 1] - cy
 
     def cells(k: int, cell: float) -> tuple[NDArray[np.intp], NDArray[np.intp], float, float]:
         """Cells (col, row) of the samples rotated by heading step ``k`` relative to their
         bounding box's top-left, and the grid cell (u0, v0) of that corner at zero shift."""
-        q = Rigid2D(np.radians(k * yaw_step_deg), 0.0, 0.0, cx, cy).apply(pts)
-        qx0, qy1 = q[:, 0].min(), q[:, 1].max()
-        tc = np.floor((q[:, 0] - qx0) / cell).astype(np.intp)
-        tr = np.floor((qy1 - q[:, 1]) / cell).astype(np.intp)
+        # Rigid2D(θ, 0, 0, cx, cy).apply(pts) written out, the same operations in its order
+        th = np.radians(k * yaw_step_deg)
+        c, s = np.cos(th), np.sin(th)
+        qx = c * d0 - s * d1 + cx + 0.0
+        qy = s * d0 + c * d1 + cy + 0.0
+        qx0, qy1 = qx.min(), qy.max()
+        tc = np.floor((qx - qx0) / cell).astype(np.intp)
+        tr = np.floor((qy1 - qy) / cell).astype(np.intp)
         return tc, tr, (qx0 - dm.x0) / cell, (dm.y1 - qy1) / cell
 
     peaks: list[tuple[float, Rigid2D]] = []
@@ -383,6 +416,42 @@ class DistanceField:
         out[1:, far] = 0.0  # no gradient where clipped
         return out[0], out[1], out[2]
 
+    def sampler(
+        self, n: int, clip_m: float
+    ) -> Callable[[NDArray[np.float64], NDArray[np.float64]], tuple[NDArray[np.float64], ...]]:
+        """:meth:`sample` for ``n`` points at a time, given as easting and northing arrays
+        ``(n,)``, with its buffers allocated once (a fit samples ~15 times): the same values
+        as :meth:`sample`, bit for bit."""
+        g = self.grid
+        w = 512
+        rows = max((n + w - 1) // w, 1)
+        m = np.full((rows * w, 2), -10.0, np.float32)
+        m3 = m.reshape(rows, w, 2)
+        inv = 1.0 / g.res
+        k0, k1 = -g.x0 * inv - 0.5, g.y1 * inv - 0.5
+        clip = min(clip_m, self.max_m)
+        border = (self.max_m, 0.0, 0.0, 0.0)
+        layers = self.layers
+        tmp = np.empty(n)
+
+        def at(x: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+            np.multiply(x, inv, out=tmp)
+            np.add(tmp, k0, out=tmp)
+            m[:n, 0] = tmp
+            np.multiply(y, -inv, out=tmp)
+            np.add(tmp, k1, out=tmp)
+            m[:n, 1] = tmp
+            v = cv2.remap(
+                layers, m3, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=border
+            ).reshape(-1, 3)[:n]
+            out = v.T.astype(float)
+            far = out[0] >= clip
+            np.minimum(out[0], clip, out=out[0])
+            out[1:, far] = 0.0
+            return out[0], out[1], out[2]
+
+        return at
+
 
 def distance_field(
     geoms: Iterable[shapely.Geometry],
@@ -400,8 +469,42 @@ def distance_field(
     dm = distance_map(geoms, bounds, res, max_m=max_m, precise=precise)
     k = np.array([[-0.5, 0.0, 0.5]], np.float32) / np.float32(res)
     gx = cv2.filter2D(dm.dist, cv2.CV_32F, k, borderType=cv2.BORDER_REPLICATE)
-    gy = -cv2.filter2D(dm.dist, cv2.CV_32F, k.T, borderType=cv2.BORDER_REPLICATE)  # rows run south
+    # rows run south: the northing derivative with the kernel negated (bit for bit the negated
+    # result, rounding being symmetric, without a negated copy)
+    gy = cv2.filter2D(dm.dist, cv2.CV_32F, -k.T, borderType=cv2.BORDER_REPLICATE)
     return DistanceField(dm, np.asarray(cv2.merge([dm.dist, gx, gy]), dtype=np.float32), max_m)
+
+
+def _solve3(
+    a: list[list[float]], diag: list[float], lam: float, b: list[float]
+) -> NDArray[np.float64] | None:
+    """``(A + lam diag(diag)) x = b`` for one symmetric 3 × 3 system (Python floats; None when
+    singular), by the adjugate (Cramer's rule) written out.
+
+    ``np.linalg.solve`` spent ~20 µs of argument checking and LAPACK dispatch per call on a
+    3 × 3 system, about 20 calls per fit; this takes ~2 µs and gives the same solution to
+    rounding (relative differences below 1e-9 on the fits' systems, see the tests).
+    """
+    a00, a01, a02 = a[0][0] + lam * diag[0], a[0][1], a[0][2]
+    a11, a12 = a[1][1] + lam * diag[1], a[1][2]
+    a22 = a[2][2] + lam * diag[2]
+    c00 = a11 * a22 - a12 * a12  # cofactors of the symmetric matrix
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    if not (det != 0.0 and math.isfinite(det)):
+        return None
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    b0, b1, b2 = b
+    return np.array(
+        [
+            (c00 * b0 + c01 * b1 + c02 * b2) / det,
+            (c01 * b0 + c11 * b1 + c12 * b2) / det,
+            (c02 * b0 + c12 * b1 + c22 * b2) / det,
+        ]
+    )
 
 
 def _cauchy_lm(
@@ -423,24 +526,28 @@ def _cauchy_lm(
     raw Jacobian at the end.
     """
 
-    def rho(r: NDArray[np.float64]) -> float:
-        return float(np.sum(np.log1p((r / f_scale) ** 2)))
+    def zed(r: NDArray[np.float64]) -> NDArray[np.float64]:
+        z = r / f_scale
+        z *= z  # (r / f)², computed once per evaluation for the cost and the weights
+        return z
 
     p = np.asarray(p0, dtype=float).copy()
     r, J = fun(p)
-    cost = rho(r)
+    z = zed(r)
+    cost = float(np.sum(np.log1p(z)))
     lam = 1e-3
     for _ in range(max_iter):
-        w = 1.0 / (1.0 + (r / f_scale) ** 2)
+        w = 1.0 / (1.0 + z)
         Jw = J * w[:, None]
         A = Jw.T @ J
         g = Jw.T @ r
-        diag = np.maximum(np.diag(A), 1e-12)
+        a = A.tolist()
+        diag = [max(a[0][0], 1e-12), max(a[1][1], 1e-12), max(a[2][2], 1e-12)]
+        neg_g = (-g).tolist()
         accepted = converged = False
         for _ in range(8):
-            try:
-                step = np.linalg.solve(A + lam * np.diag(diag), -g)
-            except np.linalg.LinAlgError:
+            step = _solve3(a, diag, lam, neg_g)
+            if step is None:  # singular
                 lam *= 10.0
                 continue
             # a step below the tolerance is not worth an evaluation (damped steps that the
@@ -450,7 +557,8 @@ def _cauchy_lm(
                 break
             pn = p + step
             rn, Jn = fun(pn)
-            cn = rho(rn)
+            zn = zed(rn)
+            cn = float(np.sum(np.log1p(zn)))
             if cn <= cost:
                 accepted = True
                 break
@@ -458,7 +566,7 @@ def _cauchy_lm(
         if converged or not accepted:
             break
         small = cost - cn <= 1e-9 * max(cost, 1.0)
-        p, r, J, cost = pn, rn, Jn, cn
+        p, r, J, z, cost = pn, rn, Jn, zn, cn
         lam = max(lam / 3.0, 1e-9)
         if small:
             break
@@ -499,18 +607,17 @@ def refine_lines(
     if len(pts) < 10:
         return None
     if field is None:
-        db = [g for g in db_lines if g is not None and not g.is_empty]
-        if not db:
+        db = _present(db_lines)
+        if not len(db):
             return None
         moved = start.apply(pts)
         x0, y0 = moved.min(axis=0) - margin_m
         x1, y1 = moved.max(axis=0) + margin_m
         field = distance_field(db, (x0, y0, x1, y1), res, max_m=clip_m)
-    dist_field = field
     return _rigid_fit(
         pts,
         start,
-        lambda q: dist_field.sample(q, clip_m),
+        field.sampler(len(pts), clip_m),
         f_scale_m=f_scale_m,
         inlier_m=inlier_m,
         correlation_m=correlation_m,
@@ -525,7 +632,7 @@ def refine_lines(
 def _rigid_fit(
     pts: NDArray[np.float64],
     start: Rigid2D,
-    residual: Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], ...]],
+    residual: Callable[[NDArray[np.float64], NDArray[np.float64]], tuple[NDArray[np.float64], ...]],
     *,
     f_scale_m: float,
     inlier_m: float,
@@ -538,8 +645,8 @@ def _rigid_fit(
 ) -> LineFit:
     """The rigid fit shared by :func:`refine_lines` and :func:`polish_lines`.
 
-    ``residual(q)`` gives, for moved samples ``q`` ``(N, 2)``, the truncated distances ``r``
-    ``(N,)`` and their gradient ``(gx, gy)`` with respect to ``q``; the chain rule through the
+    ``residual(qx, qy)`` gives, for the moved samples' eastings and northings ``(N,)``, the
+    truncated distances ``r`` ``(N,)`` and their gradient ``(gx, gy)``; the chain rule through the
     rotation about ``(start.cx, start.cy)`` gives the Jacobian in (θ, tx, ty). Cauchy
     Levenberg–Marquardt from ``start``, then the covariance ``s² (JᵀJ)⁻¹`` (``s²`` the inliers'
     mean squared residual, floored at ``sigma_floor_m²``, inflated by ``correlation_m / step_m``).
@@ -548,17 +655,29 @@ def _rigid_fit(
     d = pts - (cx, cy)
 
     dx, dy = np.ascontiguousarray(d[:, 0]), np.ascontiguousarray(d[:, 1])
-    q = np.empty((len(pts), 2))
-    jac_out = np.empty((len(pts), 3))
+    n = len(pts)
+    rx, ry, qx, qy, t = (np.empty(n) for _ in range(5))
+    jac_out = np.empty((n, 3))
 
     def fun(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        # the motion of Rigid2D.apply written out (this runs ~15 times per fit)
+        # the motion of Rigid2D.apply written out (this runs ~15 times per fit), into buffers
+        # allocated once: the same operations, in the same order, as
+        # rx, ry = c dx − s dy, s dx + c dy; q = (rx + cx + tx, ry + cy + ty)
         c, s = np.cos(p[0]), np.sin(p[0])
-        rx, ry = c * dx - s * dy, s * dx + c * dy  # rotated offsets from the centre
-        q[:, 0] = rx + (cx + p[1])
-        q[:, 1] = ry + (cy + p[2])
-        r, gx, gy = residual(q)
-        jac_out[:, 0] = gy * rx - gx * ry  # d/dθ of the rotated point, dotted with the gradient
+        np.multiply(c, dx, out=rx)
+        np.multiply(s, dy, out=t)
+        np.subtract(rx, t, out=rx)  # rotated offsets from the centre
+        np.multiply(s, dx, out=ry)
+        np.multiply(c, dy, out=t)
+        np.add(ry, t, out=ry)
+        np.add(rx, cx + p[1], out=qx)
+        np.add(ry, cy + p[2], out=qy)
+        r, gx, gy = residual(qx, qy)
+        # d/dθ of the rotated point, dotted with the gradient: gy rx − gx ry
+        np.multiply(gy, rx, out=t)
+        jac_out[:, 0] = t
+        np.multiply(gx, ry, out=t)
+        jac_out[:, 0] -= t
         jac_out[:, 1] = gx
         jac_out[:, 2] = gy
         return r, jac_out.copy()
@@ -612,7 +731,7 @@ def polish_lines(
     moved = start.apply(pts)
     lo, hi = moved.min(axis=0) - 4 * clip_m, moved.max(axis=0) + 4 * clip_m
     box = shapely.box(lo[0], lo[1], hi[0], hi[1])
-    arr = np.asarray([g for g in db_lines if g is not None and not g.is_empty], dtype=object)
+    arr = _present(db_lines)
     if len(arr) == 0:
         return None
     poly = np.isin(shapely.get_type_id(arr), (3, 6))
@@ -636,7 +755,8 @@ def polish_lines(
     nrm = np.column_stack([-tan[:, 1], tan[:, 0]])
     tree = cKDTree(xy)
 
-    def residual(q: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    def residual(qx: NDArray[np.float64], qy: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        q = np.column_stack([qx, qy])
         dist, k = tree.query(q, distance_upper_bound=clip_m + spacing_m)
         near = np.isfinite(dist)
         k = np.where(near, k, 0)
@@ -708,7 +828,7 @@ def _dist_at(
         return np.empty(0)
     x0, y0 = xy.min(axis=0) - clip_m - res
     x1, y1 = xy.max(axis=0) + clip_m + res
-    arr = np.asarray([g for g in targets if g is not None and not g.is_empty], dtype=object)
+    arr = _present(targets)
     if len(arr):
         poly = np.isin(shapely.get_type_id(arr), (3, 6))
         arr[poly] = shapely.boundary(arr[poly])
@@ -760,8 +880,8 @@ def line_evidence(
     LineEvidence
     """
     pts = np.asarray(frame_xy, dtype=float).reshape(-1, 2)
-    db = [g for g in db_lines if g is not None and not g.is_empty]
-    fr = [g for g in frame_lines if g is not None and not g.is_empty]
+    db = list(_present(db_lines))
+    fr = list(_present(frame_lines))
     fwd = _dist_at(db, motion.apply(pts), res, clip_m) if db else np.full(len(pts), clip_m)
     # DB samples in view: sample the DB lines clipped to the moved, shrunk footprint, then take
     # them back to the prior placement, where the frame lines are.
@@ -775,7 +895,7 @@ def line_evidence(
                    motion.cy + motion.ty - s * motion.cx - c * motion.cy]
         )  # fmt: skip
         clipped = shapely.intersection(np.asarray(db, dtype=object), m)
-        dbs = sample_lines([g for g in clipped if not g.is_empty], step_m)
+        dbs = sample_lines(clipped, step_m)  # (empty pieces dropped there)
         back = _inverse(motion).apply(dbs) if len(dbs) else dbs
         bwd = _dist_at(fr, back, res, clip_m) if fr else np.full(len(back), clip_m)
     return LineEvidence(
