@@ -374,6 +374,7 @@ def extract_features(
     seed: int = 0,
     work_gsd_m: float | None = None,
     discriminate: bool = True,
+    context: Context | None = None,
     progress: ProgressCallback | None = None,
 ) -> FeatureSet:
     """Run the whole chain on one image.
@@ -398,6 +399,10 @@ def extract_features(
         rival class to it (:func:`tan_gis.imagery.discriminate.discriminate_road_components`;
         on by default: SpaceNet Vegas over FCM seeds 0–4 min 0.20 → 0.30, no measured loss;
         rural scenes are left alone, where it lost, see ``docs/extraction.md``).
+    context : Context, optional
+        Scene context that chooses the road-mask parameters (e.g. a reference-DB tile's, for
+        a frame classified with that tile's model); by default decided from this image's class
+        fractions (:func:`~tan_gis.imagery.morphology.content_context`).
 
     Returns
     -------
@@ -430,7 +435,7 @@ def extract_features(
     t_cls = time.perf_counter(), time.process_time()
     report(progress, "extract", 0.3, "road mask")
     fractions = _class_fractions(cls)
-    mask, ctx, skeleton = _road_mask(image, cls, content_context(fractions))
+    mask, ctx, skeleton = _road_mask(image, cls, context or content_context(fractions))
     if discriminate and ctx.kind == "urban":  # rural scenes lose by it (docs/extraction.md)
         mask = discriminate_road_components(image, cls, mask).mask
         skeleton &= mask

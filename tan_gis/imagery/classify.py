@@ -10,6 +10,7 @@ hard labels, so later stages can threshold adaptively.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
@@ -19,11 +20,16 @@ from tan_gis._errors import ValidationError
 from tan_gis.imagery.raster import GeoImage
 from tan_gis.imagery.road_cue import road_ridge_cue
 
+if TYPE_CHECKING:
+    from tan_gis.imagery.model import ClassifierModel
+
 __all__ = [
     "CLASSES",
     "Classification",
     "FuzzyCMeans",
     "classify_unsupervised",
+    "classify_with_model",
+    "fit_classifier",
     "label_clusters",
     "pixel_features",
 ]
@@ -502,6 +508,44 @@ def classify_unsupervised(
     mixed cluster and no cluster is named road. Then the clustering is repeated with 1.5× and
     2× as many clusters (``retries`` times at most) until one is.
     """
+    return _fit_and_classify(
+        image, n_clusters=n_clusters, seed=seed, retries=retries, tol=tol, road_cue=road_cue
+    )[0]
+
+
+def fit_classifier(
+    image: GeoImage,
+    *,
+    n_clusters: int = 8,
+    seed: int = 0,
+    retries: int = 2,
+    tol: float = 1e-4,
+    road_cue: bool = False,
+) -> tuple[Classification, ClassifierModel]:
+    """:func:`classify_unsupervised` (the same classification, bit for bit) and its fitted model.
+
+    Returns
+    -------
+    Classification
+        As :func:`classify_unsupervised` gives it.
+    ClassifierModel
+        The fitted clustering, its feature names and cluster → class table
+        (:class:`tan_gis.imagery.model.ClassifierModel`; no scene context yet: the caller adds
+        it with ``with_context``), for :func:`classify_with_model` on other pixels.
+    """
+    from tan_gis.imagery.model import ClassifierModel
+
+    cls, fcm, names = _fit_and_classify(
+        image, n_clusters=n_clusters, seed=seed, retries=retries, tol=tol, road_cue=road_cue
+    )
+    return cls, ClassifierModel.from_fcm(fcm, cls.cluster_classes, names)
+
+
+def _fit_and_classify(
+    image: GeoImage, *, n_clusters: int, seed: int, retries: int, tol: float, road_cue: bool
+) -> tuple[Classification, FuzzyCMeans, tuple[str, ...]]:
+    """The body of :func:`classify_unsupervised`, also returning the fitted FCM and the
+    feature names."""
     planes, names = _feature_planes(image)
     if road_cue and names == FEATURES_GREY:  # grey: the cue as a 4th channel (_with_road_cue)
         planes, names = _with_road_cue(planes, image), FEATURES_GREY_CUE
@@ -515,6 +559,19 @@ def classify_unsupervised(
         classes = label_clusters(fcm.centres, names)
         if ROAD in classes:
             break
+    return _classification(fcm, classes, P, valid, rows, cols), fcm, names
+
+
+def _classification(
+    fcm: FuzzyCMeans,
+    classes: NDArray[np.int64],
+    P: NDArray[np.float32],
+    valid: NDArray[np.bool_],
+    rows: int,
+    cols: int,
+) -> Classification:
+    """The :class:`Classification` of feature planes ``P`` ``(F, rows · cols)`` by a fitted FCM
+    and its cluster → class table ``classes`` ``(k,)``; ``valid`` ``(rows · cols,)``."""
     to_class = np.zeros((len(classes), len(CLASSES)), dtype=np.float32)
     to_class[np.arange(len(classes)), classes] = 1.0
     M = fcm._memberships_planar(P, to_class)  # cluster memberships summed per class, (6, N)
@@ -537,3 +594,96 @@ def classify_unsupervised(
     labels = arg
     memberships = M.reshape(-1, rows, cols).transpose(1, 2, 0)  # (rows, cols, 6), class planes contiguous
     return Classification(memberships, labels.reshape(rows, cols), classes)
+
+
+def classify_with_model(
+    image: GeoImage,
+    model: ClassifierModel,
+    *,
+    warm_iter: int = 0,
+    restandardise: bool = False,
+    seed: int = 0,
+    sample: int = 20_000,
+) -> Classification:
+    """Classify ``image`` with a stored model: no random start, no rank rules.
+
+    Memberships come from the model's centres, classes from its cluster → class table
+    (``model.classes``), so pixels that the model's image called road are called road here
+    whatever this image's own clustering would have named them.
+
+    Parameters
+    ----------
+    image : GeoImage
+        Pixels to classify, at the working resolution. A colour image classified by a grey
+        model is reduced to its luminance (:attr:`GeoImage.grey`) first.
+    model : ClassifierModel
+        The fitted model (:func:`fit_classifier`, or one stored in a reference DB).
+    warm_iter : int
+        Fuzzy C-Means iterations on this image's valid pixels (a seeded subsample of
+        ``sample``) starting from the model's centres, the class table kept (0: the centres
+        as stored). Lets the centres follow a change of illumination or season.
+    restandardise : bool
+        Standardise the features by this image's own mean and standard deviation instead of
+        the model's (the centres then stay where they are relative to the image's spread: a
+        per-feature affine change of radiometry cancels).
+    seed, sample : int
+        Seed and size of the subsample for ``restandardise`` and ``warm_iter``.
+
+    Returns
+    -------
+    Classification
+        ``(rows, cols, 6)`` memberships and ``(rows, cols)`` labels on ``image``'s pixels;
+        ``cluster_classes`` is ``model.classes``.
+
+    Raises
+    ------
+    ValidationError
+        A grey image with a colour model, a negative ``warm_iter``, or an image without
+        enough valid pixels to adapt on.
+    """
+    if warm_iter < 0:
+        raise ValidationError(f"classify_with_model: warm_iter must be ≥ 0, got {warm_iter}")
+    if model.names != FEATURES_RGB and image.data.shape[2] == 3:
+        image = GeoImage(
+            image.grey[..., None], image.valid, image.transform, image.crs, image.gsd_m, image.name
+        )
+    planes, names = _feature_planes(image)
+    if model.names == FEATURES_GREY_CUE and names == FEATURES_GREY:
+        planes, names = _with_road_cue(planes, image), FEATURES_GREY_CUE
+    if names != model.names:
+        raise ValidationError(
+            f"classify_with_model: image {image.name!r} has features {list(names)}, the model "
+            f"was fitted on {list(model.names)}"
+        )
+    F, rows, cols = planes.shape
+    P = planes.reshape(F, -1)
+    valid = image.valid.reshape(-1)
+    fcm = model.fcm()
+    if warm_iter or restandardise:
+        idx = np.flatnonzero(valid)
+        if idx.size < fcm.n_clusters:
+            raise ValidationError(
+                f"classify_with_model: image {image.name!r} has {idx.size} valid pixels, "
+                f"fewer than the model's {fcm.n_clusters} clusters"
+            )
+        rng = np.random.default_rng(seed)
+        if idx.size > sample:
+            idx = np.sort(rng.choice(idx.size, sample, replace=False))
+            idx = np.flatnonzero(valid)[idx]
+        S = np.ascontiguousarray(P[:, idx])  # (F, n)
+        if restandardise:
+            mu, sd = S.astype(np.float64).mean(axis=1), S.astype(np.float64).std(axis=1)
+            fcm.scale_ = (mu, np.where(sd > 1e-9, sd, 1.0))
+        assert fcm.scale_ is not None and fcm.centres_ is not None
+        mu, sd = fcm.scale_
+        S64 = S.astype(np.float64)
+        for _ in range(warm_iter):
+            # one Bezdek update: memberships from the current centres, centres the u^m-weighted
+            # means (FuzzyCMeans.fit cannot start from given centres; its memberships can)
+            U = fcm._memberships_planar(S).astype(np.float64)  # (k, n)
+            W = U * U if fcm.m == 2.0 else U**fcm.m
+            wsum = W.sum(axis=1)
+            C = (W @ S64.T) / np.maximum(wsum, 1e-12)[:, None]  # (k, F), feature units
+            moved = wsum > 1e-6 * S.shape[1]  # an emptied cluster keeps its centre
+            fcm.centres_ = np.where(moved[:, None], (C - mu) / sd, fcm.centres_)
+    return _classification(fcm, model.classes.copy(), P, valid, rows, cols)
