@@ -26,12 +26,15 @@ from typing import Any
 
 import geopandas as gpd
 import numpy as np
+import pandas as pd
+import shapely
 from pyproj import CRS
 
 from tan_gis import __version__
 from tan_gis._atomic import atomic_path
 from tan_gis._errors import RasterError, ValidationError
 from tan_gis.frames.crs import transformer, utm_crs_for_bounds
+from tan_gis.imagery.model import MODEL_FORMAT
 from tan_gis.progress import ProgressCallback, report
 from tan_gis.refdb.build import (
     SIMPLIFY_M,
@@ -48,12 +51,13 @@ from tan_gis.refdb.io import (
     _write_gpkg,
     file_checksum,
     read_layers_file,
+    read_models_file,
     read_osm_sources,
     read_vector_file,
     read_vectors_gpkg,
     write_db,
 )
-from tan_gis.refdb.schema import AZIMUTH_REFERENCE, FEATURE_LAYERS, SCHEMA_VERSION
+from tan_gis.refdb.schema import AZIMUTH_REFERENCE, CLASSIFIER_MODEL_COLUMNS, FEATURE_LAYERS, SCHEMA_VERSION
 
 __all__ = ["BuildResult", "ImageryParams", "build_reference_db"]
 
@@ -338,11 +342,15 @@ def _mosaic_classifier(
 def _tile_job(
     args: tuple[str, Tile, tuple[float, float], ImageryParams, str, str, str, MosaicClassifier | None],
 ) -> str:
-    """Extract one tile and cache its core's layers; returns the cache file (pure but for
-    its own read and cache write, so it can run in any worker)."""
+    """Extract one tile and cache its core's layers and the classifier it was extracted with
+    (a one-row :data:`~tan_gis.refdb.schema.CLASSIFIER_MODELS` table, core in the grid's CRS);
+    returns the cache file (pure but for its own read and cache write, so it can run in any
+    worker)."""
     from rasterio.windows import Window
 
     from tan_gis.features.extract import extract_features
+    from tan_gis.imagery.classify import fit_classifier
+    from tan_gis.imagery.model import ClassifierModel, work_image
     from tan_gis.imagery.raster import GeoImage
 
     path, tile, (lo, hi), params, source, epoch, cache, model = args
@@ -351,23 +359,38 @@ def _tile_job(
         data, valid, transform, crs = _read_grid_window(grid, win, (lo, hi))
     from tan_gis.refdb.topology import empty_layer
 
+    fitted: ClassifierModel | None = None
     if valid.sum() < 64 or min(valid.shape) < 16:
         layers = {n: empty_layer(n, crs) for n in FEATURE_LAYERS}
     else:
         gsd = float(np.sqrt(abs(transform.a * transform.e)))
         image = GeoImage(data, valid, transform, crs, gsd, name=f"{path} tile {tile.index}")
-        work = _work_image(image) if model is not None else image
+        work = work_image(image)
         if model is None or _feature_names(work) != model.names:
             # no mosaic model, or a tile whose bands differ in kind from the fit window's
-            # (grey-as-RGB there, colour here): the tile's own fit
-            fs = extract_features(image, source=source, epoch=epoch, seed=params.seed)
+            # (grey-as-RGB there, colour here): the tile's own fit — the classification
+            # extract_features would compute itself on the same work image, bit for bit
+            cls, fitted = fit_classifier(work, seed=params.seed)
         else:
             cls = _apply_classifier(model, work)
-            fs = extract_features(work, classification=cls, source=source, epoch=epoch, seed=params.seed)
+            fitted = ClassifierModel.from_fcm(model.fcm, model.classes, model.names)
+        fs = extract_features(work, classification=cls, source=source, epoch=epoch, seed=params.seed)
+        fitted = fitted.with_context(fs.context)
         layers = tile_layers(fs.layers, tile)
+    models = None
+    if fitted is not None:
+        models = pd.DataFrame(
+            {
+                "tile": [f"{tile.index[0]},{tile.index[1]}"],
+                "source": [source],
+                "epoch": [epoch],
+                "core_wkt": [shapely.box(*tile.core).wkt],
+                "model": [json.dumps(fitted.to_json())],
+            }
+        )
     target = Path(cache)
     with atomic_path(target) as tmp:
-        _write_gpkg(tmp, layers, None)
+        _write_gpkg(tmp, layers, None, models)
     return str(target)
 
 
@@ -381,7 +404,7 @@ def _imagery_layers(
     checksum: str,
     crs: CRS,
     progress: ProgressCallback | None,
-) -> tuple[Layers, dict[str, Any]]:
+) -> tuple[Layers, dict[str, Any], pd.DataFrame]:
     with _metric_grid(str(path)) as grid:
         grid_crs = CRS.from_wkt(grid.crs.to_wkt())
         tiles = tile_grid(
@@ -428,7 +451,14 @@ def _imagery_layers(
     merged = merge_tiles(per_tile, cores, grid_crs, tol_m=params.seam_tol_m)
     merged = {n: g.to_crs(crs) for n, g in merged.items()}
     info = {"tiles": len(tiles), "tiles_cached": cached, "area_km2": area_km2, "crs": grid_crs.name}
-    return merged, info
+    models = pd.concat([read_models_file(c) for c in caches], ignore_index=True)
+    if len(models) and not grid_crs.equals(crs):  # the cores into the DB's CRS
+        to_db = transformer(grid_crs, crs)
+        cores = shapely.segmentize(shapely.from_wkt(models["core_wkt"].to_numpy()), 10.0)
+        models["core_wkt"] = shapely.to_wkt(
+            shapely.transform(cores, lambda c: np.column_stack(to_db.transform(c[:, 0], c[:, 1])))
+        )
+    return merged, info, models[list(CLASSIFIER_MODEL_COLUMNS)]
 
 
 def _tile_key(t: Tile, checksum: str, params: ImageryParams, epoch: str) -> str:
@@ -444,6 +474,7 @@ def _tile_key(t: Tile, checksum: str, params: ImageryParams, epoch: str) -> str:
         epoch,
         SCHEMA_VERSION,
         __version__,
+        ("classifier_models", MODEL_FORMAT),  # caches from before the models were stored miss them
     ]
     return hashlib.sha256(json.dumps(parts).encode()).hexdigest()[:24]
 
@@ -593,11 +624,12 @@ def build_reference_db(
     t_vec = time.perf_counter() - t1
     work = Path(work_dir) if work_dir else output.parent / f".{output.name}.work"
     imagery_info = {}
+    model_tables: list[pd.DataFrame] = []
     t2 = time.perf_counter()
     for kind, p in inputs:
         if kind != "imagery":
             continue
-        layers, info = _imagery_layers(
+        layers, info, tile_models = _imagery_layers(
             p,
             params=params,
             epoch=epoch,
@@ -609,6 +641,7 @@ def build_reference_db(
         )
         parts.append(layers)
         imagery_info[p.name] = info
+        model_tables.append(tile_models)
     t_img = time.perf_counter() - t2
     layers = simplify_layers(combine(parts, crs))
     report(progress, "write", 0.0, f"writing {output.name}")
@@ -646,7 +679,8 @@ def build_reference_db(
         "counts": counts,
     }
     t3 = time.perf_counter()
-    write_db(output, layers, metadata)
+    models = pd.concat(model_tables, ignore_index=True) if model_tables else None
+    write_db(output, layers, metadata, models)
     t_write = time.perf_counter() - t3
     if not keep_work and work.exists():
         shutil.rmtree(work, ignore_errors=True)

@@ -26,8 +26,10 @@ from pyproj import CRS
 from tan_gis._atomic import atomic_path
 from tan_gis._errors import CRSError, FileFormatError, ReferenceDBError, ValidationError
 from tan_gis.frames.crs import transformer
-from tan_gis.refdb.query import Region
+from tan_gis.refdb.query import Region, TileModel
 from tan_gis.refdb.schema import (
+    CLASSIFIER_MODEL_COLUMNS,
+    CLASSIFIER_MODELS,
     FEATURE_LAYERS,
     GEOMETRY_TYPES,
     METADATA,
@@ -39,6 +41,7 @@ __all__ = [
     "ReferenceDB",
     "file_checksum",
     "read_layers_file",
+    "read_models_file",
     "read_osm_sources",
     "read_vector_file",
     "read_vectors_gpkg",
@@ -168,9 +171,59 @@ def read_layers_file(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
     return out
 
 
+def read_models_file(path: str | Path) -> pd.DataFrame:
+    """The :data:`~tan_gis.refdb.schema.CLASSIFIER_MODELS` table of a GeoPackage (a DB or a
+    cached tile) as text columns :data:`~tan_gis.refdb.schema.CLASSIFIER_MODEL_COLUMNS`; an
+    empty frame when it has none (a vector DB, or one built before the models were stored).
+
+    Raises
+    ------
+    ReferenceDBError
+        The table exists but lacks a column.
+    """
+    names = [str(n) for n, _ in pyogrio.list_layers(path)]
+    if CLASSIFIER_MODELS not in names:
+        return pd.DataFrame({c: pd.Series([], dtype=object) for c in CLASSIFIER_MODEL_COLUMNS})
+    table = pyogrio.read_dataframe(path, layer=CLASSIFIER_MODELS, read_geometry=False)
+    missing = [c for c in CLASSIFIER_MODEL_COLUMNS if c not in table.columns]
+    if missing:
+        raise ReferenceDBError(
+            f"reference DB {path}: the '{CLASSIFIER_MODELS}' table lacks columns {missing}; "
+            f"expected {list(CLASSIFIER_MODEL_COLUMNS)} (rebuild it with 'tan db build')"
+        )
+    return table[list(CLASSIFIER_MODEL_COLUMNS)]
+
+
+def _tile_models(path: Path, table: pd.DataFrame, area: shapely.Geometry | None) -> tuple[TileModel, ...]:
+    """Decode and validate the rows of a models table whose core meets ``area`` (all when
+    None); every error names the DB and the tile."""
+    from tan_gis.imagery.model import ClassifierModel
+
+    out = []
+    for row in table.itertuples(index=False):
+        where = f"reference DB {path}, classifier model of tile {row.tile!r} ({row.source})"
+        try:
+            core = shapely.from_wkt(str(row.core_wkt))
+        except shapely.errors.GEOSException as e:
+            raise ReferenceDBError(f"{where}: core_wkt is not a WKT polygon ({e})") from e
+        if area is not None and not core.intersects(area):
+            continue
+        try:
+            model = ClassifierModel.from_json(json.loads(str(row.model)), where=where)
+        except json.JSONDecodeError as e:
+            raise ReferenceDBError(f"{where}: the model is not JSON ({e})") from e
+        except ValidationError as e:
+            raise ReferenceDBError(str(e)) from e
+        out.append(TileModel(core, model, str(row.tile), str(row.source), str(row.epoch)))
+    return tuple(out)
+
+
 # ------------------------------------------------------------------------------------- writing
 def _write_gpkg(
-    path: Path, layers: Mapping[str, gpd.GeoDataFrame], metadata: Mapping[str, Any] | None
+    path: Path,
+    layers: Mapping[str, gpd.GeoDataFrame],
+    metadata: Mapping[str, Any] | None,
+    models: pd.DataFrame | None = None,
 ) -> None:
     delay = float(os.environ.get(_WRITE_DELAY_ENV, "0") or 0)
     for name in FEATURE_LAYERS:
@@ -189,10 +242,19 @@ def _write_gpkg(
     if metadata is not None:
         table = pd.DataFrame({"key": list(metadata), "value": [json.dumps(v) for v in metadata.values()]})
         pyogrio.write_dataframe(table, path, layer=METADATA, driver="GPKG")
+    if models is not None and len(models):
+        missing = [c for c in CLASSIFIER_MODEL_COLUMNS if c not in models.columns]
+        if missing:
+            raise ValidationError(f"{path}: classifier models table lacks columns {missing}")
+        table = pd.DataFrame({c: models[c].astype(str).to_numpy() for c in CLASSIFIER_MODEL_COLUMNS})
+        pyogrio.write_dataframe(table, path, layer=CLASSIFIER_MODELS, driver="GPKG")
 
 
 def write_db(
-    path: str | Path, layers: Mapping[str, gpd.GeoDataFrame], metadata: Mapping[str, Any] | None
+    path: str | Path,
+    layers: Mapping[str, gpd.GeoDataFrame],
+    metadata: Mapping[str, Any] | None,
+    models: pd.DataFrame | None = None,
 ) -> Path:
     """Write the schema layers (and the metadata table) as one GeoPackage, atomically.
 
@@ -209,6 +271,10 @@ def write_db(
     metadata : mapping or None
         Key → JSON-serialisable value for the ``metadata`` table; None writes no table (the
         imagery builder's tile cache).
+    models : DataFrame, optional
+        Rows of the non-spatial :data:`~tan_gis.refdb.schema.CLASSIFIER_MODELS` table (columns
+        :data:`~tan_gis.refdb.schema.CLASSIFIER_MODEL_COLUMNS`, the model as JSON text); none
+        or empty writes no table.
     """
     path = Path(path)
     missing = [n for n in FEATURE_LAYERS if n not in layers]
@@ -220,7 +286,7 @@ def write_db(
     if len(crss) != 1 or layers[FEATURE_LAYERS[0]].crs is None:
         raise CRSError(f"{path}: the layers must share one projected CRS, got {sorted(crss)}")
     with atomic_path(path) as tmp:
-        _write_gpkg(tmp, layers, metadata)
+        _write_gpkg(tmp, layers, metadata, models)
     return path
 
 
@@ -332,7 +398,13 @@ class ReferenceDB:
         Give exactly one of ``bbox`` (``xmin, ymin, xmax, ymax``), ``polygon``, or ``center``
         (``x, y``) with ``radius_m`` (metres); all in ``crs`` (default: the DB's CRS; for
         ``EPSG:4326`` give lon, lat). Nothing given loads the whole DB. Reads use the R-tree
-        (only features whose box meets the area's box are read).
+        (only features whose box meets the area's box are read). The region carries the tile
+        classifiers whose cores meet the area (:attr:`~tan_gis.refdb.query.Region.models`).
+
+        Raises
+        ------
+        ReferenceDBError
+            A stored classifier model of the area is corrupt (names the DB and the tile).
         """
         given = sum(v is not None for v in (bbox, polygon, center))
         if given > 1:
@@ -366,7 +438,19 @@ class ReferenceDB:
             if area is not None and len(gdf):
                 gdf = gdf[gdf.geometry.intersects(area)]
             layers[n] = gdf.reset_index(drop=True) if len(gdf) else empty_layer(n, self.crs)
+        models = _tile_models(self.path, read_models_file(self.path), area)
         if area is None:
             b = self.metadata.get("extent")
             area = shapely.box(*b) if b else shapely.Polygon()
-        return Region(layers, self.crs, area)
+        return Region(layers, self.crs, area, models)
+
+    def models(self) -> tuple[TileModel, ...]:
+        """Every tile classifier stored in the DB (empty for a vector DB), validated.
+
+        Raises
+        ------
+        ReferenceDBError
+            A stored model that is not JSON, of another format, or inconsistent (the message
+            names the DB and the tile).
+        """
+        return _tile_models(self.path, read_models_file(self.path), None)

@@ -22,9 +22,32 @@ from scipy.spatial import cKDTree
 
 from tan_gis._errors import ValidationError
 from tan_gis.frames.crs import transformer
+from tan_gis.imagery.model import ClassifierModel
 from tan_gis.refdb.schema import FEATURE_LAYERS, INTERSECTIONS
 
-__all__ = ["Region"]
+__all__ = ["Region", "TileModel"]
+
+
+@dataclass(frozen=True, eq=False)
+class TileModel:
+    """The classifier an imagery-DB tile was extracted with, and the ground it covers.
+
+    Attributes
+    ----------
+    core : shapely Polygon
+        The tile's core, in the region's CRS (metres).
+    model : ClassifierModel
+        The fitted classifier with the tile's scene context
+        (:class:`tan_gis.imagery.model.ClassifierModel`).
+    tile, source, epoch : str
+        The tile's ``"col,row"``, its mosaic's source label and epoch.
+    """
+
+    core: shapely.Geometry
+    model: ClassifierModel
+    tile: str = ""
+    source: str = ""
+    epoch: str = ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,11 +62,14 @@ class Region:
         The DB's projected CRS; query coordinates are in it unless ``crs=`` says otherwise.
     area : shapely geometry
         The area that was loaded (in ``crs``). Features are those whose bounding box meets it.
+    models : tuple of TileModel
+        Classifiers of the imagery-DB tiles whose cores meet ``area`` (empty for a vector DB).
     """
 
     layers: dict[str, gpd.GeoDataFrame]
     crs: CRS
     area: shapely.Geometry
+    models: tuple[TileModel, ...] = ()
     _kdtree: cKDTree | None = field(init=False, repr=False)
     _xy: NDArray[np.float64] = field(init=False, repr=False)
     _n_branches: NDArray[np.int64] = field(init=False, repr=False)
@@ -75,9 +101,13 @@ class Region:
 
     @classmethod
     def from_layers(
-        cls, layers: Mapping[str, gpd.GeoDataFrame], area: shapely.Geometry | None = None
+        cls,
+        layers: Mapping[str, gpd.GeoDataFrame],
+        area: shapely.Geometry | None = None,
+        models: tuple[TileModel, ...] = (),
     ) -> Region:
-        """A region over in-memory layers (all in one CRS), e.g. a synthetic DB."""
+        """A region over in-memory layers (all in one CRS), e.g. a synthetic DB, with the tile
+        classifiers ``models`` (cores in the same CRS)."""
         crs = next(iter(layers.values())).crs
         if area is None:
             bounds = np.array([g.total_bounds for g in layers.values() if len(g)])
@@ -86,7 +116,17 @@ class Region:
                 if len(bounds)
                 else shapely.Polygon()
             )
-        return cls(dict(layers), CRS.from_user_input(crs), area)
+        return cls(dict(layers), CRS.from_user_input(crs), area, tuple(models))
+
+    def model_for(self, footprint: shapely.Geometry) -> TileModel | None:
+        """The tile classifier whose core covers most of ``footprint`` (region CRS), None when
+        the region has no models or none meets it (first in order on a tie)."""
+        if not self.models or footprint is None or footprint.is_empty:
+            return None
+        cores = np.asarray([t.core for t in self.models], dtype=object)
+        overlap = shapely.area(shapely.intersection(cores, footprint))
+        best = int(np.argmax(overlap))
+        return self.models[best] if overlap[best] > 0 else None
 
     def __len__(self) -> int:
         return sum(len(g) for g in self.layers.values())

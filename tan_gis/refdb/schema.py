@@ -15,6 +15,8 @@ from tan_gis.features.extract import LAYERS as _IMAGE_LAYERS
 
 __all__ = [
     "AZIMUTH_REFERENCE",
+    "CLASSIFIER_MODELS",
+    "CLASSIFIER_MODEL_COLUMNS",
     "COLUMNS",
     "COMMON_COLUMNS",
     "FEATURE_LAYERS",
@@ -42,6 +44,19 @@ SHORELINES = "shorelines"
 VEGETATION_EDGES = "vegetation_edges"
 #: The non-spatial table of ``key`` / ``value`` rows, every value JSON text.
 METADATA = "metadata"
+
+#: The non-spatial table of the imagery builder's fitted classifiers, one row per tile (see
+#: :data:`CLASSIFIER_MODEL_COLUMNS`). Optional: a DB built from vectors only has none, and a DB
+#: without it is read as one without models (so :data:`SCHEMA_VERSION` stays 1).
+CLASSIFIER_MODELS = "classifier_models"
+
+#: Columns of :data:`CLASSIFIER_MODELS`: ``tile`` (the tile's ``"col,row"`` in its mosaic's
+#: grid), ``source`` (as the features' ``source``, e.g. ``imagery:ortho.tif``), ``epoch``,
+#: ``core_wkt`` (the tile's core as a WKT polygon in the DB CRS: the ground the model was
+#: extracted for) and ``model`` (JSON text of
+#: :meth:`tan_gis.imagery.model.ClassifierModel.to_json`: feature names, standardisation,
+#: FCM centres, fuzzifier, cluster → class table, scene context).
+CLASSIFIER_MODEL_COLUMNS: tuple[str, ...] = ("tile", "source", "epoch", "core_wkt", "model")
 
 #: The spatial layers, in the image chain's order.
 FEATURE_LAYERS: tuple[str, ...] = (
