@@ -39,10 +39,11 @@ from tan_gis.camera.ground import footprint as ground_footprint
 from tan_gis.features.extract import FeatureSet, extract_features
 from tan_gis.frames.crs import from_projected, to_projected
 from tan_gis.frames.pose import Pose
-from tan_gis.imagery.classify import Classification
+from tan_gis.imagery.classify import Classification, classify_with_model
 from tan_gis.imagery.dem import DEM
+from tan_gis.imagery.model import work_image
 from tan_gis.imagery.onboard import rectify_frame
-from tan_gis.imagery.raster import GeoImage
+from tan_gis.imagery.raster import GeoImage, percentile_stretch
 from tan_gis.matching.intersections import IntersectionSet, match_intersections
 from tan_gis.matching.lines import (
     DistanceField,
@@ -661,6 +662,8 @@ def register_frame(
     time_budget_s: float | None = None,
     seed: int = 0,
     work_gsd_m: float | None = None,
+    anchor: str = "fixed",
+    anchor_iter: int = 3,
     progress: ProgressCallback | None = None,
 ) -> Registration | FailedRegistration:
     """Register one onboard frame to the reference DB.
@@ -687,6 +690,19 @@ def register_frame(
         median 0.57 s CPU at 0.3 m, 0.32 s at 0.45 m, 0.23 s at 0.6 m) but, on 225 frames of
         the benchmark worlds, gave 86 fixes instead of 88 with coarser medians, and at 0.6 m
         one false fix (``docs/registration.md``), so the default stays the extraction's.
+    anchor : {"fixed", "warm", "standardised", "off"}
+        Against an imagery DB (``region.models`` not empty) and without ``classification``,
+        the frame is classified with the classifier of the DB tile under its prior footprint
+        (:meth:`~tan_gis.refdb.query.Region.model_for`,
+        :func:`~tan_gis.imagery.classify.classify_with_model`) and its road mask uses the
+        tile's scene context, so frame and DB call the same pixels road: ``"fixed"`` the
+        stored centres; ``"warm"`` ``anchor_iter`` FCM iterations on the frame's pixels from
+        the stored centres (class table kept); ``"standardised"`` the stored centres on the
+        frame's own feature standardisation; ``"off"`` the frame's own classifier (as
+        against a vector DB, which has no models). See ``docs/registration.md`` for the
+        measurements behind the default.
+    anchor_iter : int
+        FCM iterations of ``anchor="warm"``.
 
     Returns
     -------
@@ -694,12 +710,13 @@ def register_frame(
         Either carries ``details["timing"]``: ``features_ms`` (rectification and extraction) and
         ``association_ms`` (association, fine stage and checks), wall milliseconds, and the same
         as process CPU time, ``features_cpu_ms`` and ``association_cpu_ms`` (on a shared machine
-        the wall time also counts other processes' turns).
+        the wall time also counts other processes' turns), and ``details["anchor"]``: the DB
+        tile whose classifier the frame was classified with and the mode, or None.
 
     Raises
     ------
     ValidationError
-        When ``work_gsd_m`` is not a positive number.
+        When ``work_gsd_m`` is not a positive number, or ``anchor`` is not one of its values.
     """
     t0 = time.perf_counter()
     c0 = time.process_time()
@@ -708,21 +725,57 @@ def register_frame(
             f"register_frame: work_gsd_m must be a positive number of metres per pixel (or None for "
             f"the default grid), got {work_gsd_m!r}"
         )
+    if anchor not in ("fixed", "warm", "standardised", "off"):
+        raise ValidationError(
+            f"register_frame: anchor must be 'fixed', 'warm', 'standardised' or 'off', got {anchor!r}"
+        )
     report(progress, "register", 0.0, "rectifying the frame")
     try:
         rect = rectify_frame(frame, camera, prior, height_m=height_m, dem=dem, crs=region.crs)
     except ValueError as e:
         return FailedRegistration(f"the frame cannot be put on the ground with the prior: {e}")
     report(progress, "register", 0.2, "extracting features")
-    fs: FeatureSet = extract_features(rect, classification=classification, seed=seed, work_gsd_m=work_gsd_m)
-    cx, cy = to_projected(prior.lat_deg, prior.lon_deg, region.crs)
-    centre = (float(cx), float(cy))
     try:  # the ground the frame covers under the prior, for the DB → frame direction
         view: shapely.Geometry | None = ground_footprint(
             camera, prior, height_m=height_m, dem=dem, crs=region.crs
         )
     except ValueError:
         view = None
+    # anchored extraction: the classifier (and scene context) of the imagery-DB tile under the
+    # prior footprint, so that frame and DB name the same pixels road
+    tile = region.model_for(view) if classification is None and anchor != "off" and view is not None else None
+    anchored: dict[str, Any] | None = None
+    fs: FeatureSet | None = None
+    if tile is not None:
+        # the frame's own 2–98 % stretch first, as the DB's imagery was stretched before its
+        # model was fitted (an unstretched frame sits in other feature units: world seed 7's
+        # ortho spans DN 29–155, so DN / 255 puts every tone off the stored centres)
+        stretched = GeoImage(
+            percentile_stretch(rect.data, rect.valid),
+            rect.valid,
+            rect.transform,
+            rect.crs,
+            rect.gsd_m,
+            rect.name,
+        )
+        work = work_image(stretched, work_gsd_m)
+        try:
+            cls = classify_with_model(
+                work,
+                tile.model,
+                warm_iter=anchor_iter if anchor == "warm" else 0,
+                restandardise=anchor == "standardised",
+                seed=seed,
+            )
+        except ValidationError:  # a grey frame against a colour model: the frame's own fit
+            cls = None
+        if cls is not None:
+            fs = extract_features(work, classification=cls, seed=seed, context=tile.model.scene_context())
+            anchored = {"tile": tile.tile, "source": tile.source, "mode": anchor}
+    if fs is None:
+        fs = extract_features(rect, classification=classification, seed=seed, work_gsd_m=work_gsd_m)
+    cx, cy = to_projected(prior.lat_deg, prior.lon_deg, region.crs)
+    centre = (float(cx), float(cy))
     t_features, c_features = time.perf_counter(), time.process_time()
     report(progress, "register", 0.6, "associating with the DB")
     out = register_features(
@@ -747,9 +800,12 @@ def register_frame(
     }
     if isinstance(out, FailedRegistration):
         report(progress, "register", 1.0, f"no fix: {out.reason}")
-        return FailedRegistration(out.reason, out.modules, ms, {**out.details, "timing": timing})
+        return FailedRegistration(
+            out.reason, out.modules, ms, {**out.details, "timing": timing, "anchor": anchored}
+        )
     corr, details = out
     details["timing"] = timing
+    details["anchor"] = anchored
     xy = corr.apply(np.array([[cx, cy]]))[0]
     lat, lon = from_projected(xy[0], xy[1], region.crs)
     cov3 = np.asarray(details.pop("covariance"))
