@@ -47,6 +47,9 @@ from tan_gis.sim.world import WorldSpec
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 N_FRAMES = int(os.environ.get("TAN_BENCH_REGISTER_FRAMES", "15"))
 STRONG = "season=dry,gamma=1.5,contrast=0.7,shadows=0.5,blur=1.0,noise=3"
+#: The anchored-extraction mode of the "anchored" rows (``register_frame(anchor=...)``): the
+#: frame classified with the imagery-DB tile's stored classifier (docs/registration.md).
+ANCHOR = os.environ.get("TAN_BENCH_ANCHOR", "fixed")
 
 
 def row(bench: str, metric: str, value: float, unit: str, data: str) -> dict[str, object]:
@@ -92,16 +95,20 @@ def _ours(
     region_of: Any,
     crs: Any,
     split: list[tuple[float, float, float, float]] | None = None,
+    anchor: str = "off",
 ) -> tuple[list[float | None], list[float]]:
     """Register every case; ``split`` collects (features, association) seconds per frame, wall
-    then CPU."""
+    then CPU. ``anchor`` is ``register_frame``'s: ``"off"`` (the frame's own classifier, the
+    rows before anchored extraction) or an anchored mode against an imagery DB."""
     errs: list[float | None] = []
     times: list[float] = []
     for c in cases:
         img = GeoImage(c.frame.astype(np.float32) / 255.0, c.valid, Affine.identity(), None, 1.0, "frame")
         region = region_of(c)
         t = time.perf_counter()
-        res = register_frame(img, cam, c.prior, region, sigma_h_m=c.sigma_h, sigma_yaw_deg=5.0, height_m=0.0)
+        res = register_frame(
+            img, cam, c.prior, region, sigma_h_m=c.sigma_h, sigma_yaw_deg=5.0, height_m=0.0, anchor=anchor
+        )
         times.append(time.perf_counter() - t)
         tm = res.details.get("timing", {})
         if split is not None and tm:
@@ -257,9 +264,13 @@ def _world(rows: list[dict[str, object]], tmp: Path) -> None:
                 n=N_FRAMES,
             )
         bench = f"registration, world, {label}"
-        for name, region_of in (("ours, vector DB", vec_of), ("ours, imagery DB (epoch 1)", img_of)):
+        for name, region_of, anchor in (
+            ("ours, vector DB", vec_of, "off"),
+            ("ours, imagery DB (epoch 1)", img_of, "off"),
+            (f"ours, imagery DB (epoch 1), anchored ({ANCHOR})", img_of, ANCHOR),
+        ):
             split: list[tuple[float, float, float, float]] = []
-            _report(rows, bench, name, *_ours(cases, cam, region_of, crs, split), data)
+            _report(rows, bench, name, *_ours(cases, cam, region_of, crs, split, anchor), data)
             if split:
                 f_s, a_s, f_c, a_c = np.median(np.asarray(split), axis=0)
                 d = data + "; median, 1 process"
@@ -334,12 +345,15 @@ def _real(
         )  # fmt: skip
         bench = f"registration, {name}, {label}"
         d = data + f"; {len(cases)} frames"
-        dbs: list[tuple[str, Region]] = [("ours, imagery DB (same ortho)", img_region)]
+        dbs: list[tuple[str, Region, str]] = [
+            ("ours, imagery DB (same ortho)", img_region, "off"),
+            (f"ours, imagery DB (same ortho), anchored ({ANCHOR})", img_region, ANCHOR),
+        ]
         if vec_region is not None:
-            dbs.insert(0, ("ours, labelled-vector DB", vec_region))
-        for db_name, region in dbs:
+            dbs.insert(0, ("ours, labelled-vector DB", vec_region, "off"))
+        for db_name, region, anchor in dbs:
             split: list[tuple[float, float, float, float]] = []
-            _report(rows, bench, db_name, *_ours(cases, cam, lambda c, r=region: r, crs, split), d)
+            _report(rows, bench, db_name, *_ours(cases, cam, lambda c, r=region: r, crs, split, anchor), d)
             if split:
                 a_c = float(np.median(np.asarray(split)[:, 3]))
                 rows.append(
