@@ -698,7 +698,9 @@ def register_frame(
         tile's scene context, so frame and DB call the same pixels road: ``"fixed"`` the
         stored centres; ``"warm"`` ``anchor_iter`` FCM iterations on the frame's pixels from
         the stored centres (class table kept); ``"standardised"`` the stored centres on the
-        frame's own feature standardisation; ``"off"`` the frame's own classifier (as
+        frame's own feature standardisation; ``"fallback"`` as ``"fixed"`` and, when that gives
+        no fix, the frame's own classifier (a second extraction and association);
+        ``"off"`` the frame's own classifier (as
         against a vector DB, which has no models). See ``docs/registration.md`` for the
         measurements behind the default.
     anchor_iter : int
@@ -725,9 +727,10 @@ def register_frame(
             f"register_frame: work_gsd_m must be a positive number of metres per pixel (or None for "
             f"the default grid), got {work_gsd_m!r}"
         )
-    if anchor not in ("fixed", "warm", "standardised", "off"):
+    if anchor not in ("fixed", "warm", "standardised", "fallback", "off"):
         raise ValidationError(
-            f"register_frame: anchor must be 'fixed', 'warm', 'standardised' or 'off', got {anchor!r}"
+            "register_frame: anchor must be 'fixed', 'warm', 'standardised', 'fallback' or 'off', "
+            f"got {anchor!r}"
         )
     report(progress, "register", 0.0, "rectifying the frame")
     try:
@@ -772,23 +775,34 @@ def register_frame(
         if cls is not None:
             fs = extract_features(work, classification=cls, seed=seed, context=tile.model.scene_context())
             anchored = {"tile": tile.tile, "source": tile.source, "mode": anchor}
+    own = fs is None
     if fs is None:
         fs = extract_features(rect, classification=classification, seed=seed, work_gsd_m=work_gsd_m)
     cx, cy = to_projected(prior.lat_deg, prior.lon_deg, region.crs)
     centre = (float(cx), float(cy))
     t_features, c_features = time.perf_counter(), time.process_time()
     report(progress, "register", 0.6, "associating with the DB")
-    out = register_features(
-        dict(fs.layers),
-        region,
-        centre,
-        sigma_h_m=sigma_h_m,
-        sigma_yaw_deg=sigma_yaw_deg,
-        params=params,
-        parallel=parallel,
-        time_budget_s=time_budget_s,
-        footprint=view,
-    )
+
+    def associate(layers: dict[str, Any]) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
+        return register_features(
+            layers,
+            region,
+            centre,
+            sigma_h_m=sigma_h_m,
+            sigma_yaw_deg=sigma_yaw_deg,
+            params=params,
+            parallel=parallel,
+            time_budget_s=time_budget_s,
+            footprint=view,
+        )
+
+    out = associate(dict(fs.layers))
+    if isinstance(out, FailedRegistration) and anchor == "fallback" and not own:
+        # no fix from the anchored features: the frame's own classifier, as without models
+        fs = extract_features(rect, seed=seed, work_gsd_m=work_gsd_m)
+        out = associate(dict(fs.layers))
+        if anchored is not None:
+            anchored["fell_back"] = True
     t1, c1 = time.perf_counter(), time.process_time()
     ms = 1000.0 * (t1 - t0)
     # where the time goes: rectification + extraction, association + fine stage

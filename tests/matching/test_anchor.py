@@ -80,12 +80,12 @@ def test_frame_is_classified_with_the_tile_under_its_footprint(monkeypatch: pyte
     region = Region.from_layers(base.layers, base.area, (far, TileModel(view.buffer(50.0), model, "0,0")))
     seen = _capture(monkeypatch)
     stop = seen.pop()["stop"]
-    for anchor in ("fixed", "warm", "standardised", "off"):
+    for anchor in ("fixed", "warm", "standardised", "fallback", "off"):
         with pytest.raises(stop):
             reg.register_frame(_frame(), CAM, PRIOR, region, height_m=0.0, anchor=anchor)
     with pytest.raises(stop):  # a vector DB: no models, the frame's own classifier
         reg.register_frame(_frame(), CAM, PRIOR, base, height_m=0.0)
-    anchored, off, vector = seen[:3], seen[3], seen[4]
+    anchored, off, vector = seen[:4], seen[4], seen[5]
     for kw in anchored:
         cls, ctx = kw["classification"], kw["context"]
         assert cls is not None and np.array_equal(cls.cluster_classes, model.classes)
@@ -104,6 +104,9 @@ def test_anchored_registration_reports_the_tile_and_stays_a_clear_failure() -> N
     assert not res and res.reason  # noise: no fix, and it says why
     assert res.details["anchor"] == {"tile": "0,0", "source": "imagery:x", "mode": "fixed"}
     assert reg.register_frame(_frame(), CAM, PRIOR, base, height_m=0.0).details["anchor"] is None
+    # "fallback": no fix from the anchored features, so the frame's own classifier is tried
+    res = reg.register_frame(_frame(), CAM, PRIOR, region, height_m=0.0, anchor="fallback")
+    assert not res and res.details["anchor"]["fell_back"] is True
 
 
 @pytest.mark.realdata
