@@ -49,7 +49,7 @@ N_FRAMES = int(os.environ.get("TAN_BENCH_REGISTER_FRAMES", "15"))
 STRONG = "season=dry,gamma=1.5,contrast=0.7,shadows=0.5,blur=1.0,noise=3"
 #: The anchored-extraction mode of the "anchored" rows (``register_frame(anchor=...)``): the
 #: frame classified with the imagery-DB tile's stored classifier (docs/registration.md).
-ANCHOR = os.environ.get("TAN_BENCH_ANCHOR", "fixed")
+ANCHOR = os.environ.get("TAN_BENCH_ANCHOR", "fallback")
 
 
 def row(bench: str, metric: str, value: float, unit: str, data: str) -> dict[str, object]:

@@ -662,7 +662,7 @@ def register_frame(
     time_budget_s: float | None = None,
     seed: int = 0,
     work_gsd_m: float | None = None,
-    anchor: str = "fixed",
+    anchor: str = "fallback",
     anchor_iter: int = 3,
     progress: ProgressCallback | None = None,
 ) -> Registration | FailedRegistration:
@@ -701,8 +701,13 @@ def register_frame(
         frame's own feature standardisation; ``"fallback"`` as ``"fixed"`` and, when that gives
         no fix, the frame's own classifier (a second extraction and association);
         ``"off"`` the frame's own classifier (as
-        against a vector DB, which has no models). See ``docs/registration.md`` for the
-        measurements behind the default.
+        against a vector DB, which has no models). Default ``"fallback"``: on the benchmark
+        worlds (seeds 7 and 11, held out: 15 frames per case, same epoch / other season /
+        strong change) fixes 15/12/1 and 12/11/0 against 15/11/1 and 12/9/0 with the frame's
+        own classifier, with no false fix (the own classifier's seed-11 other-season false
+        fix is gone); ``"fixed"`` alone 14/11/0 and 9/6/0 (more ambiguous refusals), ``"warm"``
+        and ``"standardised"`` worse (and ``"standardised"`` one false fix); see
+        ``docs/registration.md``.
     anchor_iter : int
         FCM iterations of ``anchor="warm"``.
 

@@ -100,13 +100,19 @@ def test_anchored_registration_reports_the_tile_and_stays_a_clear_failure() -> N
     region = Region.from_layers(
         base.layers, base.area, (TileModel(view.buffer(50.0), _model(), "0,0", "imagery:x"),)
     )
-    res = reg.register_frame(_frame(), CAM, PRIOR, region, height_m=0.0)
+    res = reg.register_frame(_frame(), CAM, PRIOR, region, height_m=0.0, anchor="fixed")
     assert not res and res.reason  # noise: no fix, and it says why
     assert res.details["anchor"] == {"tile": "0,0", "source": "imagery:x", "mode": "fixed"}
     assert reg.register_frame(_frame(), CAM, PRIOR, base, height_m=0.0).details["anchor"] is None
-    # "fallback": no fix from the anchored features, so the frame's own classifier is tried
-    res = reg.register_frame(_frame(), CAM, PRIOR, region, height_m=0.0, anchor="fallback")
-    assert not res and res.details["anchor"]["fell_back"] is True
+    # "fallback" (the default): no fix from the anchored features, so the frame's own
+    # classifier is tried too
+    res = reg.register_frame(_frame(), CAM, PRIOR, region, height_m=0.0)
+    assert not res and res.details["anchor"] == {
+        "tile": "0,0",
+        "source": "imagery:x",
+        "mode": "fallback",
+        "fell_back": True,
+    }
 
 
 @pytest.mark.realdata
