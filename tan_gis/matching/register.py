@@ -690,7 +690,7 @@ def register_frame(
         median 0.57 s CPU at 0.3 m, 0.32 s at 0.45 m, 0.23 s at 0.6 m) but, on 225 frames of
         the benchmark worlds, gave 86 fixes instead of 88 with coarser medians, and at 0.6 m
         one false fix (``docs/registration.md``), so the default stays the extraction's.
-    anchor : {"fixed", "warm", "standardised", "off"}
+    anchor : {"fallback", "fixed", "warm", "standardised", "off"}
         Against an imagery DB (``region.models`` not empty) and without ``classification``,
         the frame is classified with the classifier of the DB tile under its prior footprint
         (:meth:`~tan_gis.refdb.query.Region.model_for`,
@@ -699,7 +699,8 @@ def register_frame(
         stored centres; ``"warm"`` ``anchor_iter`` FCM iterations on the frame's pixels from
         the stored centres (class table kept); ``"standardised"`` the stored centres on the
         frame's own feature standardisation; ``"fallback"`` as ``"fixed"`` and, when that gives
-        no fix, the frame's own classifier (a second extraction and association);
+        no fix, the frame's own classifier (a second extraction and association, counted in
+        ``details["timing"]["association_ms"]``);
         ``"off"`` the frame's own classifier (as
         against a vector DB, which has no models). Default ``"fallback"``: on the benchmark
         worlds (seeds 7 and 11, held out: 15 frames per case, same epoch / other season /
@@ -718,7 +719,8 @@ def register_frame(
         ``association_ms`` (association, fine stage and checks), wall milliseconds, and the same
         as process CPU time, ``features_cpu_ms`` and ``association_cpu_ms`` (on a shared machine
         the wall time also counts other processes' turns), and ``details["anchor"]``: the DB
-        tile whose classifier the frame was classified with and the mode, or None.
+        tile whose classifier the frame was classified with and the mode (and ``fell_back``
+        when ``"fallback"`` then used the frame's own classifier), or None.
 
     Raises
     ------
