@@ -167,3 +167,37 @@ def test_register_bad_input(scene: dict[str, object], tmp_path: Path) -> None:
         str(tmp / "prior0.json"),
     )
     assert code == 1 and "not.gpkg" in out
+
+
+def test_register_anchor_option_reaches_the_registration(
+    scene: dict[str, object], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``--anchor`` is passed through to ``register_frame``; an unknown mode is refused by click."""
+    import tan_gis.matching.io as mio
+
+    tmp = scene["tmp"]
+    assert isinstance(tmp, Path)
+    seen: list[str] = []
+    real = mio.register_frame
+
+    def spy(*args: object, **kw: object) -> object:
+        seen.append(str(kw["anchor"]))
+        return real(*args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(mio, "register_frame", spy)
+    base = [
+        "register",
+        "--db",
+        str(tmp / "ref.gpkg"),
+        "--camera",
+        str(tmp / "cam.json"),
+        "--ground-alt-m",
+        "0",
+    ]
+    frame = [str(tmp / "f0.jpg"), "--prior", str(tmp / "prior0.json"), "--sigma-h-m", "20"]
+    assert run(*base, *frame)[0] == 0
+    code, out = run(*base, *frame, "--anchor", "off")
+    assert code == 0 and json.loads(out.strip().splitlines()[-1])["ok"], out  # a vector DB: as before
+    assert seen == ["fallback", "off"]
+    code, out = run(*base, *frame, "--anchor", "sideways")
+    assert code == 2 and "sideways" in out

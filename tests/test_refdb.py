@@ -320,6 +320,11 @@ def test_shipped_spec_matches_schema() -> None:
         n: {"geometry_type": s.geometry_type, "columns": dict(s.columns)} for n, s in COLUMNS.items()
     }
     assert spec["metadata_table"]["keys"] == list(METADATA_KEYS)
+    from tan_gis.refdb.schema import CLASSIFIER_MODEL_COLUMNS, CLASSIFIER_MODELS
+
+    models = spec["classifier_models_table"]
+    assert models["name"] == CLASSIFIER_MODELS
+    assert list(models["columns"]) == list(CLASSIFIER_MODEL_COLUMNS)
 
 
 def test_a_junction_kept_by_two_tiles_on_both_sides_of_their_seam_is_kept_once() -> None:

@@ -36,6 +36,16 @@ _FILE = click.Path(exists=True, dir_okay=False, path_type=Path)
     help="Single frame: fix JSON. Batch: fixes CSV, or a point layer when it ends in .gpkg.",
 )
 @click.option("--seed", type=int, default=0, show_default=True)
+@click.option(
+    "--anchor",
+    type=click.Choice(["fallback", "fixed", "warm", "standardised", "off"]),
+    default="fallback",
+    show_default=True,
+    help="Against an imagery DB: classify the frame with the stored classifier of the DB tile "
+    "under it (fixed centres; warm: a few FCM steps from them; standardised: on the frame's "
+    "own feature scale); fallback: fixed, then the frame's own classifier when that gives no "
+    "fix; off: the frame's own classifier. Vector DBs store none.",
+)
 @click.pass_context
 def register(
     ctx: click.Context,
@@ -50,6 +60,7 @@ def register(
     dem_path: Path | None,
     output: Path | None,
     seed: int,
+    anchor: str,
 ) -> None:
     """Register FRAME (or every frame of --frames) to the reference DB: where the camera really is.
 
@@ -76,7 +87,14 @@ def register(
     db = ReferenceDB.open(db_path)
     cam = read_camera(camera_path)
     dem = read_dem(dem_path) if dem_path else None
-    kw = dict(sigma_h_m=sigma_h_m, sigma_yaw_deg=sigma_yaw_deg, height_m=ground_alt_m, dem=dem, seed=seed)
+    kw = dict(
+        sigma_h_m=sigma_h_m,
+        sigma_yaw_deg=sigma_yaw_deg,
+        height_m=ground_alt_m,
+        dem=dem,
+        seed=seed,
+        anchor=anchor,
+    )
     with progress_renderer(ctx.obj["progress"]) as progress:
         if frame is not None:
             assert prior_path is not None

@@ -103,9 +103,11 @@ def register_file(
     dem: DEM | None = None,
     params: RegistrationParams | None = None,
     seed: int = 0,
+    anchor: str = "fallback",
     progress: ProgressCallback | None = None,
 ) -> Registration | FailedRegistration:
-    """Read a frame (JPEG/PNG/TIFF) and register it (see :func:`register_frame`)."""
+    """Read a frame (JPEG/PNG/TIFF) and register it (see :func:`register_frame`; ``anchor``
+    is its choice of classifier against an imagery DB's stored ones)."""
     frame = read_plain_image(frame_path, gsd_m=1.0)
     region = load_search_region(
         db, camera, prior, sigma_h_m=sigma_h_m, height_m=height_m, dem=dem, params=params
@@ -121,6 +123,7 @@ def register_file(
         dem=dem,
         params=params,
         seed=seed,
+        anchor=anchor,
         progress=progress,
     )
 

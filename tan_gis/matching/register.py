@@ -750,7 +750,7 @@ def register_frame(
         the stored centres (class table kept); ``"standardised"`` the stored centres on the
         frame's own feature standardisation; ``"fallback"`` as ``"fixed"`` and, when that gives
         no fix, the frame's own classifier (a second extraction and association, counted in
-        ``details["timing"]["association_ms"]``);
+        ``details["timing"]["features_ms"]`` and ``["association_ms"]``);
         ``"off"`` the frame's own classifier (as
         against a vector DB, which has no models). Default ``"fallback"``: on the benchmark
         worlds (seeds 7 and 11, held out: 15 frames per case, same epoch / other season /
@@ -854,20 +854,25 @@ def register_frame(
         )
 
     out = associate(dict(fs.layers))
+    # where the time goes: rectification + extraction (both extractions when the fallback
+    # runs), association + fine stage (both associations)
+    feat_s, feat_c = t_features - t0, c_features - c0
     if isinstance(out, FailedRegistration) and anchor == "fallback" and not own:
         # no fix from the anchored features: the frame's own classifier, as without models
+        t_a, c_a = time.perf_counter(), time.process_time()
         fs = extract_features(rect, seed=seed, work_gsd_m=work_gsd_m)
+        t_b, c_b = time.perf_counter(), time.process_time()
+        feat_s, feat_c = feat_s + (t_b - t_a), feat_c + (c_b - c_a)
         out = associate(dict(fs.layers))
         if anchored is not None:
             anchored["fell_back"] = True
     t1, c1 = time.perf_counter(), time.process_time()
     ms = 1000.0 * (t1 - t0)
-    # where the time goes: rectification + extraction, association + fine stage
     timing = {
-        "features_ms": 1000.0 * (t_features - t0),
-        "association_ms": 1000.0 * (t1 - t_features),
-        "features_cpu_ms": 1000.0 * (c_features - c0),
-        "association_cpu_ms": 1000.0 * (c1 - c_features),
+        "features_ms": 1000.0 * feat_s,
+        "association_ms": 1000.0 * ((t1 - t0) - feat_s),
+        "features_cpu_ms": 1000.0 * feat_c,
+        "association_cpu_ms": 1000.0 * ((c1 - c0) - feat_c),
     }
     if isinstance(out, FailedRegistration):
         report(progress, "register", 1.0, f"no fix: {out.reason}")

@@ -13,7 +13,7 @@ See ``docs/reference-db.md``.
 from tan_gis.refdb.build import combine, layers_from_vectors, merge_tiles, tile_grid, tile_layers
 from tan_gis.refdb.build_io import BuildResult, ImageryParams, build_reference_db
 from tan_gis.refdb.io import ReferenceDB, write_db
-from tan_gis.refdb.query import Region
+from tan_gis.refdb.query import Region, TileModel
 from tan_gis.refdb.schema import FEATURE_LAYERS, SCHEMA_VERSION
 from tan_gis.refdb.topology import grid_north_offset_deg, road_network
 
@@ -24,6 +24,7 @@ __all__ = [
     "ImageryParams",
     "ReferenceDB",
     "Region",
+    "TileModel",
     "build_reference_db",
     "combine",
     "grid_north_offset_deg",

@@ -3,6 +3,7 @@ the DB tile under its prior footprint (and that tile's scene context)."""
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Any
 
@@ -94,7 +95,9 @@ def test_frame_is_classified_with_the_tile_under_its_footprint(monkeypatch: pyte
     assert vector["classification"] is None and "context" not in vector
 
 
-def test_anchored_registration_reports_the_tile_and_stays_a_clear_failure() -> None:
+def test_anchored_registration_reports_the_tile_and_stays_a_clear_failure(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     base = _region(_curvy_roads())
     view = footprint(CAM, PRIOR, height_m=0.0, crs=base.crs)
     region = Region.from_layers(
@@ -105,7 +108,14 @@ def test_anchored_registration_reports_the_tile_and_stays_a_clear_failure() -> N
     assert res.details["anchor"] == {"tile": "0,0", "source": "imagery:x", "mode": "fixed"}
     assert reg.register_frame(_frame(), CAM, PRIOR, base, height_m=0.0).details["anchor"] is None
     # "fallback" (the default): no fix from the anchored features, so the frame's own
-    # classifier is tried too
+    # classifier is tried too; each extraction made to last ≥ 50 ms of wall time
+    real_extract = reg.extract_features
+
+    def slow_extract(*args: object, **kw: object) -> object:
+        time.sleep(0.05)
+        return real_extract(*args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(reg, "extract_features", slow_extract)
     res = reg.register_frame(_frame(), CAM, PRIOR, region, height_m=0.0)
     assert not res and res.details["anchor"] == {
         "tile": "0,0",
@@ -113,6 +123,10 @@ def test_anchored_registration_reports_the_tile_and_stays_a_clear_failure() -> N
         "mode": "fallback",
         "fell_back": True,
     }
+    # both extractions count as feature time, both associations as association time
+    t = res.details["timing"]
+    assert t["features_ms"] >= 100.0 and t["association_ms"] >= 0  # the two extractions
+    assert t["features_ms"] + t["association_ms"] == pytest.approx(res.time_ms, rel=1e-6)
 
 
 @pytest.mark.realdata
