@@ -20,6 +20,7 @@ from affine import Affine
 from numpy.typing import NDArray
 from rasterio.features import shapes
 from shapely.geometry import Point
+from skimage.morphology import skeletonize
 
 from tan_gis import settings
 from tan_gis.features.roads import centreline_splines, intersections_from_graph, road_graph_from_mask
@@ -50,6 +51,7 @@ from tan_gis.imagery.morphology import (
     soft_keep,
 )
 from tan_gis.imagery.raster import GeoImage
+from tan_gis.imagery.ridge_mask import keep_wide_components, width_tested_ridge
 from tan_gis.progress import ProgressCallback, report
 
 __all__ = ["LAYERS", "FeatureSet", "extract_features", "road_mask"]
@@ -386,6 +388,7 @@ def extract_features(
     work_gsd_m: float | None = None,
     discriminate: bool = True,
     progress: ProgressCallback | None = None,
+    ridge_road: bool = False,
 ) -> FeatureSet:
     """Run the whole chain on one image.
 
@@ -409,6 +412,12 @@ def extract_features(
         rival class to it (:func:`tan_gis.imagery.discriminate.discriminate_road_components`;
         on by default: SpaceNet Vegas over FCM seeds 0–4 min 0.20 → 0.30, no measured loss;
         rural scenes are left alone, where it lost, see ``docs/extraction.md``).
+    ridge_road : bool
+        On grey images, add the wide components of a road mask made from a width-tested dark
+        ridge (:mod:`tan_gis.imagery.ridge_mask`) to the road mask before the graph (opt-in:
+        SpaceNet Vegas quality over FCM seeds 0–4 0.566 / 0.296 / 0.520 / 0.541 / 0.510 →
+        0.593 / 0.529 / 0.553 / 0.555 / 0.543, but steep in its strength threshold; see
+        ``docs/extraction.md``). Colour images are left alone.
 
     Returns
     -------
@@ -445,6 +454,11 @@ def extract_features(
     if discriminate and ctx.kind == "urban":  # rural scenes lose by it (docs/extraction.md)
         mask = discriminate_road_components(image, cls, mask).mask
         skeleton &= mask
+    if ridge_road and image.data.shape[2] == 1:  # grey only (docs/extraction.md)
+        ridge = width_tested_ridge(image.grey, image.gsd_m, valid=image.valid)
+        wide, _, _ = _road_mask(image, Classification.from_mask(ridge.mask, image.valid), ctx)
+        mask = mask | keep_wide_components(wide, ridge.ratio)
+        skeleton = skeletonize(mask)
     t_mask = time.perf_counter(), time.process_time()
     report(progress, "extract", 0.5, "road graph")
     sg = road_graph_from_mask(mask, image.gsd_m, skeleton=skeleton)

@@ -82,13 +82,37 @@ def road_ridge_cue(
     for name, value in (("gsd_m", gsd_m), ("sigma_m", sigma_m), ("window_m", window_m), ("cell_m", cell_m)):
         if not (np.isfinite(value) and value > 0):
             raise ValidationError(f"road_ridge_cue: {name} must be a finite length > 0 m, got {value}")
+    small, cell = _coarse_tone(tone, gsd_m, valid, cell_m, "road_ridge_cue")
+    rows, cols = tone.shape
+    f = max(1, int(round(cell_m / gsd_m)))
+    s = sigma_m / cell
+    ridge, half_diff, dxy, radius = _dark_ridge(small, s)
+    # double-angle direction of the principal curvature, weighted by the ridge strength
+    w = np.asarray(ridge / np.maximum(radius, np.float32(1e-6)), np.float32)
+    c2, s2 = _window_mean(w * half_diff, 0.5 * window_m / cell), _window_mean(w * dxy, 0.5 * window_m / cell)
+    cue = np.sqrt(np.sqrt(ridge * cv2.magnitude(c2, s2)))
+    if f == 1:
+        return cue.astype(np.float32, copy=False)
+    return cv2.resize(cue, (cols, rows), interpolation=cv2.INTER_LINEAR)
+
+
+def _coarse_tone(
+    tone: NDArray[np.floating],
+    gsd_m: float,
+    valid: NDArray[np.bool_] | None,
+    cell_m: float,
+    caller: str,
+) -> tuple[NDArray[np.float32], float]:
+    """``tone`` ``(rows, cols)`` as float32 with invalid pixels filled by the mean valid tone
+    (a nodata border is then no ridge), area-averaged to a grid of about ``cell_m`` (by an
+    integer factor ``round(cell_m / gsd_m)``; the image's own grid when that is 1). Returns
+    the coarse tone and its spacing, m. ``valid`` of another shape raises a ValidationError
+    naming ``caller``."""
     L = np.ascontiguousarray(tone, dtype=np.float32)
     if valid is not None:
         valid = np.asarray(valid, dtype=bool)
         if valid.shape != L.shape:
-            raise ValidationError(
-                f"road_ridge_cue: valid mask {valid.shape} does not match the tone {L.shape}"
-            )
+            raise ValidationError(f"{caller}: valid mask {valid.shape} does not match the tone {L.shape}")
         if not valid.all():
             fill = float(L[valid].mean()) if valid.any() else 0.0
             L = np.where(valid, L, np.float32(fill))
@@ -97,9 +121,20 @@ def road_ridge_cue(
     small = (
         L if f == 1 else cv2.resize(L, (max(1, cols // f), max(1, rows // f)), interpolation=cv2.INTER_AREA)
     )
-    cell = gsd_m * cols / small.shape[1]  # the coarse grid's spacing, m
-    s = sigma_m / cell
-    g = cv2.GaussianBlur(small, (0, 0), s, borderType=cv2.BORDER_REFLECT)
+    # the coarse grid and its spacing, m
+    return np.asarray(small, np.float32), float(gsd_m * cols / small.shape[1])
+
+
+def _dark_ridge(
+    tone: NDArray[np.float32], sigma_px: float
+) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]:
+    """Scale-normalised dark-ridge strength of ``tone`` ``(rows, cols)`` float32 at a Gaussian
+    scale of ``sigma_px`` pixels: ``r = σ² · max(λ1 − |λ2|, 0)`` (λ1 ≥ λ2 the Hessian's
+    eigenvalues, per px²; in the tone's units), with the Hessian's ``(dxx − dyy) / 2``,
+    ``dxy`` and ``(λ1 − λ2) / 2`` (for the ridge's double-angle direction). Every array is
+    ``(rows, cols)`` float32. Shared by :func:`road_ridge_cue` and
+    :mod:`tan_gis.imagery.ridge_mask`."""
+    g = cv2.GaussianBlur(tone, (0, 0), sigma_px, borderType=cv2.BORDER_REFLECT)
     # second derivatives per px² (Sobel's 3 × 3 second-derivative kernels carry a factor 4)
     dxx = cv2.Sobel(g, cv2.CV_32F, 2, 0, ksize=3, scale=0.25, borderType=cv2.BORDER_REFLECT)
     dyy = cv2.Sobel(g, cv2.CV_32F, 0, 2, ksize=3, scale=0.25, borderType=cv2.BORDER_REFLECT)
@@ -108,14 +143,9 @@ def road_ridge_cue(
     radius = cv2.magnitude(half_diff, dxy)  # (λ1 − λ2) / 2
     mean = (dxx + dyy) * np.float32(0.5)  # (λ1 + λ2) / 2
     # λ1 − |λ2| = mean + radius − |mean − radius|, scale-normalised by σ²
-    ridge = np.maximum(mean + radius - np.abs(mean - radius), 0.0) * np.float32(s * s)
-    # double-angle direction of the principal curvature, weighted by the ridge strength
-    w = ridge / np.maximum(radius, np.float32(1e-6))
-    c2, s2 = _window_mean(w * half_diff, 0.5 * window_m / cell), _window_mean(w * dxy, 0.5 * window_m / cell)
-    cue = np.sqrt(np.sqrt(ridge * cv2.magnitude(c2, s2)))
-    if f == 1:
-        return cue.astype(np.float32, copy=False)
-    return cv2.resize(cue, (cols, rows), interpolation=cv2.INTER_LINEAR)
+    ridge = np.maximum(mean + radius - np.abs(mean - radius), 0.0) * np.float32(sigma_px * sigma_px)
+    f32 = np.float32
+    return np.asarray(ridge, f32), np.asarray(half_diff, f32), np.asarray(dxy, f32), np.asarray(radius, f32)
 
 
 def _window_mean(x: NDArray[np.float32], sigma_px: float) -> NDArray[np.float32]:

@@ -1,0 +1,207 @@
+"""A width-tested dark-ridge road mask for grey imagery, to add to the tone cluster's road.
+
+On a grey tile the tone cluster's road (Fuzzy C-Means, :mod:`tan_gis.imagery.classify`) and a
+dark ridge at road half-widths see different things: the cluster finds the asphalt of the
+road's tone, and misses it where the asphalt is darker or lighter than the cluster (one FCM
+seed on SpaceNet Vegas cuts the asphalt's tone band in half); a ridge finds any long dark bar,
+including kerb, fence and wall-shadow lines. What tells a road from such a line is its width:
+the ridge response of a 6–8 m bar at σ = 3 m is several times that at σ = 1.5 m (3.8 × for a
+7 m bar), that of a 1.5 m line about half. :func:`width_tested_ridge` gives the ridge mask
+with that test and the ratio itself; :func:`keep_wide_components` applies the same test once
+more to whole components of the road mask made from it. ``extract_features(ridge_road=True)``
+(opt-in, grey images only) makes a road mask from the ridge mask by the chain's own road-mask
+stage, keeps its wide components and adds them to the default road mask before the graph; see
+``docs/extraction.md``, "Where it stands", for what it measured.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import scipy.ndimage as ndi
+from numpy.typing import NDArray
+
+from tan_gis._errors import ValidationError
+from tan_gis.imagery.road_cue import _coarse_tone, _dark_ridge
+
+__all__ = ["RidgeMask", "keep_wide_components", "width_tested_ridge"]
+
+
+@dataclass(frozen=True, eq=False)
+class RidgeMask:
+    """A width-tested dark-ridge mask and its width ratio, on the image's pixels.
+
+    Attributes
+    ----------
+    mask : (rows, cols) ndarray of bool
+        Pixels on a dark ridge of road width (False where the image is invalid).
+    ratio : (rows, cols) ndarray of float32
+        Ridge strength at ``sigma_m`` over that at ``fine_sigma_m`` (≥ 0; large on wide bars,
+        below 1 on thin lines; 0 where there is no ridge at ``sigma_m``).
+    """
+
+    mask: NDArray[np.bool_]
+    ratio: NDArray[np.float32]
+
+
+def width_tested_ridge(
+    tone: NDArray[np.floating],
+    gsd_m: float,
+    *,
+    valid: NDArray[np.bool_] | None = None,
+    sigma_m: float = 3.0,
+    fine_sigma_m: float = 1.5,
+    min_strength: float = 0.03,
+    min_ratio: float = 1.25,
+    grow_ratio: float = 1.0,
+    grow_m: float = 3.0,
+    fine_window_m: float = 0.0,
+    cell_m: float = 0.9,
+) -> RidgeMask:
+    """Dark ridges of road width in ``tone``: strong enough, and wider than a line.
+
+    The scale-normalised dark-ridge strength ``r(σ) = σ² · max(λ1 − |λ2|, 0)`` (Hessian
+    eigenvalues of the tone smoothed by a Gaussian of σ) at ``sigma_m`` and ``fine_sigma_m``,
+    on a grid of ``cell_m``. Seeds: ``r(sigma_m) > min_strength`` and
+    ``r(sigma_m) ≥ min_ratio · r(fine_sigma_m)`` (the width test); they grow, by a geodesic
+    dilation of ``grow_m`` (3 × 3 steps on the grid), into pixels where the strength test holds
+    and the ratio reaches only ``grow_ratio``, so that a road stretch whose fine-scale ridges
+    (cars, markings, a tree crown's edge) fail the strict test stays joined to the road it
+    continues, while a kerb line (ratio about 0.5) is not reached. The mask is then
+    nearest-neighbour upsampled to the image's pixels, the ratio bilinearly.
+
+    Parameters
+    ----------
+    tone : (rows, cols) ndarray of float
+        Grey tone in 0–1 (e.g. ``GeoImage.grey``); ``min_strength`` is in these units.
+    gsd_m : float
+        Ground sample distance, m/px (> 0).
+    valid : (rows, cols) ndarray of bool, optional
+        Valid pixels; invalid ones are filled with the mean valid tone first (a nodata border
+        is no ridge) and are never in the mask.
+    sigma_m : float
+        Road-scale Gaussian, m (about half a road's width: 3 m for 6–8 m streets).
+    fine_sigma_m : float
+        Line-scale Gaussian of the width test, m (< ``sigma_m``).
+    min_strength : float
+        Least ridge strength at ``sigma_m``, tone units (0–1): 0.03 is about the 25th
+        percentile of the strength within 1.5 m of the labelled Vegas centrelines.
+    min_ratio : float
+        Width test of the seeds: ``r(sigma_m) / r(fine_sigma_m)`` at least this.
+    grow_ratio : float
+        Width test of the pixels the seeds grow into (≤ ``min_ratio``).
+    grow_m : float
+        How far the seeds grow, m (0: no growth).
+    fine_window_m : float
+        Radius over which the fine-scale strength's maximum is taken before the ratio, m (0:
+        pixel by pixel). On the flanks of a thin line the coarse ridge still responds and the
+        fine one does not, so a pixel-wise ratio is large there; the local maximum of the fine
+        response compares the flank with the line's own peak.
+    cell_m : float
+        Grid spacing the ridges are computed on, m (no coarser than ``fine_sigma_m / 1.5``).
+
+    Returns
+    -------
+    RidgeMask
+        The mask and the width ratio on ``tone``'s pixels.
+
+    Raises
+    ------
+    ValidationError
+        ``tone`` not 2-D, ``valid`` of another shape, a non-positive length or strength,
+        ``fine_sigma_m ≥ sigma_m`` or ``grow_ratio > min_ratio``.
+    """
+    tone = np.asarray(tone)
+    if tone.ndim != 2 or min(tone.shape) < 1:
+        raise ValidationError(f"width_tested_ridge needs a (rows, cols) tone image, got shape {tone.shape}")
+    for name, value in (
+        ("gsd_m", gsd_m),
+        ("sigma_m", sigma_m),
+        ("fine_sigma_m", fine_sigma_m),
+        ("cell_m", cell_m),
+        ("min_strength", min_strength),
+        ("min_ratio", min_ratio),
+    ):
+        if not (np.isfinite(value) and value > 0):
+            raise ValidationError(f"width_tested_ridge: {name} must be finite and > 0, got {value}")
+    if not fine_sigma_m < sigma_m:
+        raise ValidationError(
+            f"width_tested_ridge: fine_sigma_m ({fine_sigma_m} m) must be below sigma_m ({sigma_m} m)"
+        )
+    if not (np.isfinite(grow_ratio) and 0 <= grow_ratio <= min_ratio):
+        raise ValidationError(
+            f"width_tested_ridge: grow_ratio must be in [0, min_ratio = {min_ratio}], got {grow_ratio}"
+        )
+    for name, value in (("grow_m", grow_m), ("fine_window_m", fine_window_m)):
+        if not (np.isfinite(value) and value >= 0):
+            raise ValidationError(f"width_tested_ridge: {name} must be a finite length ≥ 0 m, got {value}")
+    small, cell = _coarse_tone(tone, gsd_m, valid, cell_m, "width_tested_ridge")
+    r, *_ = _dark_ridge(small, sigma_m / cell)
+    r_fine, *_ = _dark_ridge(small, fine_sigma_m / cell)
+    if fine_window_m > 0:
+        rad = max(1, int(round(fine_window_m / cell)))
+        disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * rad + 1, 2 * rad + 1))
+        r_fine = np.asarray(cv2.dilate(r_fine, disk), np.float32)
+    ratio: NDArray[np.float32] = np.asarray(r / np.maximum(r_fine, np.float32(1e-6)), np.float32)
+    strong_enough = r > np.float32(min_strength)
+    grown: NDArray[np.uint8] = (strong_enough & (ratio >= np.float32(min_ratio))).view(np.uint8)
+    if grow_m > 0:
+        weak = (strong_enough & (ratio >= np.float32(grow_ratio))).view(np.uint8)
+        k = np.ones((3, 3), np.uint8)
+        # a geodesic dilation of a few steps; each step is one vectorised OpenCV call
+        for _ in range(int(round(grow_m / cell))):
+            grown = np.asarray(cv2.dilate(grown, k), np.uint8) & weak
+    rows, cols = tone.shape
+    if small.shape != tone.shape:
+        grown = np.asarray(cv2.resize(grown, (cols, rows), interpolation=cv2.INTER_NEAREST), np.uint8)
+        ratio = np.asarray(cv2.resize(ratio, (cols, rows), interpolation=cv2.INTER_LINEAR), np.float32)
+    mask = grown.astype(bool)
+    if valid is not None:
+        mask &= np.asarray(valid, dtype=bool)
+    return RidgeMask(mask, np.asarray(ratio, dtype=np.float32))
+
+
+def keep_wide_components(
+    mask: NDArray[np.bool_], ratio: NDArray[np.floating], *, min_median_ratio: float = 2.0
+) -> NDArray[np.bool_]:
+    """The 8-connected components of ``mask`` whose median width ratio is at least
+    ``min_median_ratio``: the width test once more, on a whole road-mask component (a
+    component that follows a kerb or fence line for part of its length has a lower median
+    than one on a street).
+
+    Parameters
+    ----------
+    mask : (rows, cols) ndarray of bool
+        A road mask (e.g. the chain's road-mask stage run on :attr:`RidgeMask.mask`).
+    ratio : (rows, cols) ndarray of float
+        :attr:`RidgeMask.ratio` on the same pixels.
+    min_median_ratio : float
+        Least median ratio of a kept component (> 0).
+
+    Returns
+    -------
+    (rows, cols) ndarray of bool
+        The kept components.
+
+    Raises
+    ------
+    ValidationError
+        Shapes that differ, or a non-positive ``min_median_ratio``.
+    """
+    mask = np.asarray(mask, dtype=bool)
+    ratio = np.asarray(ratio)
+    if mask.ndim != 2 or mask.shape != ratio.shape:
+        raise ValidationError(
+            f"keep_wide_components: mask {mask.shape} and ratio {ratio.shape} must be the same (rows, cols)"
+        )
+    if not (np.isfinite(min_median_ratio) and min_median_ratio > 0):
+        raise ValidationError(f"keep_wide_components: min_median_ratio must be > 0, got {min_median_ratio}")
+    if not mask.any():
+        return mask
+    n, labels = cv2.connectedComponents(mask.view(np.uint8), connectivity=8)
+    median = np.asarray(ndi.median(ratio, labels, np.arange(1, n)), dtype=np.float64).reshape(-1)
+    keep = np.zeros(n, dtype=bool)
+    keep[1:] = median >= min_median_ratio
+    return np.asarray(keep[labels], dtype=bool)
