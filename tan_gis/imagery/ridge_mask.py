@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-import scipy.ndimage as ndi
 from numpy.typing import NDArray
 
 from tan_gis._errors import ValidationError
@@ -201,7 +200,16 @@ def keep_wide_components(
     if not mask.any():
         return mask
     n, labels = cv2.connectedComponents(mask.view(np.uint8), connectivity=8)
-    median = np.asarray(ndi.median(ratio, labels, np.arange(1, n)), dtype=np.float64).reshape(-1)
+    # per-component medians from one sort of the mask's pixels by (component, ratio), as
+    # np.median takes them (the mean of the two middle values of an even count); over the
+    # mask's pixels only: scipy.ndimage.median over the whole label image costs 170 ms on the
+    # 1.4 Mpx Vegas tile
+    lab, val = labels[mask], np.asarray(ratio[mask], dtype=np.float64)
+    order = np.lexsort((val, lab))
+    val = val[order]
+    counts = np.bincount(lab, minlength=n)[1:]
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    median = 0.5 * (val[start + (counts - 1) // 2] + val[start + counts // 2])
     keep = np.zeros(n, dtype=bool)
     keep[1:] = median >= min_median_ratio
     return np.asarray(keep[labels], dtype=bool)

@@ -97,6 +97,22 @@ def test_keep_wide_components_by_median_ratio() -> None:
     assert not keep_wide_components(np.zeros((4, 4), bool), np.zeros((4, 4))).any()
 
 
+def test_component_medians_match_scipy() -> None:
+    """The sorted per-component medians agree with scipy.ndimage.median on random blobs
+    (even and odd pixel counts)."""
+    import scipy.ndimage as ndi
+
+    rng = np.random.default_rng(0)
+    mask = cv2.dilate((rng.random((300, 300)) > 0.995).astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+    ratio = (rng.random((300, 300)) * 4).astype(np.float32)
+    n, labels = cv2.connectedComponents(mask.view(np.uint8), connectivity=8)
+    assert n > 100
+    median = np.asarray(ndi.median(ratio, labels, np.arange(1, n)))
+    for threshold in (1.5, 2.0, 2.5):
+        expected = np.concatenate([[False], median >= threshold])[labels]
+        assert np.array_equal(keep_wide_components(mask, ratio, min_median_ratio=threshold), expected)
+
+
 @pytest.mark.parametrize(
     "kwargs",
     [
