@@ -163,6 +163,52 @@ def _road_cue_seeds(rows: list[dict[str, object]], img: GeoImage, truth: gpd.Geo
         )
 
 
+def _ridge_road_seeds(rows: list[dict[str, object]], img: GeoImage, truth: gpd.GeoDataFrame) -> None:
+    """The chain with the width-tested ridge road added to the tone cluster's road
+    (``extract_features(ridge_road=True)``, off by default) over FCM seeds 0–4: seed 0's
+    completeness, correctness, quality and APLS, the spread of quality over the seeds (the
+    default's are the seed-spread rows above) and the chain's CPU time at seed 0."""
+    t = truth.to_crs(img.crs)
+    scores, cpu = [], 0.0
+    for s in range(5):
+        c0 = time.process_time()
+        fs = extract_features(img, seed=s, ridge_road=True)
+        if s == 0:
+            cpu = time.process_time() - c0
+        scores.append(score_roads(fs.layers["road_centrelines"], t, buffer_m=2.0))
+    data = "real 11-bit grey tile, 0.3 m; ridge road on (extract_features(ridge_road=True))"
+    for metric in ("completeness", "correctness", "quality", "apls"):
+        rows.append(
+            row(
+                "roads, SpaceNet Vegas",
+                f"unsupervised chain with ridge road, seed 0: {metric} @ 2 m",
+                getattr(scores[0], metric),
+                "",
+                data,
+            )
+        )
+    q = [s.quality for s in scores]
+    for name, value in (("min", min(q)), ("median", float(np.median(q))), ("max", max(q))):
+        rows.append(
+            row(
+                "roads, SpaceNet Vegas",
+                f"unsupervised chain with ridge road over 5 seeds: {name} quality @ 2 m",
+                value,
+                "",
+                f"{data}; FCM seeds 0–4",
+            )
+        )
+    rows.append(
+        row(
+            "roads, SpaceNet Vegas",
+            "unsupervised chain with ridge road: time",
+            cpu,
+            "s",
+            f"{data}; seed 0, {img.shape[1]} × {img.shape[0]} px, 1 core, CPU time",
+        )
+    )
+
+
 def _discrimination(rows: list[dict[str, object]], img: GeoImage, truth: gpd.GeoDataFrame) -> None:
     """Frequency-based discrimination of ambiguous road components
     (``extract_features(discriminate=...)``, urban scenes only) on and off, over FCM seeds
@@ -336,6 +382,7 @@ def _run() -> list[dict[str, object]]:
         _hysteresis_ablation(rows, img, truth)
         _seed_spread(rows, img, truth)
         _road_cue_seeds(rows, img, truth)
+        _ridge_road_seeds(rows, img, truth)
         _discrimination(rows, img, truth)
     with tempfile.TemporaryDirectory() as tmp:
         files = write_world(WorldSpec(size_m=1200.0, gsd_m=1.0, seed=11), tmp, n_movers=0)
