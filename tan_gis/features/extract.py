@@ -416,7 +416,7 @@ def extract_features(
         On grey images, add the wide components of a road mask made from a width-tested dark
         ridge (:mod:`tan_gis.imagery.ridge_mask`) to the road mask before the graph (opt-in:
         SpaceNet Vegas quality over FCM seeds 0–4 0.566 / 0.296 / 0.520 / 0.541 / 0.510 →
-        0.593 / 0.529 / 0.553 / 0.555 / 0.543, but steep in its strength threshold; see
+        0.593 / 0.536 / 0.589 / 0.601 / 0.576, but steep in its strength threshold; see
         ``docs/extraction.md``). Colour images are left alone.
 
     Returns
