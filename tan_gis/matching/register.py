@@ -146,6 +146,20 @@ class RegistrationParams:
         with a vector DB: a map's forest outlines are not the image chain's vegetation class
         (with them the rule took a fix 15 m off). The second run costs about as much as the
         first, on ambiguous frames only.
+    prior_arbitration : bool
+        When the lines are refused as ambiguous, weigh the winner and each rival by the prior
+        (:func:`_posterior_log_odds`: the Gaussian density of its position and heading under
+        ``sigma_h_m`` and ``sigma_yaw_deg``) times a tempered likelihood of its robust cost,
+        and accept the winner when its posterior odds against every rival reach
+        ``min_posterior_odds``, the basin probes included. It only ever *accepts* the winner
+        the data chose (most inliers, then the lowest cost); it never picks a rival.
+    min_posterior_odds : float
+        Posterior odds the winner needs against every rival under ``prior_arbitration``.
+    residual_corr_m : float
+        Length along the lines over which the residuals of one fit are taken as correlated,
+        metres: the likelihood counts ``n_samples * sample_step_m / residual_corr_m``
+        independent samples (at a wrong place whole roads are off together, not sample by
+        sample).
     """
 
     search_sigmas: float = 3.0
@@ -168,6 +182,20 @@ class RegistrationParams:
     min_samples_per_radius: float = 1.0
     polish_max_m: float = 1.0
     vegetation_tiebreak: bool = True
+    prior_arbitration: bool = False
+    min_posterior_odds: float = 100.0
+    residual_corr_m: float = 50.0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.min_posterior_odds) and self.min_posterior_odds >= 1.0):
+            raise ValidationError(
+                f"min_posterior_odds must be a finite number >= 1 (odds of the winner against a "
+                f"rival), got {self.min_posterior_odds!r}"
+            )
+        if not (np.isfinite(self.residual_corr_m) and self.residual_corr_m > 0):
+            raise ValidationError(
+                f"residual_corr_m must be a finite length > 0 metres, got {self.residual_corr_m!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -310,6 +338,66 @@ def _wide(samples: np.ndarray, start: Rigid2D, step_m: float, field: DistanceFie
     return None if wide is None else wide.correction
 
 
+def _close_rivals(
+    fit: LineFit, rivals: list[LineFit], floor: float, best_cost: float, p: RegistrationParams
+) -> list[LineFit]:
+    """The rivals that make the winner ``fit`` ambiguous (see :func:`_rival_and_spread`)."""
+    c = fit.correction
+    dist = [float(np.hypot(f.correction.tx - c.tx, f.correction.ty - c.ty)) for f in rivals]
+    return [
+        f
+        for f, d in zip(rivals, dist, strict=True)
+        if d > p.distinct_m
+        and (
+            (
+                f.inliers >= p.max_rival_fraction * fit.inliers
+                and f.cost_m2 + floor < p.min_rival_cost_ratio * best_cost
+            )
+            or f.cost_m2 + floor < p.min_cost_margin * best_cost
+        )
+    ]
+
+
+def _posterior_log_odds(
+    fit: LineFit,
+    rival: LineFit,
+    centre: tuple[float, float],
+    *,
+    sigma_h_m: float,
+    sigma_yaw_deg: float,
+    floor: float,
+    p: RegistrationParams,
+) -> tuple[float, float]:
+    """Log prior odds and log likelihood ratio of the winner ``fit`` against ``rival`` (nats).
+
+    Prior: each fit's position (the corrected ``centre``, metres) and heading correction
+    (``theta_rad``) under an isotropic Gaussian centred on the prior (``centre``, heading
+    correction 0) with 1-σ ``sigma_h_m`` and ``sigma_yaw_deg``; the log odds are half the
+    difference of the squared Mahalanobis distances, rival's minus winner's.
+
+    Likelihood: the truncated squared residuals of a fit as Gaussian with their own scale
+    (its maximum-likelihood value, ``(cost_m2 + floor) / n``), whose profile log-likelihood is
+    ``-(n_eff / 2) log(cost_m2 + floor)`` up to a constant shared by both fits (the same
+    samples). ``n_eff = n_samples * sample_step_m / residual_corr_m`` counts stretches of line,
+    not samples: a 2 m sample spacing would claim odds of e^20 from a 10 % cost difference,
+    which the benchmark's ambiguous frames (the truth often the costlier fit) contradict.
+    The noise floor ``floor`` (m², :attr:`RegistrationParams.cost_floor_m2` per sample)
+    keeps two near-perfect fits equal.
+    """
+    yaw = np.radians(sigma_yaw_deg)
+
+    def m2(f: LineFit) -> float:
+        x, y = f.correction.apply(np.array([centre]))[0]
+        return float(
+            ((x - centre[0]) ** 2 + (y - centre[1]) ** 2) / sigma_h_m**2 + (f.correction.theta_rad / yaw) ** 2
+        )
+
+    log_prior = 0.5 * (m2(rival) - m2(fit))
+    n_eff = max(fit.n_samples * p.sample_step_m / p.residual_corr_m, 1.0)
+    log_lik = 0.5 * n_eff * float(np.log((rival.cost_m2 + floor) / (fit.cost_m2 + floor)))
+    return log_prior, log_lik
+
+
 def _rival_and_spread(
     fit: LineFit, rivals: list[LineFit], floor: float, best_cost: float, p: RegistrationParams
 ) -> tuple[LineFit | None, float]:
@@ -326,18 +414,7 @@ def _rival_and_spread(
     """
     c = fit.correction
     dist = [float(np.hypot(f.correction.tx - c.tx, f.correction.ty - c.ty)) for f in rivals]
-    close = [
-        f
-        for f, d in zip(rivals, dist, strict=True)
-        if d > p.distinct_m
-        and (
-            (
-                f.inliers >= p.max_rival_fraction * fit.inliers
-                and f.cost_m2 + floor < p.min_rival_cost_ratio * best_cost
-            )
-            or f.cost_m2 + floor < p.min_cost_margin * best_cost
-        )
-    ]
+    close = _close_rivals(fit, rivals, floor, best_cost, p)
     rival = max(close, key=lambda f: f.inliers) if close else None
     same = [d for f, d in zip(rivals, dist, strict=True) if f.cost_m2 + floor < p.min_cost_margin * best_cost]
     return rival, max([d for d in same if d <= p.distinct_m], default=0.0)
@@ -592,13 +669,38 @@ def _associate(
     # is refused with them too, and they are not run (the same decisions, a third of the fits
     # saved on refused frames).
     rival, spread = _rival_and_spread(fit, rivals, floor, best_cost, p)
-    refused = (
-        rival is not None
-        or spread > p.max_basin_spread_m
+    arbitration: dict[str, Any] = {}
+
+    def arbitrate() -> LineFit | None:
+        """The prior's arbitration of an ambiguity: None when the winner's posterior odds reach
+        ``min_posterior_odds`` against every rival, else the strongest rival (unchanged)."""
+        close = _close_rivals(fit, rivals, floor, best_cost, p)
+        odds = [
+            _posterior_log_odds(
+                fit, f, centre, sigma_h_m=sigma_h_m, sigma_yaw_deg=sigma_yaw_deg, floor=floor, p=p
+            )
+            for f in close
+        ]
+        worst = min(range(len(odds)), key=lambda i: sum(odds[i]))
+        ok = sum(odds[worst]) >= np.log(p.min_posterior_odds)
+        arbitration.update(
+            rivals=len(close),
+            log_prior_odds=odds[worst][0],
+            log_likelihood_ratio=odds[worst][1],
+            log_posterior_odds=sum(odds[worst]),
+            accepted=bool(ok),
+        )
+        return None if ok else rival
+
+    own_failure = (
+        spread > p.max_basin_spread_m
         or moved > p.max_refine_shift_m
         or fit.inliers < p.min_inlier_fraction * fit.n_samples
         or not sigma_h <= p.max_sigma_h_m
     )
+    if p.prior_arbitration and rival is not None and not own_failure:
+        rival = arbitrate()
+    refused = rival is not None or own_failure
     n_hyp_rivals = len(rivals)
     if not refused and p.probe_m > 0:
         # Probe the basin: restart from the fit moved by ±probe_m along both axes. Another local
@@ -611,6 +713,10 @@ def _associate(
             if f is not None:
                 rivals.append(f)
         rival, spread = _rival_and_spread(fit, rivals, floor, best_cost, p)
+        if p.prior_arbitration and rival is not None:  # the probes' rivals weighed too
+            rival = arbitrate()
+    if arbitration:
+        details["prior_arbitration"] = arbitration
     details["fits"] = [
         {
             "x": float(f.correction.apply(np.array([centre]))[0, 0]),
