@@ -152,9 +152,17 @@ class RegistrationParams:
         ``sigma_h_m`` and ``sigma_yaw_deg``) times a tempered likelihood of its robust cost,
         and accept the winner when its posterior odds against every rival reach
         ``min_posterior_odds``, the basin probes included. It only ever *accepts* the winner
-        the data chose (most inliers, then the lowest cost); it never picks a rival.
+        the data chose (most inliers, then the lowest cost); it never picks a rival. Cached
+        features of world seeds 7, 5, 9, 11 × vector and imagery DB × 3 epochs (360 frames):
+        161 → 162 fixes, false fixes 1 → 1 at 100:1 (the fix gained: seed 11, vector DB, same
+        epoch, decided by the prior); at 12:1, the smallest round threshold above every wrong
+        winner of seeds 7 and 5, 168 fixes but a new false fix on held-out seed 11
+        (``docs/registration.md``). It trusts ``sigma_h_m``: a prior whose σ understates its
+        error makes a repeat look unlikely that is not.
     min_posterior_odds : float
-        Posterior odds the winner needs against every rival under ``prior_arbitration``.
+        Posterior odds the winner needs against every rival under ``prior_arbitration`` (on
+        the 360 cached frames the wrong winners reach at most 43:1; the prior alone gives at
+        most e^4.5 ≈ 90:1 against a repeat inside a 3 σ search when the truth is at the centre).
     residual_corr_m : float
         Length along the lines over which the residuals of one fit are taken as correlated,
         metres: the likelihood counts ``n_samples * sample_step_m / residual_corr_m``
@@ -182,7 +190,7 @@ class RegistrationParams:
     min_samples_per_radius: float = 1.0
     polish_max_m: float = 1.0
     vegetation_tiebreak: bool = True
-    prior_arbitration: bool = False
+    prior_arbitration: bool = True
     min_posterior_odds: float = 100.0
     residual_corr_m: float = 50.0
 
@@ -717,6 +725,9 @@ def _associate(
             rival = arbitrate()
     if arbitration:
         details["prior_arbitration"] = arbitration
+        # the lines were ambiguous before the prior spoke: should a later check refuse the
+        # winner, the vegetation tie-break may still resolve the frame (as without the prior)
+        details["ambiguous_lines"] = True
     details["fits"] = [
         {
             "x": float(f.correction.apply(np.array([centre]))[0, 0]),
@@ -796,6 +807,7 @@ def _associate(
             details["refine"]["polished_m"] = dm
             if dm <= p.polish_max_m and pol.inliers >= fit.inliers * 0.95:
                 fit = pol
+    details.pop("ambiguous_lines", None)  # resolved by the prior
     details.update(
         modules=tuple(modules), matches=fit.inliers, residual_m=fit.rms_m, covariance=fit.covariance
     )
