@@ -158,7 +158,9 @@ class RegistrationParams:
         epoch, decided by the prior); at 12:1, the smallest round threshold above every wrong
         winner of seeds 7 and 5, 168 fixes but a new false fix on held-out seed 11
         (``docs/registration.md``). It trusts ``sigma_h_m``: a prior whose σ understates its
-        error makes a repeat look unlikely that is not.
+        error makes a repeat look unlikely that is not. Off by default: one fix gained (3.4 m
+        off) in 360 frames does not outweigh a threshold only 2.3× above the worst wrong
+        winner measured.
     min_posterior_odds : float
         Posterior odds the winner needs against every rival under ``prior_arbitration`` (on
         the 360 cached frames the wrong winners reach at most 43:1; the prior alone gives at
@@ -190,7 +192,7 @@ class RegistrationParams:
     min_samples_per_radius: float = 1.0
     polish_max_m: float = 1.0
     vegetation_tiebreak: bool = True
-    prior_arbitration: bool = True
+    prior_arbitration: bool = False
     min_posterior_odds: float = 100.0
     residual_corr_m: float = 50.0
 

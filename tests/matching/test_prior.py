@@ -23,7 +23,7 @@ PERIOD_M = 100.0
 # A search of 4 σ: with the default 3 σ a repeat inside the search lies at most 3 σ from the
 # prior, where the prior alone gives odds of at most e^4.5 ≈ 90 against it, below 100:1.
 WIDE = RegistrationParams(search_sigmas=4.0, min_samples_per_radius=0.0, prior_arbitration=False)
-PRIOR = RegistrationParams(search_sigmas=4.0, min_samples_per_radius=0.0)  # the default: 100:1
+PRIOR = RegistrationParams(search_sigmas=4.0, min_samples_per_radius=0.0, prior_arbitration=True)  # 100:1
 
 
 def _grid(stubs: tuple[tuple[float, float], ...] = ()) -> list[LineString]:
@@ -122,9 +122,9 @@ def test_a_tighter_prior_only_raises_the_odds() -> None:
     assert 0 < lo[1] < odds[1][1]
 
 
-def test_the_prior_arbitration_is_on_by_default_at_100_to_1() -> None:
+def test_the_prior_arbitration_is_opt_in_at_100_to_1() -> None:
     p = RegistrationParams()
-    assert p.prior_arbitration and p.min_posterior_odds == 100.0
+    assert not p.prior_arbitration and p.min_posterior_odds == 100.0
 
 
 @pytest.mark.parametrize(
