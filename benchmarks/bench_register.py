@@ -96,6 +96,7 @@ def _ours(
     crs: Any,
     split: list[tuple[float, float, float, float]] | None = None,
     anchor: str = "off",
+    ridge_road: bool = False,
 ) -> tuple[list[float | None], list[float]]:
     """Register every case; ``split`` collects (features, association) seconds per frame, wall
     then CPU. ``anchor`` is ``register_frame``'s: ``"off"`` (the frame's own classifier, the
@@ -107,8 +108,9 @@ def _ours(
         region = region_of(c)
         t = time.perf_counter()
         res = register_frame(
-            img, cam, c.prior, region, sigma_h_m=c.sigma_h, sigma_yaw_deg=5.0, height_m=0.0, anchor=anchor
-        )
+            img, cam, c.prior, region, sigma_h_m=c.sigma_h, sigma_yaw_deg=5.0, height_m=0.0, anchor=anchor,
+            ridge_road=ridge_road,
+        )  # fmt: skip
         times.append(time.perf_counter() - t)
         tm = res.details.get("timing", {})
         if split is not None and tm:
@@ -319,6 +321,7 @@ def _real(
     seed: int,
     data: str,
     min_valid: float = 0.98,
+    ridge_rows: bool = False,
 ) -> None:
     """One real orthophoto: frames rendered over it (as is, and with the strong change), our
     registration against an imagery DB built from the same orthophoto (and the labelled-vector DB
@@ -345,15 +348,28 @@ def _real(
         )  # fmt: skip
         bench = f"registration, {name}, {label}"
         d = data + f"; {len(cases)} frames"
-        dbs: list[tuple[str, Region, str]] = [
-            ("ours, imagery DB (same ortho)", img_region, "off"),
-            (f"ours, imagery DB (same ortho), anchored ({ANCHOR})", img_region, ANCHOR),
+        dbs: list[tuple[str, Region, str, bool]] = [
+            ("ours, imagery DB (same ortho)", img_region, "off", False),
+            (f"ours, imagery DB (same ortho), anchored ({ANCHOR})", img_region, ANCHOR, False),
         ]
         if vec_region is not None:
-            dbs.insert(0, ("ours, labelled-vector DB", vec_region, "off"))
-        for db_name, region, anchor in dbs:
+            dbs.insert(0, ("ours, labelled-vector DB", vec_region, "off", False))
+        if ridge_rows:  # grey frames: the opt-in ridge road of the extraction (register_frame)
+            if vec_region is not None:
+                dbs.append(("ours, labelled-vector DB, ridge road (opt-in)", vec_region, "off", True))
+            dbs.append(
+                (
+                    f"ours, imagery DB (same ortho), anchored ({ANCHOR}), ridge road (opt-in)",
+                    img_region,
+                    ANCHOR,
+                    True,
+                )
+            )
+        for db_name, region, anchor, ridge in dbs:
             split: list[tuple[float, float, float, float]] = []
-            _report(rows, bench, db_name, *_ours(cases, cam, lambda c, r=region: r, crs, split, anchor), d)
+            _report(
+                rows, bench, db_name, *_ours(cases, cam, lambda c, r=region: r, crs, split, anchor, ridge), d
+            )  # fmt: skip
             if split:
                 a_c = float(np.median(np.asarray(split)[:, 3]))
                 rows.append(
@@ -394,7 +410,7 @@ def _vegas(rows: list[dict[str, object]], tmp: Path) -> None:
     )
     _real(
         rows, tmp, name="Vegas", src=src, ortho=ortho, vec_region=region, cam=cam, alt=150.0,
-        box=box, offsets=(10.0, 40.0), seed=3, data=data,
+        box=box, offsets=(10.0, 40.0), seed=3, data=data, ridge_rows=True,
     )  # fmt: skip
 
 
@@ -422,10 +438,21 @@ def _bali(rows: list[dict[str, object]], tmp: Path) -> None:
     )  # fmt: skip
 
 
+#: The parts to run (``TAN_BENCH_REGISTER_PARTS``, comma-separated, default all): a part's rows
+#: can be re-measured alone and merged (``benchmarks/run.py --merge``).
+PARTS = tuple(os.environ.get("TAN_BENCH_REGISTER_PARTS", "vegas,bali,world").split(","))
+
+
 def run() -> list[dict[str, object]]:
     rows: list[dict[str, object]] = []
+    parts = {"vegas": _vegas, "bali": _bali, "world": _world}
+    unknown = sorted(set(PARTS) - set(parts))
+    if unknown:
+        raise SystemExit(
+            f"TAN_BENCH_REGISTER_PARTS: unknown part(s) {unknown}; expected some of {sorted(parts)}"
+        )
     with tempfile.TemporaryDirectory() as tmp:
-        _vegas(rows, Path(tmp))
-        _bali(rows, Path(tmp))
-        _world(rows, Path(tmp))
+        for name, part in parts.items():
+            if name in PARTS:
+                part(rows, Path(tmp))
     return rows

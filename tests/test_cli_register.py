@@ -181,7 +181,7 @@ def test_register_anchor_option_reaches_the_registration(
     real = mio.register_frame
 
     def spy(*args: object, **kw: object) -> object:
-        seen.append(str(kw["anchor"]))
+        seen.append(f"{kw['anchor']} {kw['ridge_road']}")
         return real(*args, **kw)  # type: ignore[arg-type]
 
     monkeypatch.setattr(mio, "register_frame", spy)
@@ -196,8 +196,8 @@ def test_register_anchor_option_reaches_the_registration(
     ]
     frame = [str(tmp / "f0.jpg"), "--prior", str(tmp / "prior0.json"), "--sigma-h-m", "20"]
     assert run(*base, *frame)[0] == 0
-    code, out = run(*base, *frame, "--anchor", "off")
+    code, out = run(*base, *frame, "--anchor", "off", "--ridge-road")
     assert code == 0 and json.loads(out.strip().splitlines()[-1])["ok"], out  # a vector DB: as before
-    assert seen == ["fallback", "off"]
+    assert seen == ["fallback False", "off True"]
     code, out = run(*base, *frame, "--anchor", "sideways")
     assert code == 2 and "sideways" in out

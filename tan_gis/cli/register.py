@@ -46,6 +46,12 @@ _FILE = click.Path(exists=True, dir_okay=False, path_type=Path)
     "own feature scale); fallback: fixed, then the frame's own classifier when that gives no "
     "fix; off: the frame's own classifier. Vector DBs store none.",
 )
+@click.option(
+    "--ridge-road/--no-ridge-road",
+    default=False,
+    show_default=True,
+    help="Grey frames: add the width-tested ridge road to the extraction's road mask (opt-in).",
+)
 @click.pass_context
 def register(
     ctx: click.Context,
@@ -61,6 +67,7 @@ def register(
     output: Path | None,
     seed: int,
     anchor: str,
+    ridge_road: bool,
 ) -> None:
     """Register FRAME (or every frame of --frames) to the reference DB: where the camera really is.
 
@@ -94,6 +101,7 @@ def register(
         dem=dem,
         seed=seed,
         anchor=anchor,
+        ridge_road=ridge_road,
     )
     with progress_renderer(ctx.obj["progress"]) as progress:
         if frame is not None:

@@ -104,10 +104,12 @@ def register_file(
     params: RegistrationParams | None = None,
     seed: int = 0,
     anchor: str = "fallback",
+    ridge_road: bool = False,
     progress: ProgressCallback | None = None,
 ) -> Registration | FailedRegistration:
     """Read a frame (JPEG/PNG/TIFF) and register it (see :func:`register_frame`; ``anchor``
-    is its choice of classifier against an imagery DB's stored ones)."""
+    is its choice of classifier against an imagery DB's stored ones, ``ridge_road`` the
+    extraction's opt-in ridge road for grey frames)."""
     frame = read_plain_image(frame_path, gsd_m=1.0)
     region = load_search_region(
         db, camera, prior, sigma_h_m=sigma_h_m, height_m=height_m, dem=dem, params=params
@@ -124,6 +126,7 @@ def register_file(
         params=params,
         seed=seed,
         anchor=anchor,
+        ridge_road=ridge_road,
         progress=progress,
     )
 

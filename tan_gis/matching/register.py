@@ -834,6 +834,7 @@ def register_frame(
     work_gsd_m: float | None = None,
     anchor: str = "fallback",
     anchor_iter: int = 3,
+    ridge_road: bool = False,
     progress: ProgressCallback | None = None,
 ) -> Registration | FailedRegistration:
     """Register one onboard frame to the reference DB.
@@ -881,6 +882,11 @@ def register_frame(
         ``docs/registration.md``.
     anchor_iter : int
         FCM iterations of ``anchor="warm"``.
+    ridge_road : bool
+        Grey frames: add the width-tested ridge road to the road mask
+        (:func:`~tan_gis.features.extract.extract_features` ``ridge_road``; opt-in). SpaceNet
+        Vegas, 15 frames against the labelled-vector DB: 2 → 4 fixes, no false fix
+        (``benchmarks/results.md``, ``ridge road`` rows).
 
     Returns
     -------
@@ -950,11 +956,15 @@ def register_frame(
         except ValidationError:  # a grey frame against a colour model: the frame's own fit
             cls = None
         if cls is not None:
-            fs = extract_features(work, classification=cls, seed=seed, context=tile.model.scene_context())
+            fs = extract_features(
+                work, classification=cls, seed=seed, context=tile.model.scene_context(), ridge_road=ridge_road
+            )
             anchored = {"tile": tile.tile, "source": tile.source, "mode": anchor}
     own = fs is None
     if fs is None:
-        fs = extract_features(rect, classification=classification, seed=seed, work_gsd_m=work_gsd_m)
+        fs = extract_features(
+            rect, classification=classification, seed=seed, work_gsd_m=work_gsd_m, ridge_road=ridge_road
+        )
     cx, cy = to_projected(prior.lat_deg, prior.lon_deg, region.crs)
     centre = (float(cx), float(cy))
     t_features, c_features = time.perf_counter(), time.process_time()
@@ -980,7 +990,7 @@ def register_frame(
     if isinstance(out, FailedRegistration) and anchor == "fallback" and not own:
         # no fix from the anchored features: the frame's own classifier, as without models
         t_a, c_a = time.perf_counter(), time.process_time()
-        fs = extract_features(rect, seed=seed, work_gsd_m=work_gsd_m)
+        fs = extract_features(rect, seed=seed, work_gsd_m=work_gsd_m, ridge_road=ridge_road)
         t_b, c_b = time.perf_counter(), time.process_time()
         feat_s, feat_c = feat_s + (t_b - t_a), feat_c + (c_b - c_a)
         out = associate(dict(fs.layers))

@@ -181,3 +181,19 @@ def test_vegas_frames_name_the_tile_s_road_pixels_road(tmp_path: Path) -> None:
     # mean 0.68, the frames' own FCM 0.59 (8 benchmark frames; 0.37–0.70 per frame)
     assert np.mean(anchored) > 0.6, anchored
     assert np.mean(anchored) > np.mean(own) + 0.05, (anchored, own)
+
+
+def test_ridge_road_reaches_every_extraction(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``register_frame(ridge_road=…)`` is passed to the extraction, anchored or not (off by default)."""
+    base = _region(_curvy_roads())
+    view = footprint(CAM, PRIOR, height_m=0.0, crs=base.crs)
+    region = Region.from_layers(base.layers, base.area, (TileModel(view.buffer(50.0), _model(), "0,0"),))
+    seen = _capture(monkeypatch)
+    stop = seen.pop()["stop"]
+    for reg_region, ridge in ((region, True), (base, True), (base, False)):
+        with pytest.raises(stop):
+            reg.register_frame(_frame(), CAM, PRIOR, reg_region, height_m=0.0, ridge_road=ridge)
+    with pytest.raises(stop):
+        reg.register_frame(_frame(), CAM, PRIOR, base, height_m=0.0)
+    assert [kw["ridge_road"] for kw in seen] == [True, True, False, False]
+    assert seen[0]["classification"] is not None  # the anchored extraction
