@@ -162,6 +162,18 @@ def test_registration_stage(demo_dir: Path) -> None:
         assert 0 < s[part] <= 1.05 * s["ms_per_frame"] + 50, part
     fixes = gpd.read_file(demo_dir / "fixes_vector_db.gpkg", layer="fixes")
     assert len(fixes) == s["frames"] and fixes.crs.to_epsg() == 4326
+    assert s["frames_anchored"] == 0  # a vector DB stores no classifier
+
+
+def test_registration_against_the_imagery_db_is_anchored(demo_dir: Path) -> None:
+    """Against the imagery DB every frame is first classified with the DB tile's stored
+    classifier (anchor="fallback"), and no fix is false."""
+    s = json.loads((demo_dir / "summary.json").read_text())["registration"]["imagery"]
+    assert s["frames_anchored"] == s["frames"] == 4
+    assert 0 <= s["frames_anchored_then_own_classifier"] <= s["frames"]
+    assert s["registered"] >= 2 and s["false_fixes_over_5m"] == 0
+    fixes = gpd.read_file(demo_dir / "fixes_imagery_db.gpkg", layer="fixes")
+    assert len(fixes) == s["frames"]
 
 
 def test_navigation_stage(demo_dir: Path) -> None:

@@ -158,9 +158,8 @@ def run_demo(
         seed=seed,
         progress=progress,
     )
-    dbs = {"vector": refdb["paths"]["reference_vectors"]}
-    if not quick:
-        dbs["imagery"] = refdb["paths"]["reference_imagery"]
+    # both DBs; against the imagery DB the frames are classified with its stored classifiers
+    dbs = {"vector": refdb["paths"]["reference_vectors"], "imagery": refdb["paths"]["reference_imagery"]}
     registration = registration_stage(out, flight["truth"], flight_cam, dbs, seed=seed, progress=progress)
     roads_all = gpd.read_file(world_files["vectors_epoch1"], layer="roads")
     navigation = navigation_stage(

@@ -87,6 +87,8 @@ def registration_stage(
     for name, db_path in dbs.items():
         db = ReferenceDB.open(db_path)
         rows, errors, times, split = [], [], [], []
+        anchored = fell_back = 0  # frames classified with a stored DB classifier, and of them
+        # the ones registered with the frame's own classifier after all (anchor="fallback")
         for k, r in enumerate(truth.itertuples()):
             report(progress, "register", k / len(truth), f"{name} DB: frame {k + 1}/{len(truth)}")
             x, y = to_projected(r.lat_deg, r.lon_deg, db.crs)
@@ -107,6 +109,9 @@ def registration_stage(
                 seed=seed,
             )
             times.append(time.perf_counter() - t)
+            anchor = res.details.get("anchor")
+            anchored += anchor is not None
+            fell_back += bool(anchor and anchor.get("fell_back"))
             timing = res.details.get("timing", {})
             split.append((timing.get("features_ms", np.nan), timing.get("association_ms", np.nan)))
             row = fix_row(r.file, res)
@@ -131,6 +136,8 @@ def registration_stage(
             if split
             else None,
             "prior_error_m": "30-60",
+            "frames_anchored": anchored,
+            "frames_anchored_then_own_classifier": fell_back,
         }
     return {"paths": paths, "summary": summary}
 
