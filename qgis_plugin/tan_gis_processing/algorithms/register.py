@@ -2,7 +2,7 @@
 
 Written against the CLI contract of issue 6: ``tan register --frames frames.csv --db ref.gpkg
 --camera camera.json [--sigma-h-m 50] [--sigma-yaw-deg 5] [--ground-alt-m H | --dem dem.tif]
--o fixes.gpkg``.
+[--anchor fallback] [--ridge-road] -o fixes.gpkg``.
 """
 
 from __future__ import annotations
@@ -10,6 +10,8 @@ from __future__ import annotations
 from qgis.core import (
     QgsProcessingException,
     QgsProcessingOutputVectorLayer,
+    QgsProcessingParameterBoolean,
+    QgsProcessingParameterEnum,
     QgsProcessingParameterFile,
     QgsProcessingParameterFileDestination,
     QgsProcessingParameterNumber,
@@ -17,6 +19,9 @@ from qgis.core import (
 )
 
 from .base import TanAlgorithm, opt
+
+#: ``tan register --anchor`` values, the CLI's default first.
+ANCHOR = ["fallback", "fixed", "warm", "standardised", "off"]
 
 
 class Register(TanAlgorithm):
@@ -45,6 +50,14 @@ class Register(TanAlgorithm):
             QgsProcessingParameterRasterLayer("DEM", "DEM instead of flat ground", optional=True)
         )
         self.addParameter(num("SEED", "Seed", num.Integer, 0))
+        self.addParameter(
+            QgsProcessingParameterEnum(
+                "ANCHOR", "Imagery DB: classify frames with its stored classifier", options=ANCHOR, defaultValue=0
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterBoolean("RIDGE_ROAD", "Grey frames: add the ridge road (opt-in)", False)
+        )
         self.addParameter(QgsProcessingParameterFileDestination("OUTPUT", "Fixes", "GeoPackage (*.gpkg)"))
         self.addOutput(QgsProcessingOutputVectorLayer("FIXES", "Fixes"))
 
@@ -55,7 +68,9 @@ class Register(TanAlgorithm):
         return [
             "--frames", run.file("INPUT"), "--db", run.file("DB"), "--camera", run.file("CAMERA"),
             "--sigma-h-m", repr(run.number("SIGMA_H_M")), "--sigma-yaw-deg", repr(run.number("SIGMA_YAW_DEG")),
-            *opt("--ground-alt-m", ground), *opt("--dem", dem), "--seed", str(run.integer("SEED")), "-o", run.output_file("OUTPUT"),
+            *opt("--ground-alt-m", ground), *opt("--dem", dem), "--seed", str(run.integer("SEED")),
+            "--anchor", run.choice("ANCHOR", ANCHOR), *(["--ridge-road"] if run.flag("RIDGE_ROAD") else []),
+            "-o", run.output_file("OUTPUT"),
         ]  # fmt: skip
 
     def results(self, run, tan):  # type: ignore[no-untyped-def]
