@@ -17,6 +17,7 @@ from tan_gis.features.roads import road_graph_from_mask
 from tan_gis.imagery import GeoImage, read_image
 from tan_gis.imagery.classify import CLASSES
 from tan_gis.metrics import score_roads
+from tan_gis.metrics.roads import RoadScores
 from tan_gis.sim.io import write_world
 from tan_gis.sim.world import WorldSpec
 
@@ -140,11 +141,17 @@ def _road_cue_seeds(rows: list[dict[str, object]], img: GeoImage, truth: gpd.Geo
         for s in range(5)
     ]
     data = "real 11-bit grey tile, 0.3 m; grey road cue on (classify_unsupervised(road_cue=True))"
+    _vegas_seed_rows(rows, "road cue", data, scores)
+
+
+def _vegas_seed_rows(rows: list[dict[str, object]], label: str, data: str, scores: list[RoadScores]) -> None:
+    """Rows of a Vegas variant over FCM seeds 0–4: seed 0's completeness, correctness, quality
+    and APLS at 2 m, and the min / median / max quality over the seeds."""
     for metric in ("completeness", "correctness", "quality", "apls"):
         rows.append(
             row(
                 "roads, SpaceNet Vegas",
-                f"unsupervised chain with road cue, seed 0: {metric} @ 2 m",
+                f"unsupervised chain with {label}, seed 0: {metric} @ 2 m",
                 getattr(scores[0], metric),
                 "",
                 data,
@@ -155,7 +162,7 @@ def _road_cue_seeds(rows: list[dict[str, object]], img: GeoImage, truth: gpd.Geo
         rows.append(
             row(
                 "roads, SpaceNet Vegas",
-                f"unsupervised chain with road cue over 5 seeds: {name} quality @ 2 m",
+                f"unsupervised chain with {label} over 5 seeds: {name} quality @ 2 m",
                 value,
                 "",
                 f"{data}; FCM seeds 0–4",
@@ -177,27 +184,7 @@ def _ridge_road_seeds(rows: list[dict[str, object]], img: GeoImage, truth: gpd.G
             cpu = time.process_time() - c0
         scores.append(score_roads(fs.layers["road_centrelines"], t, buffer_m=2.0))
     data = "real 11-bit grey tile, 0.3 m; ridge road on (extract_features(ridge_road=True))"
-    for metric in ("completeness", "correctness", "quality", "apls"):
-        rows.append(
-            row(
-                "roads, SpaceNet Vegas",
-                f"unsupervised chain with ridge road, seed 0: {metric} @ 2 m",
-                getattr(scores[0], metric),
-                "",
-                data,
-            )
-        )
-    q = [s.quality for s in scores]
-    for name, value in (("min", min(q)), ("median", float(np.median(q))), ("max", max(q))):
-        rows.append(
-            row(
-                "roads, SpaceNet Vegas",
-                f"unsupervised chain with ridge road over 5 seeds: {name} quality @ 2 m",
-                value,
-                "",
-                f"{data}; FCM seeds 0–4",
-            )
-        )
+    _vegas_seed_rows(rows, "ridge road", data, scores)
     rows.append(
         row(
             "roads, SpaceNet Vegas",

@@ -61,11 +61,9 @@ def scene(tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
     return {"tmp": tmp, "truths": truths, "crs": crs}
 
 
-def test_register_one_frame(scene: dict[str, object]) -> None:
-    tmp = scene["tmp"]
-    assert isinstance(tmp, Path)
-    x, y, _ = scene["truths"][0]  # type: ignore[index]
-    base = [
+def _base(tmp: Path) -> list[str]:
+    """``tan register`` against the scene's vector DB and camera, on flat ground at 0 m."""
+    return [
         "register",
         "--db",
         str(tmp / "ref.gpkg"),
@@ -74,6 +72,13 @@ def test_register_one_frame(scene: dict[str, object]) -> None:
         "--ground-alt-m",
         "0",
     ]
+
+
+def test_register_one_frame(scene: dict[str, object]) -> None:
+    tmp = scene["tmp"]
+    assert isinstance(tmp, Path)
+    x, y, _ = scene["truths"][0]  # type: ignore[index]
+    base = _base(tmp)
     code, out = run(
         *base,
         str(tmp / "f0.jpg"),
@@ -110,15 +115,7 @@ def test_register_one_frame(scene: dict[str, object]) -> None:
 def test_register_batch_to_csv_and_gpkg(scene: dict[str, object]) -> None:
     tmp = scene["tmp"]
     assert isinstance(tmp, Path)
-    base = [
-        "register",
-        "--db",
-        str(tmp / "ref.gpkg"),
-        "--camera",
-        str(tmp / "cam.json"),
-        "--ground-alt-m",
-        "0",
-    ]
+    base = _base(tmp)
     code, out = run(
         *base, "--frames", str(tmp / "frames.csv"), "--sigma-h-m", "20", "-o", str(tmp / "fixes.csv")
     )
@@ -185,15 +182,7 @@ def test_register_anchor_option_reaches_the_registration(
         return real(*args, **kw)  # type: ignore[arg-type]
 
     monkeypatch.setattr(mio, "register_frame", spy)
-    base = [
-        "register",
-        "--db",
-        str(tmp / "ref.gpkg"),
-        "--camera",
-        str(tmp / "cam.json"),
-        "--ground-alt-m",
-        "0",
-    ]
+    base = _base(tmp)
     frame = [str(tmp / "f0.jpg"), "--prior", str(tmp / "prior0.json"), "--sigma-h-m", "20"]
     assert run(*base, *frame)[0] == 0
     code, out = run(*base, *frame, "--anchor", "off", "--ridge-road")

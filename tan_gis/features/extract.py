@@ -22,7 +22,6 @@ from rasterio.features import shapes
 from shapely.geometry import Point
 from skimage.morphology import skeletonize
 
-from tan_gis import settings
 from tan_gis.features.roads import centreline_splines, intersections_from_graph, road_graph_from_mask
 from tan_gis.features.skeleton import SkeletonGraph
 from tan_gis.imagery.classify import (
@@ -36,6 +35,7 @@ from tan_gis.imagery.classify import (
     classify_unsupervised,
 )
 from tan_gis.imagery.discriminate import discriminate_road_components
+from tan_gis.imagery.model import work_image
 from tan_gis.imagery.morphology import (
     Context,
     RoadMaskParams,
@@ -437,19 +437,8 @@ def extract_features(
         clock and CPU time (seconds).
     """
     t0 = time.perf_counter(), time.process_time()
-    if classification is None:
-        image = image.resampled(settings.extract_work_gsd_m if work_gsd_m is None else work_gsd_m)
-        d = image.data
-        if (
-            d.shape[2] == 3
-            # a strided sample first: a colour image is told in a fraction of the full test
-            and np.abs(d[::7, ::7, 0] - d[::7, ::7, 1]).max() < 1e-3
-            and np.abs(d[..., 0] - d[..., 1]).max() < 1e-3
-            and np.abs(d[..., 0] - d[..., 2]).max() < 1e-3
-        ):
-            # a grey image stored as RGB (e.g. a panchromatic frame saved as JPEG): the colour
-            # rules (vegetation index, chroma) would see no colour; use the grey-image features
-            image = GeoImage(d[..., :1], image.valid, image.transform, image.crs, image.gsd_m, image.name)
+    if classification is None:  # the working grid, and a grey image stored as RGB made grey
+        image = work_image(image, work_gsd_m)
     report(progress, "extract", 0.0, "classifying")
     cls = classification or classify_unsupervised(image, seed=seed)
     t_cls = time.perf_counter(), time.process_time()

@@ -258,9 +258,12 @@ def work_image(image: GeoImage, work_gsd_m: float | None = None) -> GeoImage:
     d = image.data
     if (
         d.shape[2] == 3
+        # a strided sample first: a colour image is told in a fraction of the full test
         and np.abs(d[::7, ::7, 0] - d[::7, ::7, 1]).max() < 1e-3
         and np.abs(d[..., 0] - d[..., 1]).max() < 1e-3
         and np.abs(d[..., 0] - d[..., 2]).max() < 1e-3
     ):
+        # a grey image stored as RGB (e.g. a panchromatic frame saved as JPEG): the colour
+        # rules (vegetation index, chroma) would see no colour; use the grey-image features
         image = GeoImage(d[..., :1], image.valid, image.transform, image.crs, image.gsd_m, image.name)
     return image

@@ -108,11 +108,11 @@ def test_anchored_registration_reports_the_tile_and_stays_a_clear_failure(
     assert res.details["anchor"] == {"tile": "0,0", "source": "imagery:x", "mode": "fixed"}
     assert reg.register_frame(_frame(), CAM, PRIOR, base, height_m=0.0).details["anchor"] is None
     # "fallback" (the default): no fix from the anchored features, so the frame's own
-    # classifier is tried too; each extraction made to last ≥ 50 ms of wall time
+    # classifier is tried too; each extraction made to last ≥ 250 ms of wall time
     real_extract = reg.extract_features
 
     def slow_extract(*args: object, **kw: object) -> object:
-        time.sleep(0.05)
+        time.sleep(0.25)
         return real_extract(*args, **kw)  # type: ignore[arg-type]
 
     monkeypatch.setattr(reg, "extract_features", slow_extract)
@@ -125,7 +125,9 @@ def test_anchored_registration_reports_the_tile_and_stays_a_clear_failure(
     }
     # both extractions count as feature time, both associations as association time
     t = res.details["timing"]
-    assert t["features_ms"] >= 100.0 and t["association_ms"] >= 0  # the two extractions
+    # the two extractions are feature time; the associations of a noise frame take far less
+    # than one extraction (counted as association time before, they pushed it past 250 ms)
+    assert t["features_ms"] >= 500.0 and 0 <= t["association_ms"] < 250.0
     assert t["features_ms"] + t["association_ms"] == pytest.approx(res.time_ms, rel=1e-6)
 
 
