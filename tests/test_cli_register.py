@@ -169,7 +169,8 @@ def test_register_bad_input(scene: dict[str, object], tmp_path: Path) -> None:
 def test_register_anchor_option_reaches_the_registration(
     scene: dict[str, object], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """``--anchor`` is passed through to ``register_frame``; an unknown mode is refused by click."""
+    """``--anchor``, ``--ridge-road`` and ``--ridge-fallback`` are passed through to
+    ``register_frame``; an unknown mode is refused by click."""
     import tan_gis.matching.io as mio
 
     tmp = scene["tmp"]
@@ -178,15 +179,15 @@ def test_register_anchor_option_reaches_the_registration(
     real = mio.register_frame
 
     def spy(*args: object, **kw: object) -> object:
-        seen.append(f"{kw['anchor']} {kw['ridge_road']}")
+        seen.append(f"{kw['anchor']} {kw['ridge_road']} {kw['ridge_fallback']}")
         return real(*args, **kw)  # type: ignore[arg-type]
 
     monkeypatch.setattr(mio, "register_frame", spy)
     base = _base(tmp)
     frame = [str(tmp / "f0.jpg"), "--prior", str(tmp / "prior0.json"), "--sigma-h-m", "20"]
     assert run(*base, *frame)[0] == 0
-    code, out = run(*base, *frame, "--anchor", "off", "--ridge-road")
+    code, out = run(*base, *frame, "--anchor", "off", "--ridge-road", "--no-ridge-fallback")
     assert code == 0 and json.loads(out.strip().splitlines()[-1])["ok"], out  # a vector DB: as before
-    assert seen == ["fallback False", "off True"]
+    assert seen == ["fallback False True", "off True False"]
     code, out = run(*base, *frame, "--anchor", "sideways")
     assert code == 2 and "sideways" in out

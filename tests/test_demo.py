@@ -163,6 +163,18 @@ def test_registration_stage(demo_dir: Path) -> None:
     fixes = gpd.read_file(demo_dir / "fixes_vector_db.gpkg", layer="fixes")
     assert len(fixes) == s["frames"] and fixes.crs.to_epsg() == 4326
     assert s["frames_anchored"] == 0  # a vector DB stores no classifier
+    _check_dark_ridge_counts(s, fixes)
+
+
+def _check_dark_ridge_counts(s: dict[str, object], fixes: gpd.GeoDataFrame) -> None:
+    """The dark-ridge fallback runs on the frames the colour classes left unfixed, and the
+    summary's counts are those of the fixes layer's rows (its ``modules`` column)."""
+    ridge = fixes["modules"].astype(str).str.contains("ridge")
+    ok = fixes["ok"].astype(bool)
+    assert s["frames_tried_from_dark_ridges"] == int(ridge.sum())
+    assert s["frames_fixed_from_dark_ridges"] == int((ridge & ok).sum())
+    # every frame without a fix has been through the fallback
+    assert int((~ok & ~ridge).sum()) == 0
 
 
 def test_registration_against_the_imagery_db_is_anchored(demo_dir: Path) -> None:
@@ -174,6 +186,7 @@ def test_registration_against_the_imagery_db_is_anchored(demo_dir: Path) -> None
     assert s["registered"] >= 2 and s["false_fixes_over_5m"] == 0
     fixes = gpd.read_file(demo_dir / "fixes_imagery_db.gpkg", layer="fixes")
     assert len(fixes) == s["frames"]
+    _check_dark_ridge_counts(s, fixes)
 
 
 def test_navigation_stage(demo_dir: Path) -> None:

@@ -52,6 +52,13 @@ _FILE = click.Path(exists=True, dir_okay=False, path_type=Path)
     show_default=True,
     help="Grey frames: add the width-tested ridge road to the extraction's road mask (opt-in).",
 )
+@click.option(
+    "--ridge-fallback/--no-ridge-fallback",
+    default=True,
+    show_default=True,
+    help="When the colour classes give no fix, try the road from the frame's tone alone "
+    "(dark bars of road width) under a stricter fit test.",
+)
 @click.pass_context
 def register(
     ctx: click.Context,
@@ -68,6 +75,7 @@ def register(
     seed: int,
     anchor: str,
     ridge_road: bool,
+    ridge_fallback: bool,
 ) -> None:
     """Register FRAME (or every frame of --frames) to the reference DB: where the camera really is.
 
@@ -102,6 +110,7 @@ def register(
         seed=seed,
         anchor=anchor,
         ridge_road=ridge_road,
+        ridge_fallback=ridge_fallback,
     )
     with progress_renderer(ctx.obj["progress"]) as progress:
         if frame is not None:

@@ -89,6 +89,8 @@ def registration_stage(
         rows, errors, times, split = [], [], [], []
         anchored = fell_back = 0  # frames classified with a stored DB classifier, and of them
         # the ones registered with the frame's own classifier after all (anchor="fallback")
+        ridge_tried = ridge_fixed = 0  # frames the colour classes left unfixed, and of them the
+        # ones fixed from the dark-ridge road (register_frame's ridge_fallback)
         for k, r in enumerate(truth.itertuples()):
             report(progress, "register", k / len(truth), f"{name} DB: frame {k + 1}/{len(truth)}")
             x, y = to_projected(r.lat_deg, r.lon_deg, db.crs)
@@ -112,6 +114,8 @@ def registration_stage(
             anchor = res.details.get("anchor")
             anchored += anchor is not None
             fell_back += bool(anchor and anchor.get("fell_back"))
+            ridge_tried += "ridge" in res.modules
+            ridge_fixed += bool(res) and res.details.get("evidence") == "dark ridge"
             timing = res.details.get("timing", {})
             split.append((timing.get("features_ms", np.nan), timing.get("association_ms", np.nan)))
             row = fix_row(r.file, res)
@@ -138,6 +142,8 @@ def registration_stage(
             "prior_error_m": "30-60",
             "frames_anchored": anchored,
             "frames_anchored_then_own_classifier": fell_back,
+            "frames_tried_from_dark_ridges": ridge_tried,
+            "frames_fixed_from_dark_ridges": ridge_fixed,
         }
     return {"paths": paths, "summary": summary}
 

@@ -23,9 +23,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tan_gis._errors import ValidationError
+from tan_gis.imagery.classify import Classification
+from tan_gis.imagery.raster import GeoImage
 from tan_gis.imagery.road_cue import _coarse_tone, _dark_ridge
 
-__all__ = ["RidgeMask", "keep_wide_components", "width_tested_ridge"]
+__all__ = ["RidgeMask", "keep_wide_components", "ridge_road_classification", "width_tested_ridge"]
+
+#: Road-scale and line-scale Gaussians of :func:`ridge_road_classification`, metres: about
+#: half the width of the 8–14 m roads of the benchmark worlds (their residential and primary
+#: roads) and half that again for the width test.
+RIDGE_EVIDENCE_SIGMA_M = 4.0
+RIDGE_EVIDENCE_FINE_SIGMA_M = 2.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -213,3 +221,42 @@ def keep_wide_components(
     keep = np.zeros(n, dtype=bool)
     keep[1:] = median >= min_median_ratio
     return np.asarray(keep[labels], dtype=bool)
+
+
+def ridge_road_classification(
+    image: GeoImage,
+    *,
+    sigma_m: float = RIDGE_EVIDENCE_SIGMA_M,
+    fine_sigma_m: float = RIDGE_EVIDENCE_FINE_SIGMA_M,
+) -> Classification:
+    """A road-only classification from the image's tone alone: the :func:`width_tested_ridge`
+    mask of its grey tone as the road class, everything else valid "other".
+
+    Colour tells roads from their surroundings until the light changes: under the benchmark's
+    strong change (dry season, gamma 1.5, contrast 0.7, cloud shadows over half the frame,
+    blur) no Fuzzy C-Means cluster of a world frame holds more than 13 % road pixels, and
+    asphalt shares its cluster with shadowed grass. A dark bar of road width survives such
+    changes: its tone is darker than both its sides whatever the gains, and the width test
+    turns down shadow edges and thin lines. The result feeds
+    :func:`~tan_gis.features.extract.extract_features` (``classification=``) unchanged, and
+    :func:`~tan_gis.matching.register.register_frame` uses it when the colour classes give no
+    fix (``ridge_fallback``).
+
+    Parameters
+    ----------
+    image : GeoImage
+        A ground image on its working grid (e.g. :func:`tan_gis.imagery.model.work_image` of a
+        rectified frame), any band count; its ``grey`` tone (0–1) is used.
+    sigma_m, fine_sigma_m : float
+        Road-scale and line-scale Gaussians of :func:`width_tested_ridge`, metres.
+
+    Returns
+    -------
+    Classification
+        Memberships 1 for the road class on the ridge mask, 1 for "other" on the rest of the
+        valid pixels; labels −1 where the image is invalid.
+    """
+    ridge = width_tested_ridge(
+        image.grey, image.gsd_m, valid=image.valid, sigma_m=sigma_m, fine_sigma_m=fine_sigma_m
+    )
+    return Classification.from_mask(ridge.mask, image.valid)

@@ -105,11 +105,13 @@ def register_file(
     seed: int = 0,
     anchor: str = "fallback",
     ridge_road: bool = False,
+    ridge_fallback: bool = True,
     progress: ProgressCallback | None = None,
 ) -> Registration | FailedRegistration:
     """Read a frame (JPEG/PNG/TIFF) and register it (see :func:`register_frame`; ``anchor``
     is its choice of classifier against an imagery DB's stored ones, ``ridge_road`` the
-    extraction's opt-in ridge road for grey frames)."""
+    extraction's opt-in ridge road for grey frames, ``ridge_fallback`` the dark-ridge road
+    tried when the colour classes give no fix)."""
     frame = read_plain_image(frame_path, gsd_m=1.0)
     region = load_search_region(
         db, camera, prior, sigma_h_m=sigma_h_m, height_m=height_m, dem=dem, params=params
@@ -127,6 +129,7 @@ def register_file(
         seed=seed,
         anchor=anchor,
         ridge_road=ridge_road,
+        ridge_fallback=ridge_fallback,
         progress=progress,
     )
 
