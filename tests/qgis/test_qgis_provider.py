@@ -315,9 +315,10 @@ def test_register_frames(qgis_app, refdb: dict, tmp_path: Path) -> None:  # type
                            "GROUND_ALT_M": 0.0, "OUTPUT": str(tmp_path / "fixes.gpkg")})  # fmt: skip
     n, fields = layer_fields(res["FIXES"])
     assert n == 1 and {"ok"} <= fields
-    # the anchored-extraction mode and the ridge road reach the CLI (which refuses unknown values)
+    # the anchored-extraction mode, the ridge road and the ridge fallback reach the CLI (which
+    # refuses unknown values)
     res = run("register", {"INPUT": str(tmp_path / "frames.csv"), "DB": refdb["OUTPUT"], "CAMERA": str(tmp_path / "cam.json"),
-                           "GROUND_ALT_M": 0.0, "ANCHOR": 4, "RIDGE_ROAD": True,
+                           "GROUND_ALT_M": 0.0, "ANCHOR": 4, "RIDGE_ROAD": True, "RIDGE_FALLBACK": False,
                            "OUTPUT": str(tmp_path / "fixes_off.gpkg")})  # fmt: skip
     assert layer_fields(res["FIXES"])[0] == 1
 

@@ -2,7 +2,7 @@
 
 Written against the CLI contract of issue 6: ``tan register --frames frames.csv --db ref.gpkg
 --camera camera.json [--sigma-h-m 50] [--sigma-yaw-deg 5] [--ground-alt-m H | --dem dem.tif]
-[--anchor fallback] [--ridge-road] -o fixes.gpkg``.
+[--anchor fallback] [--ridge-road] [--no-ridge-fallback] -o fixes.gpkg``.
 """
 
 from __future__ import annotations
@@ -58,6 +58,11 @@ class Register(TanAlgorithm):
         self.addParameter(
             QgsProcessingParameterBoolean("RIDGE_ROAD", "Grey frames: add the ridge road (opt-in)", False)
         )
+        self.addParameter(
+            QgsProcessingParameterBoolean(
+                "RIDGE_FALLBACK", "Frames the colour classes leave unfixed: try their dark-ridge roads", True
+            )
+        )
         self.addParameter(QgsProcessingParameterFileDestination("OUTPUT", "Fixes", "GeoPackage (*.gpkg)"))
         self.addOutput(QgsProcessingOutputVectorLayer("FIXES", "Fixes"))
 
@@ -70,6 +75,7 @@ class Register(TanAlgorithm):
             "--sigma-h-m", repr(run.number("SIGMA_H_M")), "--sigma-yaw-deg", repr(run.number("SIGMA_YAW_DEG")),
             *opt("--ground-alt-m", ground), *opt("--dem", dem), "--seed", str(run.integer("SEED")),
             "--anchor", run.choice("ANCHOR", ANCHOR), *(["--ridge-road"] if run.flag("RIDGE_ROAD") else []),
+            *([] if run.flag("RIDGE_FALLBACK") else ["--no-ridge-fallback"]),
             "-o", run.output_file("OUTPUT"),
         ]  # fmt: skip
 
