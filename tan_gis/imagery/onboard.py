@@ -10,6 +10,11 @@ registration then moves onto the reference DB.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+from functools import cache
+from typing import Any
+
 import cv2
 import numpy as np
 from affine import Affine
@@ -23,11 +28,51 @@ from tan_gis.frames.pose import Pose
 from tan_gis.imagery.dem import DEM
 from tan_gis.imagery.raster import GeoImage
 
-__all__ = ["rectify_frame"]
+__all__ = ["rectify_frame", "single_threaded"]
 
 #: Ground cells between exact projections; the maps are bilinearly interpolated in between
 #: (the projection is smooth over a few metres, so the error is far below a pixel).
 _MAP_STEP = 8
+
+
+@cache
+def _thread_pools() -> Any:
+    """threadpoolctl's view of the BLAS and OpenMP libraries loaded so far (found once: the
+    search walks the process's shared libraries, ~3 ms; a controller's limit costs ~0.05 ms).
+    None without threadpoolctl (scikit-learn's dependency, always there with it)."""
+    try:
+        from threadpoolctl import ThreadpoolController
+    except ImportError:  # pragma: no cover - installed with scikit-learn
+        return None
+    return ThreadpoolController()
+
+
+@contextmanager
+def single_threaded() -> Iterator[None]:
+    """Run the block with OpenCV and the BLAS / OpenMP libraries on one thread each.
+
+    The per-frame chain (rectification, classification, morphology) is made of many calls of
+    a few milliseconds each; on them the libraries' worker threads cost CPU time (spinning
+    between calls, splitting small products) without shortening the wall time. Measured on
+    three of the seed-7 registration frames (0.3 m, ~1.6 Mpx rectified, two shared cores), the
+    extraction took 855 / 986 / 514 ms CPU with the default two threads of each and 351 / 501 /
+    274 ms on one, its wall time 530 / 576 / 299 → 352 / 501 / 274 ms, the features the same
+    bit for bit. The previous thread counts are restored on exit.
+
+    The limits are process-wide (OpenCV's and the BLAS libraries' own settings): threads that
+    run meanwhile run single-threaded too (their results are the same).
+    """
+    threads = cv2.getNumThreads()
+    pools = _thread_pools()
+    cv2.setNumThreads(1)
+    try:
+        if pools is None:  # pragma: no cover - see _thread_pools
+            yield
+        else:
+            with pools.limit(limits=1):
+                yield
+    finally:
+        cv2.setNumThreads(threads)
 
 
 def rectify_frame(

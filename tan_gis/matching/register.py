@@ -43,7 +43,7 @@ from tan_gis.frames.pose import Pose
 from tan_gis.imagery.classify import Classification, classify_with_model
 from tan_gis.imagery.dem import DEM
 from tan_gis.imagery.model import work_image
-from tan_gis.imagery.onboard import rectify_frame
+from tan_gis.imagery.onboard import rectify_frame, single_threaded
 from tan_gis.imagery.raster import GeoImage, percentile_stretch
 from tan_gis.matching.intersections import IntersectionSet, match_intersections
 from tan_gis.matching.lines import (
@@ -915,56 +915,67 @@ def register_frame(
             "register_frame: anchor must be 'fixed', 'warm', 'standardised', 'fallback' or 'off', "
             f"got {anchor!r}"
         )
-    report(progress, "register", 0.0, "rectifying the frame")
-    try:
-        rect = rectify_frame(frame, camera, prior, height_m=height_m, dem=dem, crs=region.crs)
-    except ValueError as e:
-        return FailedRegistration(f"the frame cannot be put on the ground with the prior: {e}")
-    report(progress, "register", 0.2, "extracting features")
-    try:  # the ground the frame covers under the prior, for the DB → frame direction
-        view: shapely.Geometry | None = ground_footprint(
-            camera, prior, height_m=height_m, dem=dem, crs=region.crs
-        )
-    except ValueError:
-        view = None
-    # anchored extraction: the classifier (and scene context) of the imagery-DB tile under the
-    # prior footprint, so that frame and DB name the same pixels road
-    tile = region.model_for(view) if classification is None and anchor != "off" and view is not None else None
-    anchored: dict[str, Any] | None = None
-    fs: FeatureSet | None = None
-    if tile is not None:
-        # the frame's own 2–98 % stretch first, as the DB's imagery was stretched before its
-        # model was fitted (an unstretched frame sits in other feature units: world seed 7's
-        # ortho spans DN 29–155, so DN / 255 puts every tone off the stored centres)
-        stretched = GeoImage(
-            percentile_stretch(rect.data, rect.valid),
-            rect.valid,
-            rect.transform,
-            rect.crs,
-            rect.gsd_m,
-            rect.name,
-        )
-        work = work_image(stretched, work_gsd_m)
+    # the feature step on one core: the libraries' worker threads add CPU time, not speed, to
+    # its many small calls (imagery.onboard.single_threaded; docs/registration.md)
+    with single_threaded():
+        report(progress, "register", 0.0, "rectifying the frame")
         try:
-            cls = classify_with_model(
-                work,
-                tile.model,
-                warm_iter=anchor_iter if anchor == "warm" else 0,
-                restandardise=anchor == "standardised",
-                seed=seed,
+            rect = rectify_frame(frame, camera, prior, height_m=height_m, dem=dem, crs=region.crs)
+        except ValueError as e:
+            return FailedRegistration(f"the frame cannot be put on the ground with the prior: {e}")
+        report(progress, "register", 0.2, "extracting features")
+        try:  # the ground the frame covers under the prior, for the DB → frame direction
+            view: shapely.Geometry | None = ground_footprint(
+                camera, prior, height_m=height_m, dem=dem, crs=region.crs
             )
-        except ValidationError:  # a grey frame against a colour model: the frame's own fit
-            cls = None
-        if cls is not None:
-            fs = extract_features(
-                work, classification=cls, seed=seed, context=tile.model.scene_context(), ridge_road=ridge_road
-            )
-            anchored = {"tile": tile.tile, "source": tile.source, "mode": anchor}
-    own = fs is None
-    if fs is None:
-        fs = extract_features(
-            rect, classification=classification, seed=seed, work_gsd_m=work_gsd_m, ridge_road=ridge_road
+        except ValueError:
+            view = None
+        # anchored extraction: the classifier (and scene context) of the imagery-DB tile under the
+        # prior footprint, so that frame and DB name the same pixels road
+        tile = (
+            region.model_for(view)
+            if classification is None and anchor != "off" and view is not None
+            else None
         )
+        anchored: dict[str, Any] | None = None
+        fs: FeatureSet | None = None
+        if tile is not None:
+            # the frame's own 2–98 % stretch first, as the DB's imagery was stretched before its
+            # model was fitted (an unstretched frame sits in other feature units: world seed 7's
+            # ortho spans DN 29–155, so DN / 255 puts every tone off the stored centres)
+            stretched = GeoImage(
+                percentile_stretch(rect.data, rect.valid),
+                rect.valid,
+                rect.transform,
+                rect.crs,
+                rect.gsd_m,
+                rect.name,
+            )
+            work = work_image(stretched, work_gsd_m)
+            try:
+                cls = classify_with_model(
+                    work,
+                    tile.model,
+                    warm_iter=anchor_iter if anchor == "warm" else 0,
+                    restandardise=anchor == "standardised",
+                    seed=seed,
+                )
+            except ValidationError:  # a grey frame against a colour model: the frame's own fit
+                cls = None
+            if cls is not None:
+                fs = extract_features(
+                    work,
+                    classification=cls,
+                    seed=seed,
+                    context=tile.model.scene_context(),
+                    ridge_road=ridge_road,
+                )
+                anchored = {"tile": tile.tile, "source": tile.source, "mode": anchor}
+        own = fs is None
+        if fs is None:
+            fs = extract_features(
+                rect, classification=classification, seed=seed, work_gsd_m=work_gsd_m, ridge_road=ridge_road
+            )
     cx, cy = to_projected(prior.lat_deg, prior.lon_deg, region.crs)
     centre = (float(cx), float(cy))
     t_features, c_features = time.perf_counter(), time.process_time()
@@ -990,7 +1001,8 @@ def register_frame(
     if isinstance(out, FailedRegistration) and anchor == "fallback" and not own:
         # no fix from the anchored features: the frame's own classifier, as without models
         t_a, c_a = time.perf_counter(), time.process_time()
-        fs = extract_features(rect, seed=seed, work_gsd_m=work_gsd_m, ridge_road=ridge_road)
+        with single_threaded():
+            fs = extract_features(rect, seed=seed, work_gsd_m=work_gsd_m, ridge_road=ridge_road)
         t_b, c_b = time.perf_counter(), time.process_time()
         feat_s, feat_c = feat_s + (t_b - t_a), feat_c + (c_b - c_a)
         out = associate(dict(fs.layers))
