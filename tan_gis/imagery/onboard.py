@@ -18,6 +18,7 @@ from typing import Any
 import cv2
 import numpy as np
 from affine import Affine
+from numpy.typing import NDArray
 from pyproj import CRS
 
 from tan_gis import settings
@@ -33,6 +34,28 @@ __all__ = ["rectify_frame", "single_threaded"]
 #: Ground cells between exact projections; the maps are bilinearly interpolated in between
 #: (the projection is smooth over a few metres, so the error is far below a pixel).
 _MAP_STEP = 8
+
+
+def _upsample_nodes(nodes: NDArray[np.float32], rows: int, cols: int) -> NDArray[np.float32]:
+    """Bilinear interpolation of ``nodes`` ``(n_r, n_c)`` float32, node (i, j) at cell
+    (i·step, j·step) with step :data:`_MAP_STEP`, at every cell of a ``(rows, cols)`` grid
+    (beyond the last node: its value).
+
+    ``cv2.remap`` of the nodes at the cells' coordinates (k / step, exact in OpenCV's 1/32-pixel
+    fixed point for step 8) as ``cv2.warpAffine`` by the scale 1 / step: OpenCV computes the
+    same fixed-point source coordinates and interpolates with the same table, so the same
+    floats (``tests/imagery/test_rectify_maps.py`` checks it against the remap), ~10× faster
+    (no full-size coordinate maps to build and read: 1.6 Mpx 6–14 → 0.5–1.5 ms CPU).
+    """
+    scale = np.array([[1.0 / _MAP_STEP, 0.0, 0.0], [0.0, 1.0 / _MAP_STEP, 0.0]])
+    out = cv2.warpAffine(
+        nodes,
+        scale,
+        (cols, rows),
+        flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+        borderMode=cv2.BORDER_REPLICATE,
+    )
+    return np.asarray(out, dtype=np.float32)
 
 
 @cache
@@ -166,18 +189,25 @@ def rectify_frame(
     map_c = px[:, 0].reshape(cc.shape).astype(np.float32)
     map_r = px[:, 1].reshape(cc.shape).astype(np.float32)
     # Bilinear interpolation of the coarse maps (node k at cell k·step) at every cell.
-    fc, fr = np.meshgrid(
-        np.arange(out_cols, dtype=np.float32) / _MAP_STEP, np.arange(out_rows, dtype=np.float32) / _MAP_STEP
-    )
-    full_c = cv2.remap(map_c, fc, fr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    full_r = cv2.remap(map_r, fc, fr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    bad = ~(np.isfinite(full_c) & np.isfinite(full_r))
-    full_c[bad], full_r[bad] = -1e6, -1e6
+    full_c = _upsample_nodes(map_c, out_rows, out_cols)
+    full_r = _upsample_nodes(map_r, out_rows, out_cols)
+    # bilinear weights (≥ 0, summing to 1) of finite nodes give finite cells: the full-size
+    # test only when a node is not (a ray behind the camera) or is huge (1.6 Mpx: ~2 ms)
+    if not (np.abs(map_c).max() < 1e30 and np.abs(map_r).max() < 1e30):
+        bad = ~(np.isfinite(full_c) & np.isfinite(full_r))
+        full_c[bad], full_r[bad] = -1e6, -1e6
     data = cv2.remap(image.data, full_c, full_r, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
     data = np.asarray(data, dtype=np.float32).reshape(out_rows, out_cols, -1)
-    inside = cv2.remap(
-        image.valid.astype(np.uint8), full_c, full_r, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT
-    ).astype(bool)
+    frame_in = cv2.remap(
+        np.asarray(image.valid, dtype=bool).view(np.uint8),
+        full_c,
+        full_r,
+        cv2.INTER_NEAREST,
+        borderMode=cv2.BORDER_CONSTANT,
+    )
     # One pixel of margin: bilinear samples at the frame's edge mix in the black border.
-    inside = cv2.erode(inside.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    # (0/1 bytes throughout, read as bool at the end: no copies)
+    inside: NDArray[np.bool_] = np.asarray(
+        cv2.erode(frame_in, np.ones((3, 3), np.uint8)), dtype=np.uint8
+    ).view(bool)
     return GeoImage(data, inside, transform, out_crs, gsd, name=f"{image.name} (rectified)")
