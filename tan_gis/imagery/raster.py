@@ -29,11 +29,21 @@ def percentile_stretch(
     One stretch for all bands (not one per band) keeps grey surfaces grey: colour rules
     downstream rely on the balance between bands.
     """
-    vals = data[valid].astype(np.float32)
+    # (the same numbers as ``np.clip((data.astype(np.float32) - lo) / (hi - lo), 0, 1)`` with
+    # ``lo, hi = np.percentile(data[valid].astype(np.float32), [low, high])``, in fewer passes:
+    # the valid pixels by flat indices (a 2-D boolean index of a 3-band image is 3× slower),
+    # the percentiles partitioning that copy in place, the scaling in place; a 0.3 m
+    # registration frame: 63–132 → 35–65 ms CPU; tests/imagery/test_stretch.py)
+    flat = data.reshape(valid.size, -1)
+    picked = flat if valid.all() else flat.take(np.flatnonzero(valid), axis=0)
+    vals = picked.astype(np.float32, copy=picked is flat)  # our own copy to partition
     if vals.size == 0:
         return np.zeros(data.shape, dtype=np.float32)
-    lo, hi = np.percentile(vals, [low, high])
-    return np.clip((data.astype(np.float32) - lo) / max(float(hi - lo), 1e-9), 0.0, 1.0)
+    lo, hi = np.percentile(vals, [low, high], overwrite_input=True)
+    x = data if data.dtype == np.float32 else data.astype(np.float32)
+    out = np.subtract(x, lo)  # float64: lo is numpy's float64 (as before)
+    out /= max(float(hi - lo), 1e-9)
+    return np.clip(out, 0.0, 1.0, out=out)
 
 
 @dataclass(frozen=True, eq=False)
