@@ -251,14 +251,87 @@ def _polygons_exact(
         for ring in geom["coordinates"]:
             rings.append(np.asarray(ring, dtype=float))
             poly_of_ring.append(k)
+    return _simplified_polygons(rings, poly_of_ring, tol, min_area_m2)
+
+
+def _simplified_polygons(
+    rings: list[NDArray[np.float64]], poly_of_ring: list[int], tol: float, min_area_m2: float
+) -> list[shapely.Polygon]:
+    """:func:`_polygons_exact`'s polygons from traced ``rings`` (map coordinates, each closed;
+    ``poly_of_ring``: the polygon of each, its shell first): those that could reach
+    ``min_area_m2``, simplified by ``tol`` metres (topology kept), of at least that area."""
     if not rings:
         return []
+    slack = np.pi * tol**2
     coords = np.concatenate(rings)
     ring_id = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
     polys = shapely.polygons(shapely.linearrings(coords, indices=ring_id), indices=np.asarray(poly_of_ring))
     polys = polys[shapely.area(polys) + shapely.length(polys) * tol + slack >= min_area_m2]
     simple = shapely.simplify(polys, tol, preserve_topology=True)
     return [g for g in simple[shapely.area(simple) >= min_area_m2]]
+
+
+def _span_rings(valid: NDArray[np.bool_], transform: Affine) -> list[NDArray[np.float64]] | None:
+    """The rings rasterio's tracing (:func:`_polygons_exact`) gives the invalid pixels of the
+    common rectified frame, built from the valid pixels' row spans; None when it is not that
+    case (then trace).
+
+    The case: the image's outer ring of pixels is invalid and the valid pixels are one run per
+    row, on consecutive rows, each run overlapping the next by a column or more. The invalid
+    pixels are then one 8-connected region whose shell is the image's box and whose one hole
+    is the valid area's pixel-edge outline. GDAL (under rasterio) writes the shell from (0, 0)
+    down first, the hole from the top-left corner of the first valid pixel in raster order,
+    rightwards, with a vertex at every change of direction only, and maps pixel corners by the
+    geotransform as ``c + col·a + row·b`` (north-up transforms only here). Hand-written: the
+    tracing scans every pixel (a 0.3 m frame, ~2.6 Mpx: ~50 ms), the spans cost ~2 ms; on
+    77 rectified frames the 56 of this case gave the same coordinates bit for bit, and
+    ``tests/features/test_image_border.py`` checks it against the tracing on random masks.
+    """
+    if transform.b != 0.0 or transform.d != 0.0:
+        return None
+    rows, cols = valid.shape
+    if valid[0].any() or valid[-1].any() or valid[:, 0].any() or valid[:, -1].any():
+        return None
+    count = np.count_nonzero(valid, axis=1)
+    used = np.flatnonzero(count)
+    if used.size == 0 or used.size != used[-1] - used[0] + 1:
+        return None
+    r0, r1 = int(used[0]), int(used[-1])
+    v = valid[r0 : r1 + 1]
+    start = np.argmax(v, axis=1)
+    end = cols - np.argmax(v[:, ::-1], axis=1)  # one past each run's last pixel
+    if np.any(end - start != count[r0 : r1 + 1]):
+        return None  # a row with two runs
+    if np.any(np.maximum(start[1:], start[:-1]) >= np.minimum(end[1:], end[:-1])):
+        return None  # consecutive runs that touch at a corner only, or not at all
+    # right side downwards: at each row boundary where the run's end moves, two vertices
+    k = np.flatnonzero(end[1:] != end[:-1]) + 1
+    right = np.empty((2 * k.size, 2))
+    right[0::2, 0], right[1::2, 0] = end[k - 1], end[k]
+    right[:, 1] = np.repeat(r0 + k, 2)
+    # left side upwards, likewise where the run's start moves
+    k = (np.flatnonzero(start[1:] != start[:-1]) + 1)[::-1]
+    left = np.empty((2 * k.size, 2))
+    left[0::2, 0], left[1::2, 0] = start[k], start[k - 1]
+    left[:, 1] = np.repeat(r0 + k, 2)
+    first = [[start[0], r0], [end[0], r0]]
+    bottom = [[end[-1], r1 + 1], [start[-1], r1 + 1]]
+    hole = np.vstack([first, right, bottom, left, first[:1]]).astype(np.float64)
+    shell = np.array([[0, 0], [0, rows], [cols, rows], [cols, 0], [0, 0]], dtype=np.float64)
+    t = transform
+    return [
+        np.column_stack([t.c + p[:, 0] * t.a + p[:, 1] * t.b, t.f + p[:, 0] * t.d + p[:, 1] * t.e])
+        for p in (shell, hole)
+    ]
+
+
+def _invalid_polygons(image: GeoImage) -> list[shapely.Polygon]:
+    """``_polygons_exact(~image.valid, image, 0.0)``: from the valid pixels' row spans in the
+    common case of a rectified frame (:func:`_span_rings`), else traced."""
+    rings = _span_rings(image.valid, image.transform)
+    if rings is None:
+        return _polygons_exact(~image.valid, image, 0.0)
+    return _simplified_polygons(rings, [0, 0], 1.0 * image.gsd_m, 0.0)
 
 
 def _clean(mask: NDArray[np.bool_], gsd_m: float, radius_m: float) -> NDArray[np.bool_]:
@@ -304,7 +377,7 @@ def _image_border(image: GeoImage) -> shapely.Geometry:
     x0, y0 = image.transform @ (0, 0)
     x1, y1 = image.transform @ (cols, rows)
     frame = shapely.box(min(x0, x1), min(y0, y1), max(x0, x1), max(y0, y1)).boundary
-    invalid = _polygons_exact(~image.valid, image, 0.0) if not image.valid.all() else []
+    invalid = _invalid_polygons(image) if not image.valid.all() else []
     return shapely.union_all([frame, *[p.boundary for p in invalid]]).buffer(1.5 * image.gsd_m)
 
 
