@@ -32,18 +32,97 @@ def percentile_stretch(
     # (the same numbers as ``np.clip((data.astype(np.float32) - lo) / (hi - lo), 0, 1)`` with
     # ``lo, hi = np.percentile(data[valid].astype(np.float32), [low, high])``, in fewer passes:
     # the valid pixels by flat indices (a 2-D boolean index of a 3-band image is 3× slower),
-    # the percentiles partitioning that copy in place, the scaling in place; a 0.3 m
-    # registration frame: 63–132 → 35–65 ms CPU; tests/imagery/test_stretch.py)
+    # the percentiles from the values near them only (:func:`_percentiles`), the scaling in
+    # place; 17 images of the chain's checks, 0.3 m frames 105–161 → 45–78 ms CPU, the 1024 × 768
+    # crop 66 → 22 ms, the same numbers; tests/imagery/test_stretch.py)
     flat = data.reshape(valid.size, -1)
     picked = flat if valid.all() else flat.take(np.flatnonzero(valid), axis=0)
-    vals = picked.astype(np.float32, copy=picked is flat)  # our own copy to partition
+    vals = picked.astype(np.float32, copy=picked is flat).reshape(-1)  # our own copy
     if vals.size == 0:
         return np.zeros(data.shape, dtype=np.float32)
-    lo, hi = np.percentile(vals, [low, high], overwrite_input=True)
+    lo, hi = _percentiles(vals, [low, high])
     x = data if data.dtype == np.float32 else data.astype(np.float32)
     out = np.subtract(x, lo)  # float64: lo is numpy's float64 (as before)
     out /= max(float(hi - lo), 1e-9)
     return np.clip(out, 0.0, 1.0, out=out)
+
+
+#: Values that :func:`_percentiles` samples to bracket each order statistic, and the margin
+#: (sample ranks) each bracket spans either side; a bracket that misses only costs a retry.
+_BRACKET_SAMPLE = 20_000
+_BRACKET_MARGIN = 200
+
+
+def _percentiles(vals: NDArray[np.floating], q: list[float]) -> NDArray[np.float64]:
+    """``np.percentile(vals, q)`` (method "linear") of a 1-D float array, the same floats;
+    ``vals`` may be reordered.
+
+    NumPy partitions the whole array to find the two order statistics around each
+    percentile's virtual index (a 3.9 Mpx frame's values: ~35 ms). Here a seeded sample of
+    the values brackets each pair, the values below a bracket are counted and those inside
+    it partitioned (~12 ms); a bracket that misses its ranks (or a NaN) falls back to
+    NumPy's partition. The interpolation between the two is NumPy's own arithmetic
+    (``numpy.lib._function_base_impl._lerp``: the difference times γ added to the lower
+    value, or for γ ≥ 0.5 times 1 − γ subtracted from the upper one). Hand-written: NumPy has
+    no selection that skips the values far from the ranks asked for;
+    ``tests/imagery/test_stretch.py`` checks it against ``np.percentile``.
+    """
+    n = vals.size
+    quantiles = np.true_divide(q, 100)
+    virtual = (n - 1) * quantiles
+    prev = np.floor(virtual)
+    nxt = prev + 1
+    above = virtual >= n - 1
+    prev[above], nxt[above] = -1, -1
+    prev_i, next_i = prev.astype(np.intp), nxt.astype(np.intp)
+    ranks = np.unique(np.concatenate([prev_i, next_i]) % n)
+    values = _order_statistics(vals, ranks)
+    if values is None:  # NumPy's own partition
+        return np.asarray(np.percentile(vals, q, overwrite_input=True), dtype=np.float64)
+    at = dict(zip(ranks.tolist(), values.tolist(), strict=True))
+    a = np.array([at[int(k) % n] for k in prev_i], dtype=vals.dtype)
+    b = np.array([at[int(k) % n] for k in next_i], dtype=vals.dtype)
+    gamma = np.asarray(virtual - prev_i, dtype=virtual.dtype)
+    diff_b_a = b - a
+    out = np.add(a, diff_b_a * gamma)
+    np.subtract(
+        b, diff_b_a * (1 - gamma), out=out, where=gamma >= 0.5, casting="unsafe", dtype=out.dtype.type
+    )
+    return np.asarray(out, dtype=np.float64)
+
+
+def _order_statistics(vals: NDArray[np.floating], ranks: NDArray[np.intp]) -> NDArray[np.floating] | None:
+    """``np.sort(vals)[ranks]`` (``ranks`` sorted, unique) from brackets around each rank, or
+    None when a bracket misses or ``vals`` holds NaNs (small arrays: None, NumPy is as quick)."""
+    n = vals.size
+    if n < 20 * _BRACKET_SAMPLE:
+        return None
+    rng = np.random.default_rng(0)  # a fixed sample: the result does not depend on it anyway
+    sample = np.sort(vals[rng.integers(0, n, _BRACKET_SAMPLE)])
+    if np.isnan(sample[-1]):
+        return None
+    m = sample.size
+    out = np.empty(ranks.size, dtype=vals.dtype)
+    i = 0
+    while i < ranks.size:
+        j = i  # ranks close together share one bracket
+        while j + 1 < ranks.size and ranks[j + 1] - ranks[i] <= n // m:
+            j += 1
+        s0 = int(ranks[i]) * m // n - _BRACKET_MARGIN
+        s1 = int(ranks[j]) * m // n + _BRACKET_MARGIN
+        lo = sample[s0] if s0 >= 0 else -np.inf
+        hi = sample[s1] if s1 < m else np.inf
+        below = int(np.count_nonzero(vals < lo))
+        inside = vals[(vals >= lo) & (vals <= hi)]
+        k = ranks[i : j + 1] - below
+        if k[0] < 0 or k[-1] >= inside.size:
+            return None
+        inside.partition(k)
+        out[i : j + 1] = inside[k]
+        i = j + 1
+    if np.isnan(vals).any():  # NaNs compare false everywhere: NumPy puts them last
+        return None
+    return out
 
 
 @dataclass(frozen=True, eq=False)
