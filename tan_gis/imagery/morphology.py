@@ -474,22 +474,22 @@ def _source_pixels(
     OpenCV itself, so the rounding is the dense path's."""
     (h, w), (dh, dw) = grid, canvas
     flags = cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP
-    big = np.iinfo(np.uint16).max  # canvas sides < 65535
-    r_src = cv2.warpAffine(
+    # The indices are warped as their two bytes, single-channel 8-bit images like the dense
+    # path's code image: OpenCV's nearest-neighbour warps of 8-bit and 16-bit images can round
+    # a coordinate differently (seen with OpenCV 5.1 on an AVX-512 machine: other SIMD kernels
+    # per depth), so 16-bit index images would not always read the pixel the dense path reads.
+    out: list[NDArray[np.uint16]] = []
+    for idx in (
         np.repeat(np.arange(dh, dtype=np.uint16)[:, None], dw, axis=1),
-        m,
-        (w, h),
-        flags=flags,
-        borderValue=big,
-    )
-    c_src = cv2.warpAffine(
         np.repeat(np.arange(dw, dtype=np.uint16)[None, :], dh, axis=0),
-        m,
-        (w, h),
-        flags=flags,
-        borderValue=big,
-    )
-    return np.asarray(r_src, dtype=np.uint16).reshape(-1), np.asarray(c_src, dtype=np.uint16).reshape(-1)
+    ):
+        lo, hi = (
+            np.asarray(cv2.warpAffine(b, m, (w, h), flags=flags, borderValue=255), dtype=np.uint8)
+            for b in ((idx & 0xFF).astype(np.uint8), (idx >> 8).astype(np.uint8))
+        )
+        # 0xFFFF outside the canvas (canvas sides < 65535, so no index has both bytes 255)
+        out.append(np.asarray((hi.astype(np.uint16) << 8) | lo, dtype=np.uint16).reshape(-1))
+    return out[0], out[1]
 
 
 @functools.lru_cache(maxsize=12)
