@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tan_gis._errors import ValidationError
+from tan_gis.imagery.morphology import valid_boxes
 from tan_gis.imagery.raster import GeoImage
 from tan_gis.imagery.road_cue import road_ridge_cue
 
@@ -60,7 +61,14 @@ def pixel_features(image: GeoImage) -> tuple[NDArray[np.float32], tuple[str, ...
     return planes.transpose(1, 2, 0), names
 
 
-def _feature_planes(image: GeoImage) -> tuple[NDArray[np.float32], tuple[str, ...]]:
+#: The fixed cost of one band of valid pixels (its OpenCV calls), in pixels, for
+#: :func:`~tan_gis.imagery.morphology.valid_boxes` (a few µs per call against ~10 ns a pixel).
+_BOX_PX = 2048
+
+
+def _feature_planes(
+    image: GeoImage, *, valid_only: bool = False
+) -> tuple[NDArray[np.float32], tuple[str, ...]]:
     """:func:`pixel_features` as a C-contiguous ``(F, rows, cols)`` float32 block.
 
     Band-sequential because every later step works per feature (standardising, the distance
@@ -69,6 +77,15 @@ def _feature_planes(image: GeoImage) -> tuple[NDArray[np.float32], tuple[str, ..
     plane of one preallocated block by OpenCV (channel mixes as ``cv2.transform``, the Lab
     channels split straight into their planes), without temporaries or a final stack: 33 →
     19 ms CPU on a 1024 × 768 colour frame.
+
+    With ``valid_only``, the per-pixel colour planes (Lab, excess green) are computed on bands
+    of rows around the valid pixels only (:func:`~tan_gis.imagery.morphology.valid_boxes`)
+    and are 0 elsewhere, where nothing reads them (the classification's memberships and
+    labels of invalid pixels are cleared); the texture, whose window reads the invalid
+    pixels' tone too, stays whole. The same values at every valid pixel (OpenCV's colour
+    conversion and transforms are per pixel: a pixel's value does not depend on the
+    rectangle it is converted in, checked in ``tests/imagery/test_valid_boxes.py``); a
+    rectified frame, half outside its footprint: 44 → ~34 ms CPU.
     """
     win = max(3, int(round(1.5 / image.gsd_m)) | 1)
     data = np.asarray(image.data)
@@ -82,9 +99,26 @@ def _feature_planes(image: GeoImage) -> tuple[NDArray[np.float32], tuple[str, ..
     # else contiguous rows, e.g. a window of a larger image: OpenCV reads it in place (no copy)
     rows, cols, bands = data.shape
     colour = bands == 3
-    out = np.empty((5 if colour else 3, rows, cols), dtype=np.float32)
+    boxes = valid_boxes(np.asarray(image.valid), box_px=_BOX_PX) if valid_only and colour else None
+    # (zeros where the bands leave pixels out: calloc's pages, no pass)
+    out = (np.empty if boxes is None else np.zeros)((5 if colour else 3, rows, cols), dtype=np.float32)
     tmp = np.empty((rows, cols), dtype=np.float32)
-    if colour:
+    if colour and boxes is not None:
+        L = cv2.transform(data, np.array([[29.9, 58.7, 11.4]], dtype=np.float32))
+        for r0, r1, c0, c1, *_ in boxes:  # the per-pixel planes as below, band by band
+            d = data[r0:r1, c0:c1]
+            num = cv2.transform(d, np.array([[-1, 2, -1, 0]], dtype=np.float32))
+            den = tmp[r0:r1, c0:c1]
+            np.add(d[..., 0], np.float32(1e-6), out=den)
+            den += d[..., 1]
+            den += d[..., 2]
+            cv2.divide(num, den, dst=out[3, r0:r1, c0:c1])
+            cv2.split(
+                cv2.cvtColor(d, cv2.COLOR_RGB2Lab),
+                [out[0, r0:r1, c0:c1], out[1, r0:r1, c0:c1], out[2, r0:r1, c0:c1]],
+            )
+        texture = out[4]
+    elif colour:
         # grey tone in 0–100 (= image.grey · 100) and the excess green's numerator and
         # denominator (2g − r − b, r + g + b + 1e-6), each one pass of cv2.transform
         L = cv2.transform(data, np.array([[29.9, 58.7, 11.4]], dtype=np.float32))
@@ -562,7 +596,7 @@ def _fit_and_classify(
 ) -> tuple[Classification, FuzzyCMeans, tuple[str, ...]]:
     """The body of :func:`classify_unsupervised`, also returning the fitted FCM and the
     feature names."""
-    planes, names = _feature_planes(image)
+    planes, names = _feature_planes(image, valid_only=True)  # invalid pixels are cleared
     if road_cue and names == FEATURES_GREY:  # grey: the cue as a 4th channel (_with_road_cue)
         planes, names = _with_road_cue(planes, image), FEATURES_GREY_CUE
     F, rows, cols = planes.shape
@@ -591,30 +625,63 @@ def _classification(
     to_class = np.zeros((len(classes), len(CLASSES)), dtype=np.float32)
     to_class[np.arange(len(classes)), classes] = 1.0
     M = fcm._memberships_planar(P, to_class)  # cluster memberships summed per class, (6, N)
-    all_valid = bool(valid.all())
-    if not all_valid:
-        invalid = ~valid
-        # a broadcast masked copy: a third of the cost of boolean indexing of the (6, N) block
-        np.copyto(M, np.float32(0.0), where=invalid[None, :])
-    # argmax over the 6 class planes (first maximum wins, as np.argmax), as whole-plane
-    # comparisons: numpy's argmax along a short axis is a slow per-pixel loop. In OpenCV: a
-    # 0/255 mask of "better" by cv2.compare and the class written through it by cv2.copyTo
-    # (numpy's masked copy branches per pixel: 5.7 → ~3 ms on the benchmark crop, 5× on
-    # noisy memberships); the same labels, tests/imagery/test_feature_planes.py
     N = M.shape[1]
+    all_valid = bool(valid.all())
+    # Invalid pixels get memberships 0 and label −1 whatever their argmax, so a rectified
+    # frame (half outside its footprint) clears and labels on bands of rows around its valid
+    # pixels (valid_boxes): the rows and ends of rows outside them are cleared by slices, the
+    # argmax and masked clearing run inside them only. The same per-pixel operations, so the
+    # same values (11.5 → 7 ms and 4.8 → ~2.5 ms on a 1280 × 1238 frame).
+    boxes = None if all_valid else valid_boxes(valid.reshape(rows, cols), box_px=_BOX_PX)
+    # the argmax over the 6 class planes (first maximum wins, as np.argmax): _first_argmax
+    if boxes is None:
+        if not all_valid:
+            invalid = ~valid
+            # a broadcast masked copy: a third of the cost of boolean indexing of the (6, N) block
+            np.copyto(M, np.float32(0.0), where=invalid[None, :])
+        labels = _first_argmax(M.reshape(M.shape[0], 1, N)).reshape(N).view(np.int8)
+        if not all_valid:
+            np.copyto(labels, np.int8(-1), where=invalid)
+    else:
+        M3 = M.reshape(-1, rows, cols)
+        invalid2 = ~valid.reshape(rows, cols)
+        labels = np.full(N, -1, dtype=np.int8)
+        lab2 = labels.reshape(rows, cols)
+        done = 0  # rows cleared or labelled so far (the bands are disjoint, in row order)
+        for r0, r1, c0, c1, *_ in boxes:
+            M3[:, done:r0] = 0.0
+            M3[:, r0:r1, :c0] = 0.0
+            M3[:, r0:r1, c1:] = 0.0
+            sub, inv = M3[:, r0:r1, c0:c1], invalid2[r0:r1, c0:c1]
+            np.copyto(sub, np.float32(0.0), where=inv[None])
+            arg = _first_argmax(sub).view(np.int8)
+            np.copyto(arg, np.int8(-1), where=inv)
+            lab2[r0:r1, c0:c1] = arg
+            done = r1
+        M3[:, done:] = 0.0
+    memberships = M.reshape(-1, rows, cols).transpose(1, 2, 0)  # (rows, cols, 6), class planes contiguous
+    return Classification(memberships, labels.reshape(rows, cols), classes)
+
+
+def _first_argmax(M: NDArray[np.float32]) -> NDArray[np.uint8]:
+    """``np.argmax(M, axis=0)`` of class planes ``M`` ``(C, h, w)`` float32 (each plane rows
+    of contiguous values, e.g. a window of larger planes), as ``(h, w)`` uint8: the first
+    maximum wins.
+
+    As whole-plane comparisons: numpy's argmax along a short axis is a slow per-pixel loop.
+    In OpenCV: a 0/255 mask of "better" by ``cv2.compare`` and the class written through it
+    by ``cv2.copyTo`` (numpy's masked copy branches per pixel: 5.7 → ~3 ms on the benchmark
+    crop, 5× on noisy memberships); the same labels, ``tests/imagery/test_feature_planes.py``.
+    """
     best = M[0].copy()
-    arg = np.zeros((1, N), dtype=np.uint8)
-    fill = np.empty((1, N), dtype=np.uint8)
+    arg = np.zeros(best.shape, dtype=np.uint8)
+    fill = np.empty(best.shape, dtype=np.uint8)
     for c in range(1, M.shape[0]):
-        better = cv2.compare(M[c], best, cv2.CMP_GT).reshape(1, N)
+        better = cv2.compare(M[c], best, cv2.CMP_GT)
         cv2.max(best, M[c], dst=best)  # OpenCV's SIMD max (numpy's NaN-aware one is slower)
         fill[...] = c
         cv2.copyTo(fill, better, dst=arg)
-    labels = arg.reshape(N).view(np.int8)
-    if not all_valid:
-        np.copyto(labels, np.int8(-1), where=invalid)
-    memberships = M.reshape(-1, rows, cols).transpose(1, 2, 0)  # (rows, cols, 6), class planes contiguous
-    return Classification(memberships, labels.reshape(rows, cols), classes)
+    return arg
 
 
 def classify_with_model(
@@ -668,7 +735,7 @@ def classify_with_model(
         image = GeoImage(
             image.grey[..., None], image.valid, image.transform, image.crs, image.gsd_m, image.name
         )
-    planes, names = _feature_planes(image)
+    planes, names = _feature_planes(image, valid_only=True)  # invalid pixels are cleared
     if model.names == FEATURES_GREY_CUE and names == FEATURES_GREY:
         planes, names = _with_road_cue(planes, image), FEATURES_GREY_CUE
     if names != model.names:

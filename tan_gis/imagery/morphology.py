@@ -28,6 +28,7 @@ __all__ = [
     "linear_support",
     "linear_support_with_seeds",
     "soft_keep",
+    "valid_boxes",
 ]
 
 
@@ -37,6 +38,126 @@ def disk(radius_m: float, gsd_m: float) -> NDArray[np.uint8]:
         raise ValidationError(f"disk needs radius_m ≥ 0 and gsd_m > 0, got {radius_m}, {gsd_m}")
     r = max(int(round(radius_m / gsd_m)), 0)
     return np.asarray(cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1)), dtype=np.uint8)
+
+
+#: Band heights (rows) tried by :func:`valid_boxes`; the one of the least total crop area wins.
+_BAND_ROWS = (16, 32, 64, 128, 256)  # multiples of _FINE_ROWS
+
+#: :func:`valid_boxes` gives up (None: compute on the whole raster) when its crops would cover
+#: more than this fraction of the raster (the crops' copies and calls then cost what they save).
+_BOX_MAX_FRACTION = 0.8
+
+
+def valid_boxes(
+    valid: NDArray[np.bool_], *, grow: int = 0, margin: tuple[int, int] = (0, 0), box_px: int = 0
+) -> list[tuple[int, int, int, int, int, int, int, int]] | None:
+    """Rectangles that cover the ``valid`` pixels grown by ``grow``, with their crops.
+
+    Operations whose results matter at (or only can be non-zero at) the valid pixels, and
+    whose value at a pixel reads a neighbourhood of at most ``margin`` = (rows, cols) pixels,
+    can run on the crops and keep the cores: every core pixel then sees its whole
+    neighbourhood (or the raster's own edge, where a crop reaches it), so the same values as
+    on the whole raster. A rectified frame is its footprint's north-up bounding box, about
+    half of it outside the footprint, so the valid pixels' bounding box is the whole raster:
+    the rectangles are bands of rows, each as wide as the valid pixels' column span on the
+    band's rows (grown by ``grow``); the band height (of :data:`_BAND_ROWS`) with the least
+    total crop area plus ``box_px`` per rectangle is used.
+
+    Parameters
+    ----------
+    valid : (rows, cols) ndarray of bool
+    grow : int
+        Pixels (rows and columns, a square's half side) by which the valid pixels are grown
+        before they are covered: the cores cover every pixel within ``grow`` of a valid one.
+    margin : (int, int)
+        Rows and columns by which each core is grown into its crop (clipped to the raster).
+    box_px : int
+        The fixed cost of one rectangle (its calls), in pixels of crop: more of it, fewer and
+        taller bands.
+
+    Returns
+    -------
+    list of (r0, r1, c0, c1, y0, y1, x0, x1), or None
+        Cores ``[r0:r1, c0:c1]`` and their crops ``[y0:y1, x0:x1]`` (pixel rows and
+        columns, ends exclusive), in row order, disjoint cores; ``[]`` without a valid pixel;
+        None when the crops would cover more than :data:`_BOX_MAX_FRACTION` of the raster
+        (then compute on the whole raster).
+    """
+    if valid.ndim != 2 or grow < 0 or min(margin) < 0 or box_px < 0:
+        raise ValidationError(
+            f"valid_boxes needs a (rows, cols) mask, grow ≥ 0, margins ≥ 0 and box_px ≥ 0, got "
+            f"{valid.shape}, {grow}, {margin}, {box_px}"
+        )
+    return _boxes(*_band_spans(valid), (valid.shape[0], valid.shape[1]), grow, margin, box_px)
+
+
+#: Rows of the finest bands whose column spans :func:`valid_boxes` measures.
+_FINE_ROWS = 8
+
+
+def _band_spans(mask: NDArray[np.bool_ | np.uint8]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The column span ``[start, end)`` of the non-zero pixels of each band of
+    :data:`_FINE_ROWS` rows of a ``(rows, cols)`` mask, both ``(bands,)``; ``(cols, 0)`` for a
+    band without one. By OpenCV's bounding rectangle per band (a SIMD scan; numpy's argmax
+    of each row's first and last pixel costs ten times as much)."""
+    m = mask.view(np.uint8) if mask.dtype == bool else np.asarray(mask != 0, dtype=np.uint8)
+    rows, cols = m.shape
+    n = -(-rows // _FINE_ROWS)
+    start = np.full(n, cols, dtype=np.int64)
+    end = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        x, _, w, h = cv2.boundingRect(m[i * _FINE_ROWS : (i + 1) * _FINE_ROWS])
+        if w > 0 and h > 0:
+            start[i], end[i] = x, x + w
+    return start, end
+
+
+def _boxes(
+    start: NDArray[np.int64],
+    end: NDArray[np.int64],
+    shape: tuple[int, int],
+    grow: int,
+    margin: tuple[int, int],
+    box_px: int = 0,
+) -> list[tuple[int, int, int, int, int, int, int, int]] | None:
+    """:func:`valid_boxes` from the fine bands' spans (:func:`_band_spans`)."""
+    rows, cols = shape
+    if not (end > start).any():
+        return []
+    f = _FINE_ROWS
+    if grow:
+        # the fine bands within grow rows of a band (a running min / max of the spans over
+        # 2 g + 1 bands, g = ceil(grow / f)), widened by grow columns
+        g = -(-grow // f)
+        pad_s = np.concatenate([np.full(g, cols), start, np.full(g, cols)])
+        pad_e = np.concatenate([np.zeros(g, np.int64), end, np.zeros(g, np.int64)])
+        win_s = np.lib.stride_tricks.sliding_window_view(pad_s, 2 * g + 1).min(axis=1)
+        win_e = np.lib.stride_tricks.sliding_window_view(pad_e, 2 * g + 1).max(axis=1)
+        start = np.where(win_e > 0, np.maximum(win_s - grow, 0), cols)
+        end = np.where(win_e > 0, np.minimum(win_e + grow, cols), 0)
+    my, mx = margin
+    best: list[tuple[int, int, int, int, int, int, int, int]] | None = None
+    best_area = _BOX_MAX_FRACTION * rows * cols
+    best_cost = np.inf
+    for band in _BAND_ROWS:
+        k = band // f  # fine bands per band
+        i0 = np.arange(0, start.size, k)
+        s = np.minimum.reduceat(start, i0)
+        e = np.maximum.reduceat(end, i0)
+        keep = e > s
+        r0 = i0[keep] * f
+        r1 = np.minimum(r0 + band, rows)
+        s, e = s[keep], e[keep]
+        y0, y1 = np.maximum(r0 - my, 0), np.minimum(r1 + my, rows)
+        x0, x1 = np.maximum(s - mx, 0), np.minimum(e + mx, cols)
+        area = float(((y1 - y0) * (x1 - x0)).sum())
+        if area <= best_area and area + box_px * r0.size < best_cost:
+            best_cost = area + box_px * r0.size
+            best = [
+                (int(a), int(b), int(c), int(d), int(p), int(q), int(u), int(v))
+                for a, b, c, d, p, q, u, v in zip(r0, r1, s, e, y0, y1, x0, x1, strict=True)
+            ]
+    return best
 
 
 def line_kernel(length_m: float, angle_deg: float, gsd_m: float) -> NDArray[np.uint8]:
