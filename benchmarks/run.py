@@ -20,6 +20,18 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 
 
+def machine() -> str:
+    """The CPU's model name (Linux ``/proc/cpuinfo``; else the platform's processor or
+    architecture): timings of runs on different CPUs do not compare."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8").splitlines():
+            if line.startswith("model name"):
+                return f"{line.split(':', 1)[1].strip()} ({platform.machine()})"
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--only", help="run only bench_<NAME>.py")
@@ -71,7 +83,7 @@ def main() -> int:
         "# Benchmark results",
         "",
         f"Written by `make bench` on {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC; "
-        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}. "
+        f"{machine()}, {os.cpu_count()} cores, Python {platform.python_version()}. "
         "Every figure below was produced by that run; nothing is copied in by hand.",
         "",
         "| benchmark | metric | value | unit | data |",
@@ -148,10 +160,13 @@ def merge_rows(table: Path, target: Path | None = None) -> Path:
         return set(_benchmark_names(listed, names)) <= names
 
     head = [line for line in old if not line.startswith("|") and line.strip() and not superseded(line)]
-    when = stamp.replace("Written by `make bench` on ", "").split(";")[0]
+    when, _, where = stamp.replace("Written by `make bench` on ", "").partition(";")
     if not when:
         raise SystemExit(f"{table}: no 'Written by `make bench` on …' line to date its rows")
-    head.append(f"Rows of {', '.join(sorted(names))} re-measured by a separate run on {when}.")
+    # the run's machine too (the CPU, cores, Python), so rows measured elsewhere are visible
+    where = where.split(". Every figure")[0].strip().rstrip(".")
+    on = f" ({where})" if where else ""
+    head.append(f"Rows of {', '.join(sorted(names))} re-measured by a separate run on {when}{on}.")
     target.write_text("\n\n".join(head) + "\n\n" + "\n".join([*body, *rows]) + "\n", encoding="utf-8")
     return target
 

@@ -57,7 +57,8 @@ def test_merge_replaces_rows_and_drops_superseded_notes(tmp_path: Path) -> None:
     assert "11:00 UTC" not in text  # its rows are all replaced now
     assert "Rows of navigation re-measured by a separate run on 2026-01-01 12:00 UTC." in text
     assert (
-        "Rows of roads, SpaceNet Vegas, wami re-measured by a separate run on 2026-02-02 09:00 UTC." in text
+        "Rows of roads, SpaceNet Vegas, wami re-measured by a separate run on 2026-02-02 09:00 UTC (x86_64)."
+        in text
     )
 
 
