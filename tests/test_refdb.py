@@ -161,6 +161,23 @@ def test_build_writes_every_layer_with_rtree_and_metadata(tmp_path: Path) -> Non
     assert not list(tmp_path.glob(".ref*"))  # no temporary file or work dir left
 
 
+def test_a_vector_db_has_no_ridge_layers(tmp_path: Path) -> None:
+    # the dark-ridge roads come from imagery only; a DB without them (a vector DB, or one
+    # built before them) opens and loads with Region.ridge None
+    path = _db(tmp_path)
+    db = ReferenceDB.open(path)
+    assert db.layer_names() == FEATURE_LAYERS and set(db.counts()) == set(FEATURE_LAYERS)
+    assert db.load_region().ridge is None
+    layers = {n: empty_layer(n, 32633) for n in FEATURE_LAYERS}
+    assert Region.from_layers(layers).ridge is None
+    layers["ridge_centrelines"] = gpd.GeoDataFrame(
+        {"centreline_id": [0]}, geometry=[LineString([(0, 0), (50, 0)])], crs=32633
+    )
+    r = Region.from_layers(layers)
+    assert "ridge_centrelines" not in r.layers and r.ridge is not None
+    assert len(r.ridge.layers["road_centrelines"]) == 1 and len(r.ridge.layers["intersections"]) == 0
+
+
 def test_open_refuses_other_schema_version_and_non_db(tmp_path: Path) -> None:
     path = _db(tmp_path)
     con = sqlite3.connect(path)
@@ -320,6 +337,9 @@ def test_shipped_spec_matches_schema() -> None:
         n: {"geometry_type": s.geometry_type, "columns": dict(s.columns)} for n, s in COLUMNS.items()
     }
     assert spec["metadata_table"]["keys"] == list(METADATA_KEYS)
+    from tan_gis.refdb.schema import RIDGE_LAYERS
+
+    assert list(spec["optional_layers"]) == list(RIDGE_LAYERS)
     from tan_gis.refdb.schema import CLASSIFIER_MODEL_COLUMNS, CLASSIFIER_MODELS
 
     models = spec["classifier_models_table"]

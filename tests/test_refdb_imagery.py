@@ -15,7 +15,8 @@ from affine import Affine
 from tan_gis._errors import ValidationError
 from tan_gis.features.extract import extract_features
 from tan_gis.imagery.io import read_image
-from tan_gis.refdb import ImageryParams, build_reference_db
+from tan_gis.refdb import ImageryParams, ReferenceDB, build_reference_db
+from tan_gis.refdb.schema import FEATURE_LAYERS, RIDGE_LAYERS
 
 N, GSD, X0, Y0 = 800, 0.5, 500000.0, 4000000.0
 #: The drawn roads, pixel (col, row) end points: two near-straight crossing roads and a diagonal.
@@ -75,6 +76,28 @@ def test_roads_crossing_tile_seams_come_out_whole(scene: Path, tmp_path: Path) -
         # the road's own length, less the junction gaps; in at most 4 pieces (3 crossings)
         assert along.length.sum() >= 0.85 * road.length, (road, along.length.tolist())
         assert len(along) <= 4, (road, along.length.round(1).tolist())
+
+
+def test_the_dark_ridge_roads_are_stored_whole_across_the_seams(scene: Path, tmp_path: Path) -> None:
+    # the asphalt is darker than the fields: the tone-only chain finds the same three roads,
+    # stored apart from the colour chain's (the layers a frame's dark-ridge fallback matches)
+    r = build_reference_db(tmp_path / "db.gpkg", imagery=[scene], params=ImageryParams(tile_size_m=120.0))
+    assert r.counts["ridge_centrelines"] > 0 and r.counts["ridge_intersections"] > 0
+    db = ReferenceDB.open(r.path)
+    assert set(db.info()["layers"]) == {*FEATURE_LAYERS, *RIDGE_LAYERS}
+    ridge = gpd.read_file(r.path, layer="ridge_centrelines")
+    for road in _roads_m():
+        along = _near(ridge, road, 4.0)
+        assert along.length.sum() >= 0.8 * road.length, (road, along.length.tolist())
+        assert len(along) <= 5, (road, along.length.round(1).tolist())
+    # every stored ridge line lies along a drawn road: nothing of the fields' texture
+    near = shapely.union_all([road.buffer(6.0) for road in _roads_m()])
+    geoms = np.asarray(ridge.geometry.array, dtype=object)
+    inside = shapely.length(shapely.intersection(geoms, near)).sum()
+    assert inside >= 0.95 * shapely.length(geoms).sum()
+    region = db.load_region(bbox=(X0, Y0 - 200.0, X0 + 200.0, Y0))
+    assert region.ridge is not None
+    assert len(region.ridge.layers["road_centrelines"]) > 0 and len(region.ridge.layers["water_bodies"]) == 0
 
 
 def test_mosaic_and_tile_classifiers_both_keep_the_scene(scene: Path, tmp_path: Path) -> None:

@@ -76,7 +76,6 @@ def build(
 ) -> None:
     """Build a reference DB from imagery, OSM and vector files (written atomically)."""
     from tan_gis.refdb import ImageryParams, build_reference_db
-    from tan_gis.refdb.schema import FEATURE_LAYERS
 
     params = ImageryParams(tile_size_m=tile_size_m, overlap_m=overlap_m, seed=seed)
     with progress_renderer(ctx.obj["progress"] if ctx.obj else "none") as progress:
@@ -96,7 +95,7 @@ def build(
             keep_work=keep_work,
             progress=progress,
         )
-    counts = ", ".join(f"{result.counts[n]} {n}" for n in FEATURE_LAYERS)
+    counts = ", ".join(f"{v} {n}" for n, v in result.counts.items())
     click.echo(
         f"wrote {output} ({output.stat().st_size / 1e6:.2f} MB, {result.seconds['total']:.1f} s): {counts}"
     )
@@ -116,7 +115,7 @@ def info(path: Path, as_json: bool) -> None:
     click.echo(f"{d['path']}: schema {d['schema_version']}, {d['crs']}, {d['size_bytes'] / 1e6:.2f} MB")
     for name, layer in d["layers"].items():
         click.echo(
-            f"  {name:<17} {layer['geometry_type']:<10} {layer['features']:>8}  rtree={'yes' if layer['rtree'] else 'NO'}"
+            f"  {name:<19} {layer['geometry_type']:<10} {layer['features']:>8}  rtree={'yes' if layer['rtree'] else 'NO'}"
         )
     if d["extent_wgs84"]:
         w, s, e, n = d["extent_wgs84"]

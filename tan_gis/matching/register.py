@@ -901,10 +901,14 @@ def register_frame(
         When the colour classes give no fix (and no ``classification`` is given), extract the
         frame once more with the road taken from its tone alone — dark bars of road width
         (:func:`~tan_gis.imagery.ridge_mask.ridge_road_classification`) — and associate those
-        lines, under the stricter ``params.ridge_min_inlier_fraction``. This is for frames
-        whose colours changed (season, low sun, cloud shadows). Its extraction and
-        association count in ``details["timing"]``, and a fix from it has ``"ridge"`` among
-        its ``modules`` and ``details["evidence"] == "dark ridge"``. Default on. On the
+        lines, under the stricter ``params.ridge_min_inlier_fraction``, with the DB's roads
+        and, when they give no fix and the DB has them (an imagery DB,
+        :attr:`~tan_gis.refdb.query.Region.ridge`), with the DB's own dark-ridge roads. This is
+        for frames whose colours changed (season, low sun, cloud shadows), and for roads the
+        colour classes miss in frame and DB alike (dark asphalt in grey imagery). Its
+        extractions and associations count in ``details["timing"]``, and a fix from it has
+        ``"ridge"`` among its ``modules``, ``details["evidence"] == "dark ridge"`` and
+        ``details["ridge_against"]`` ``"roads"`` or ``"ridge roads"``. Default on. On the
         benchmark worlds (seeds 7, 11 and 5, vector DB, 15 frames per case: same epoch /
         other season / strong change), fixes rise from 33/18/1 to 36/21/7 with no false fix; the
         inlier threshold was chosen on these frames
@@ -1042,26 +1046,43 @@ def register_frame(
         feat_s, feat_c = feat_s + (t_b - t_a), feat_c + (c_b - c_a)
         p = params or RegistrationParams()
         strict = replace(p, min_inlier_fraction=max(p.min_inlier_fraction, p.ridge_min_inlier_fraction))
-        out_r = register_features(
-            dict(fs.layers),
-            region,
-            centre,
-            sigma_h_m=sigma_h_m,
-            sigma_yaw_deg=sigma_yaw_deg,
-            params=strict,
-            parallel=parallel,
-            time_budget_s=time_budget_s,
-            footprint=view,
+
+        def associate_ridge(db: Region) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
+            return register_features(
+                dict(fs.layers),
+                db,
+                centre,
+                sigma_h_m=sigma_h_m,
+                sigma_yaw_deg=sigma_yaw_deg,
+                params=strict,
+                parallel=parallel,
+                time_budget_s=time_budget_s,
+                footprint=view,
+            )
+
+        # against the DB's roads first; then, for an imagery DB, against its own dark-ridge
+        # roads (the same tone-only chain on the DB imagery), which hold the roads its colour
+        # classes missed — asphalt darker than any road cluster (SpaceNet Vegas)
+        out_r = associate_ridge(region)
+        against = "roads"
+        reason = f"from the dark-ridge road: {out_r.reason}" if isinstance(out_r, FailedRegistration) else ""
+        ridge_details: dict[str, Any] = (
+            {"ridge": out_r.details} if isinstance(out_r, FailedRegistration) else {}
         )
+        if isinstance(out_r, FailedRegistration) and region.ridge is not None and len(region.ridge):
+            out_r = associate_ridge(region.ridge)
+            against = "ridge roads"
+            if isinstance(out_r, FailedRegistration):
+                reason += f"; against the DB's dark-ridge roads: {out_r.reason}"
+                ridge_details["ridge_db"] = out_r.details
         if isinstance(out_r, FailedRegistration):
             out = FailedRegistration(
-                f"{out.reason}; from the dark-ridge road: {out_r.reason}",
-                (*out.modules, "ridge"),
-                details={**out.details, "ridge": out_r.details},
+                f"{out.reason}; {reason}", (*out.modules, "ridge"), details={**out.details, **ridge_details}
             )
         else:
             out = out_r
             out[1]["modules"] = (*out[1]["modules"], "ridge")
+            out[1]["ridge_against"] = against
             evidence = "dark ridge"
     t1, c1 = time.perf_counter(), time.process_time()
     ms = 1000.0 * (t1 - t0)

@@ -32,6 +32,7 @@ from tan_gis.refdb.schema import (
     FEATURE_LAYERS,
     INTERSECTIONS,
     NO_INTERSECTION,
+    RIDGE_LAYERS,
     ROAD_CENTRELINES,
     SHORELINES,
     VEGETATION_EDGES,
@@ -49,10 +50,12 @@ __all__ = [
     "SIMPLIFY_M",
     "Layers",
     "Tile",
+    "as_ridge",
     "combine",
     "conform",
     "layers_from_vectors",
     "merge_tiles",
+    "ridge_as_layers",
     "simplify_layers",
     "tile_grid",
     "tile_layers",
@@ -208,6 +211,26 @@ def layers_from_vectors(
         VEGETATION_EDGES, _boundaries(_polygons(forest, crs)), crs, "vegetation", common
     )
     return {name: conform(name, out[name]) for name in FEATURE_LAYERS}
+
+
+def ridge_as_layers(layers: Mapping[str, gpd.GeoDataFrame], crs: Any) -> Layers | None:
+    """The ridge layers of ``layers`` (:data:`~tan_gis.refdb.schema.RIDGE_LAYERS`) as a full set
+    of feature layers under the names they mirror (``intersections``, ``road_centrelines``; the
+    others empty), so the feature layers' tile merging, combining and simplification apply to
+    them unchanged; None when ``layers`` has none."""
+    if not any(r in layers for r in RIDGE_LAYERS):
+        return None
+    out = {n: empty_layer(n, crs) for n in FEATURE_LAYERS}
+    for r, base in RIDGE_LAYERS.items():
+        if r in layers:
+            out[base] = layers[r].set_crs(crs, allow_override=True)
+    return out
+
+
+def as_ridge(layers: Mapping[str, gpd.GeoDataFrame]) -> Layers:
+    """The inverse of :func:`ridge_as_layers`: the mirrored feature layers of ``layers`` under
+    the ridge names."""
+    return {r: layers[base] for r, base in RIDGE_LAYERS.items()}
 
 
 def combine(sources: Sequence[Mapping[str, gpd.GeoDataFrame]], crs: Any) -> Layers:

@@ -40,9 +40,11 @@ from tan_gis.refdb.build import (
     SIMPLIFY_M,
     Layers,
     Tile,
+    as_ridge,
     combine,
     layers_from_vectors,
     merge_tiles,
+    ridge_as_layers,
     simplify_layers,
     tile_grid,
     tile_layers,
@@ -57,7 +59,13 @@ from tan_gis.refdb.io import (
     read_vectors_gpkg,
     write_db,
 )
-from tan_gis.refdb.schema import AZIMUTH_REFERENCE, CLASSIFIER_MODEL_COLUMNS, FEATURE_LAYERS, SCHEMA_VERSION
+from tan_gis.refdb.schema import (
+    AZIMUTH_REFERENCE,
+    CLASSIFIER_MODEL_COLUMNS,
+    FEATURE_LAYERS,
+    RIDGE_LAYERS,
+    SCHEMA_VERSION,
+)
 
 __all__ = ["BuildResult", "ImageryParams", "build_reference_db"]
 
@@ -342,16 +350,19 @@ def _mosaic_classifier(
 def _tile_job(
     args: tuple[str, Tile, tuple[float, float], ImageryParams, str, str, str, MosaicClassifier | None],
 ) -> str:
-    """Extract one tile and cache its core's layers and the classifier it was extracted with
-    (a one-row :data:`~tan_gis.refdb.schema.CLASSIFIER_MODELS` table, core in the grid's CRS);
-    returns the cache file (pure but for its own read and cache write, so it can run in any
-    worker)."""
+    """Extract one tile and cache its core's layers, its dark-ridge road layers
+    (:data:`~tan_gis.refdb.schema.RIDGE_LAYERS`: the same chain on the road the tone alone
+    gives, :func:`~tan_gis.imagery.ridge_mask.ridge_road_classification`) and the classifier it
+    was extracted with (a one-row :data:`~tan_gis.refdb.schema.CLASSIFIER_MODELS` table, core
+    in the grid's CRS); returns the cache file (pure but for its own read and cache write, so
+    it can run in any worker)."""
     from rasterio.windows import Window
 
     from tan_gis.features.extract import extract_features
     from tan_gis.imagery.classify import fit_classifier
     from tan_gis.imagery.model import ClassifierModel, work_image
     from tan_gis.imagery.raster import GeoImage
+    from tan_gis.imagery.ridge_mask import ridge_road_classification
 
     path, tile, (lo, hi), params, source, epoch, cache, model = args
     with _metric_grid(path) as grid:
@@ -361,7 +372,7 @@ def _tile_job(
 
     fitted: ClassifierModel | None = None
     if valid.sum() < 64 or min(valid.shape) < 16:
-        layers = {n: empty_layer(n, crs) for n in FEATURE_LAYERS}
+        layers = {n: empty_layer(n, crs) for n in (*FEATURE_LAYERS, *RIDGE_LAYERS)}
     else:
         gsd = float(np.sqrt(abs(transform.a * transform.e)))
         image = GeoImage(data, valid, transform, crs, gsd, name=f"{path} tile {tile.index}")
@@ -377,6 +388,11 @@ def _tile_job(
         fs = extract_features(work, classification=cls, source=source, epoch=epoch, seed=params.seed)
         fitted = fitted.with_context(fs.context)
         layers = tile_layers(fs.layers, tile)
+        # the roads of the tone alone, as register_frame's dark-ridge fallback extracts a frame
+        ridge = extract_features(
+            work, classification=ridge_road_classification(work), source=source, epoch=epoch, seed=params.seed
+        )
+        layers.update(as_ridge(tile_layers(ridge.layers, tile)))
     models = None
     if fitted is not None:
         models = pd.DataFrame(
@@ -449,6 +465,9 @@ def _imagery_layers(
     per_tile = [read_layers_file(c) for c in caches]
     cores = [t.core for t in tiles]
     merged = merge_tiles(per_tile, cores, grid_crs, tol_m=params.seam_tol_m)
+    ridge_tiles = [ridge_as_layers(d, grid_crs) for d in per_tile]
+    if all(r is not None for r in ridge_tiles):  # (every tile's cache holds them: its key says so)
+        merged.update(as_ridge(merge_tiles(ridge_tiles, cores, grid_crs, tol_m=params.seam_tol_m)))  # type: ignore[arg-type]
     merged = {n: g.to_crs(crs) for n, g in merged.items()}
     info = {"tiles": len(tiles), "tiles_cached": cached, "area_km2": area_km2, "crs": grid_crs.name}
     models = pd.concat([read_models_file(c) for c in caches], ignore_index=True)
@@ -475,6 +494,7 @@ def _tile_key(t: Tile, checksum: str, params: ImageryParams, epoch: str) -> str:
         SCHEMA_VERSION,
         __version__,
         ("classifier_models", MODEL_FORMAT),  # caches from before the models were stored miss them
+        ("ridge_layers", 1),  # and those from before the ridge layers, these
     ]
     return hashlib.sha256(json.dumps(parts).encode()).hexdigest()[:24]
 
@@ -644,8 +664,12 @@ def build_reference_db(
         model_tables.append(tile_models)
     t_img = time.perf_counter() - t2
     layers = simplify_layers(combine(parts, crs))
+    # the imagery's dark-ridge roads, combined and simplified as the feature layers, apart
+    ridge_parts = [r for r in (ridge_as_layers(p, crs) for p in parts) if r is not None]
+    if ridge_parts:
+        layers.update(as_ridge(simplify_layers(combine(ridge_parts, crs))))
     report(progress, "write", 0.0, f"writing {output.name}")
-    bounds = np.array([g.total_bounds for g in layers.values() if len(g)])
+    bounds = np.array([g.total_bounds for n, g in layers.items() if len(g) and n in FEATURE_LAYERS])
     extent = (
         [*bounds[:, :2].min(axis=0).tolist(), *bounds[:, 2:].max(axis=0).tolist()] if len(bounds) else None
     )
@@ -658,7 +682,7 @@ def build_reference_db(
         if extent
         else None
     )
-    counts = {n: len(layers[n]) for n in FEATURE_LAYERS}
+    counts = {n: len(layers[n]) for n in (*FEATURE_LAYERS, *(r for r in RIDGE_LAYERS if r in layers))}
     metadata: dict[str, Any] = {
         "schema_version": SCHEMA_VERSION,
         "crs": crs.to_wkt(),

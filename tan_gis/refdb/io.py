@@ -26,13 +26,14 @@ from pyproj import CRS
 from tan_gis._atomic import atomic_path
 from tan_gis._errors import CRSError, FileFormatError, ReferenceDBError, ValidationError
 from tan_gis.frames.crs import transformer
-from tan_gis.refdb.query import Region, TileModel
+from tan_gis.refdb.query import Region, TileModel, ridge_region
 from tan_gis.refdb.schema import (
     CLASSIFIER_MODEL_COLUMNS,
     CLASSIFIER_MODELS,
     FEATURE_LAYERS,
     GEOMETRY_TYPES,
     METADATA,
+    RIDGE_LAYERS,
     SCHEMA_VERSION,
 )
 from tan_gis.refdb.topology import empty_layer
@@ -161,10 +162,11 @@ def read_vectors_gpkg(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
 
 
 def read_layers_file(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
-    """The schema layers of a GeoPackage (a DB or a cached tile), each present layer."""
+    """The schema layers of a GeoPackage (a DB or a cached tile), each present layer (the
+    optional ridge layers too)."""
     names = [str(n) for n, _ in pyogrio.list_layers(path)]
     out = {}
-    for n in FEATURE_LAYERS:
+    for n in (*FEATURE_LAYERS, *RIDGE_LAYERS):
         if n in names:
             gdf = pyogrio.read_dataframe(path, layer=n)
             out[n] = gdf.rename_geometry("geometry") if gdf.geometry.name != "geometry" else gdf
@@ -226,7 +228,7 @@ def _write_gpkg(
     models: pd.DataFrame | None = None,
 ) -> None:
     delay = float(os.environ.get(_WRITE_DELAY_ENV, "0") or 0)
-    for name in FEATURE_LAYERS:
+    for name in (*FEATURE_LAYERS, *(r for r in RIDGE_LAYERS if r in layers)):
         gdf = layers[name]
         pyogrio.write_dataframe(
             gdf,
@@ -267,7 +269,8 @@ def write_db(
     path : path
         Target GeoPackage.
     layers : mapping
-        Every layer of :data:`~tan_gis.refdb.schema.FEATURE_LAYERS`, one projected CRS.
+        Every layer of :data:`~tan_gis.refdb.schema.FEATURE_LAYERS`, and any of the optional
+        :data:`~tan_gis.refdb.schema.RIDGE_LAYERS`, one projected CRS.
     metadata : mapping or None
         Key → JSON-serialisable value for the ``metadata`` table; None writes no table (the
         imagery builder's tile cache).
@@ -282,7 +285,7 @@ def write_db(
         raise ValidationError(
             f"{path}: layers {missing} missing; a reference DB has all of {list(FEATURE_LAYERS)}"
         )
-    crss = {str(layers[n].crs) for n in FEATURE_LAYERS}
+    crss = {str(layers[n].crs) for n in (*FEATURE_LAYERS, *(r for r in RIDGE_LAYERS if r in layers))}
     if len(crss) != 1 or layers[FEATURE_LAYERS[0]].crs is None:
         raise CRSError(f"{path}: the layers must share one projected CRS, got {sorted(crss)}")
     with atomic_path(path) as tmp:
@@ -348,9 +351,15 @@ class ReferenceDB:
             raise ReferenceDBError(f"reference DB {path}: metadata 'crs' is not a CRS ({e})") from e
         return cls(path, crs, meta)
 
+    def layer_names(self) -> tuple[str, ...]:
+        """The DB's spatial layers: every one of :data:`~tan_gis.refdb.schema.FEATURE_LAYERS`,
+        then the optional :data:`~tan_gis.refdb.schema.RIDGE_LAYERS` it has."""
+        names = {str(n) for n, _ in pyogrio.list_layers(self.path)}
+        return (*FEATURE_LAYERS, *(r for r in RIDGE_LAYERS if r in names))
+
     def counts(self) -> dict[str, int]:
         """Features per layer (from the GeoPackage's feature counts, without reading them)."""
-        return {n: int(pyogrio.read_info(self.path, layer=n)["features"]) for n in FEATURE_LAYERS}
+        return {n: int(pyogrio.read_info(self.path, layer=n)["features"]) for n in self.layer_names()}
 
     def spatial_indexes(self) -> dict[str, bool]:
         """Whether each layer has its R-tree table ``rtree_<layer>_geom``."""
@@ -359,7 +368,7 @@ class ReferenceDB:
             tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
         finally:
             con.close()
-        return {n: f"rtree_{n}_geom" in tables for n in FEATURE_LAYERS}
+        return {n: f"rtree_{n}_geom" in tables for n in self.layer_names()}
 
     def info(self) -> dict[str, Any]:
         """Summary for ``tan db info``: layers with counts and geometry types, CRS, extent, sources."""
@@ -374,7 +383,7 @@ class ReferenceDB:
             "epsg": self.crs.to_epsg(),
             "layers": {
                 n: {"geometry_type": GEOMETRY_TYPES[n], "features": counts[n], "rtree": idx[n]}
-                for n in FEATURE_LAYERS
+                for n in counts
             },
             "extent": m.get("extent"),
             "extent_wgs84": m.get("extent_wgs84"),
@@ -399,7 +408,9 @@ class ReferenceDB:
         (``x, y``) with ``radius_m`` (metres); all in ``crs`` (default: the DB's CRS; for
         ``EPSG:4326`` give lon, lat). Nothing given loads the whole DB. Reads use the R-tree
         (only features whose box meets the area's box are read). The region carries the tile
-        classifiers whose cores meet the area (:attr:`~tan_gis.refdb.query.Region.models`).
+        classifiers whose cores meet the area (:attr:`~tan_gis.refdb.query.Region.models`) and
+        the DB's ridge layers of the area, if it has them
+        (:attr:`~tan_gis.refdb.query.Region.ridge`).
 
         Raises
         ------
@@ -430,7 +441,7 @@ class ReferenceDB:
                 f"(centre {center}, bbox {bbox}, CRS {crs}); give coordinates inside its domain"
             )
         layers = {}
-        for n in FEATURE_LAYERS:
+        for n in self.layer_names():
             gdf = pyogrio.read_dataframe(
                 self.path, layer=n, bbox=tuple(area.bounds) if area is not None else None
             )
@@ -442,7 +453,8 @@ class ReferenceDB:
         if area is None:
             b = self.metadata.get("extent")
             area = shapely.box(*b) if b else shapely.Polygon()
-        return Region(layers, self.crs, area, models)
+        ridge = {n: layers.pop(n) for n in RIDGE_LAYERS if n in layers}
+        return Region(layers, self.crs, area, models, ridge_region(ridge, self.crs, area))
 
     def models(self) -> tuple[TileModel, ...]:
         """Every tile classifier stored in the DB (empty for a vector DB), validated.

@@ -23,9 +23,9 @@ from scipy.spatial import cKDTree
 from tan_gis._errors import ValidationError
 from tan_gis.frames.crs import transformer
 from tan_gis.imagery.model import ClassifierModel
-from tan_gis.refdb.schema import FEATURE_LAYERS, INTERSECTIONS
+from tan_gis.refdb.schema import FEATURE_LAYERS, INTERSECTIONS, RIDGE_LAYERS
 
-__all__ = ["Region", "TileModel"]
+__all__ = ["Region", "TileModel", "ridge_region"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,12 +64,18 @@ class Region:
         The area that was loaded (in ``crs``). Features are those whose bounding box meets it.
     models : tuple of TileModel
         Classifiers of the imagery-DB tiles whose cores meet ``area`` (empty for a vector DB).
+    ridge : Region or None
+        The DB's dark-ridge roads of the area (:data:`~tan_gis.refdb.schema.RIDGE_LAYERS`) as a
+        region of their own: its ``intersections`` and ``road_centrelines`` are the ridge
+        layers, its other layers empty. None when the DB has none (a vector DB, or an imagery
+        DB built before them).
     """
 
     layers: dict[str, gpd.GeoDataFrame]
     crs: CRS
     area: shapely.Geometry
     models: tuple[TileModel, ...] = ()
+    ridge: Region | None = None
     _kdtree: cKDTree | None = field(init=False, repr=False)
     _xy: NDArray[np.float64] = field(init=False, repr=False)
     _n_branches: NDArray[np.int64] = field(init=False, repr=False)
@@ -107,7 +113,8 @@ class Region:
         models: tuple[TileModel, ...] = (),
     ) -> Region:
         """A region over in-memory layers (all in one CRS), e.g. a synthetic DB, with the tile
-        classifiers ``models`` (cores in the same CRS)."""
+        classifiers ``models`` (cores in the same CRS). Ridge layers among ``layers``
+        (:data:`~tan_gis.refdb.schema.RIDGE_LAYERS`) become the region's :attr:`ridge`."""
         crs = next(iter(layers.values())).crs
         if area is None:
             bounds = np.array([g.total_bounds for g in layers.values() if len(g)])
@@ -116,7 +123,10 @@ class Region:
                 if len(bounds)
                 else shapely.Polygon()
             )
-        return cls(dict(layers), CRS.from_user_input(crs), area, tuple(models))
+        base = {n: g for n, g in layers.items() if n not in RIDGE_LAYERS}
+        found = {n: g for n, g in layers.items() if n in RIDGE_LAYERS}
+        crs = CRS.from_user_input(crs)
+        return cls(base, crs, area, tuple(models), ridge_region(found, crs, area))
 
     def model_for(self, footprint: shapely.Geometry) -> TileModel | None:
         """The tile classifier whose core covers most of ``footprint`` (region CRS), None when
@@ -245,3 +255,18 @@ class Region:
     def branch_azimuths(self, rows: gpd.GeoDataFrame) -> list[list[float]]:
         """The JSON ``branch_azimuths_deg`` of intersection rows as lists of floats (degrees, true North)."""
         return [json.loads(s) for s in rows["branch_azimuths_deg"]]
+
+
+def ridge_region(ridge: Mapping[str, gpd.GeoDataFrame], crs: CRS, area: shapely.Geometry) -> Region | None:
+    """The :attr:`Region.ridge` of the ridge layers ``ridge`` (names of
+    :data:`~tan_gis.refdb.schema.RIDGE_LAYERS`, in ``crs``): a region whose ``intersections``
+    and ``road_centrelines`` are them, its other layers empty; None without ridge layers."""
+    from tan_gis.refdb.topology import empty_layer
+
+    if not ridge:
+        return None
+    layers = {n: empty_layer(n, crs) for n in FEATURE_LAYERS}
+    for name, base in RIDGE_LAYERS.items():
+        if name in ridge:
+            layers[base] = ridge[name]
+    return Region(layers, crs, area)

@@ -25,6 +25,9 @@ __all__ = [
     "METADATA",
     "METADATA_KEYS",
     "NO_INTERSECTION",
+    "RIDGE_CENTRELINES",
+    "RIDGE_INTERSECTIONS",
+    "RIDGE_LAYERS",
     "ROAD_CENTRELINES",
     "SCHEMA_VERSION",
     "SHORELINES",
@@ -67,6 +70,18 @@ FEATURE_LAYERS: tuple[str, ...] = (
     VEGETATION_EDGES,
 )
 assert FEATURE_LAYERS == tuple(_IMAGE_LAYERS), "refdb layer names must be the image chain's"
+
+#: Optional layers of an imagery DB: the roads as the imagery's tone alone gives them — dark
+#: bars of road width (:func:`tan_gis.imagery.ridge_mask.ridge_road_classification`), extracted
+#: by the same chain as the features above — what a frame's dark-ridge fallback is matched
+#: against (:func:`tan_gis.matching.register.register_frame`), since the colour classes of the
+#: imagery may miss the very roads the tone shows (SpaceNet Vegas: dark asphalt in no road
+#: cluster). Absent from a vector DB and from DBs built before them; a DB without them is read
+#: as one without (so :data:`SCHEMA_VERSION` stays 1). Each maps to the feature layer whose
+#: columns and meaning it shares.
+RIDGE_INTERSECTIONS = "ridge_intersections"
+RIDGE_CENTRELINES = "ridge_centrelines"
+RIDGE_LAYERS: dict[str, str] = {RIDGE_INTERSECTIONS: INTERSECTIONS, RIDGE_CENTRELINES: ROAD_CENTRELINES}
 
 #: ``start_intersection`` / ``end_intersection`` of a centreline that ends elsewhere (dead end,
 #: edge of the data).
@@ -149,6 +164,9 @@ COLUMNS: dict[str, LayerSpec] = {
     SHORELINES: LayerSpec(SHORELINES, "LineString", (("length_m", "float64"), *_COMMON)),
     VEGETATION_EDGES: LayerSpec(VEGETATION_EDGES, "LineString", (("length_m", "float64"), *_COMMON)),
 }
+COLUMNS.update(
+    {r: LayerSpec(r, COLUMNS[base].geometry_type, COLUMNS[base].columns) for r, base in RIDGE_LAYERS.items()}
+)
 
 #: Geometry type of each spatial layer.
 GEOMETRY_TYPES: dict[str, str] = {name: spec.geometry_type for name, spec in COLUMNS.items()}

@@ -94,6 +94,31 @@ def test_vegas_frames_against_a_db_built_from_the_tile_give_no_false_fix(tmp_pat
             assert res.reason
 
 
+def test_a_vegas_frame_the_colour_classes_miss_is_fixed_from_the_dbs_ridge_roads(tmp_path: Path) -> None:
+    # the first frame looks down a dark asphalt street that no road cluster of the tile or the
+    # frame holds: the DB's dark-ridge roads (built from the same tile) fix it, its colour
+    # layers alone do not
+    tif = shared_file("spacenet_vegas_gray/road_mask_input.tif")
+    img = read_image(tif)
+    built = build_reference_db(tmp_path / "vegas.gpkg", imagery=[tif], epoch="1", crs=img.crs)
+    assert built.counts["ridge_centrelines"] > built.counts["road_centrelines"]
+    region = ReferenceDB.open(built.path).load_region()
+    assert region.ridge is not None and len(region.ridge.layers["road_centrelines"]) > 0
+    grey = np.clip(img.grey * 255, 0, 255).astype(np.uint8)
+    src = ArraySource(np.stack([grey] * 3), img.transform, img.crs, valid=img.valid)
+    cam = PinholeCamera(640, 480, 500.0, 500.0, 319.5, 239.5, name="uav_small")
+    truth, prior = FRAMES[0]
+    fr = render_frame(src, cam, truth, height_m=0.0)
+    frame = GeoImage(fr.image.astype(np.float32) / 255.0, fr.valid, Affine.identity(), None, 1.0, "frame")
+    res = register_frame(frame, cam, prior, region, sigma_h_m=20.0, sigma_yaw_deg=5.0, height_m=0.0)
+    assert res, res.reason
+    assert "ridge" in res.modules and res.details["ridge_against"] == "ridge roads"
+    assert _error_m(res, truth, img.crs) <= 1.0
+    without = Region(region.layers, region.crs, region.area, region.models)  # no ridge layers
+    res = register_frame(frame, cam, prior, without, sigma_h_m=20.0, sigma_yaw_deg=5.0, height_m=0.0)
+    assert not res and "dark-ridge roads" not in res.reason, res
+
+
 def test_bali_frames_against_a_db_built_from_the_ortho_give_no_false_fix(tmp_path: Path) -> None:
     # the single-curved-road case: one road through rice fields, 0.35 m, RGBA with nodata corners
     tif = shared_file("orthophotos/bali_pix4d_0p35m.tif")
