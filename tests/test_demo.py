@@ -163,6 +163,7 @@ def test_registration_stage(demo_dir: Path) -> None:
     fixes = gpd.read_file(demo_dir / "fixes_vector_db.gpkg", layer="fixes")
     assert len(fixes) == s["frames"] and fixes.crs.to_epsg() == 4326
     assert s["frames_anchored"] == 0  # a vector DB stores no classifier
+    assert s["db_ridge_centrelines"] == 0  # nor dark-ridge roads: they come from imagery
     _check_dark_ridge_counts(s, fixes)
 
 
@@ -173,6 +174,9 @@ def _check_dark_ridge_counts(s: dict[str, object], fixes: gpd.GeoDataFrame) -> N
     ok = fixes["ok"].astype(bool)
     assert s["frames_tried_from_dark_ridges"] == int(ridge.sum())
     assert s["frames_fixed_from_dark_ridges"] == int((ridge & ok).sum())
+    assert 0 <= s["frames_fixed_against_db_ridge_roads"] <= s["frames_fixed_from_dark_ridges"]
+    if s["db_ridge_centrelines"] == 0:  # a DB without dark-ridge roads cannot fix against them
+        assert s["frames_fixed_against_db_ridge_roads"] == 0
     # every frame without a fix has been through the fallback
     assert int((~ok & ~ridge).sum()) == 0
 
@@ -182,6 +186,7 @@ def test_registration_against_the_imagery_db_is_anchored(demo_dir: Path) -> None
     classifier (anchor="fallback"), and no fix is false."""
     s = json.loads((demo_dir / "summary.json").read_text())["registration"]["imagery"]
     assert s["frames_anchored"] == s["frames"] == 4
+    assert s["db_ridge_centrelines"] > 20  # the world ortho's dark-ridge roads, stored apart
     assert 0 <= s["frames_anchored_then_own_classifier"] <= s["frames"]
     assert s["registered"] >= 2 and s["false_fixes_over_5m"] == 0
     fixes = gpd.read_file(demo_dir / "fixes_imagery_db.gpkg", layer="fixes")
