@@ -376,6 +376,9 @@ _DEMO: tuple[tuple[str, str | None, str, str, str | None, bool], ...] = (
     ("footprints.gpkg", "footprints", "camera footprints", "Registration", "footprints", False),
     *(("reference_vectors.gpkg", n, n, "Reference DB/from vectors (OSM-like)", n, True) for n in _DB_LAYERS),
     *(("reference_imagery.gpkg", n, n, "Reference DB/from imagery", n, False) for n in _DB_LAYERS),
+    # the imagery DB's dark-ridge roads (refdb.schema.RIDGE_LAYERS), styled as the layers they mirror
+    ("reference_imagery.gpkg", "ridge_intersections", "ridge_intersections (tone only)", "Reference DB/from imagery", "intersections", False),
+    ("reference_imagery.gpkg", "ridge_centrelines", "ridge_centrelines (tone only)", "Reference DB/from imagery", "road_centrelines", False),
     *(("features.gpkg", n, n, "Reference DB/extracted features (epoch-1 ortho)", n, False) for n in _DB_LAYERS),
     ("world/vectors.gpkg", "roads", "roads", "Map", "roads", False),
     ("world/vectors.gpkg", "buildings", "buildings", "Map", "buildings", False),

@@ -26,6 +26,7 @@ EXPECTED_STYLE = {
     ("reference_vectors.gpkg", "shorelines"): "shorelines",
     ("reference_vectors.gpkg", "vegetation_edges"): "vegetation_edges",
     ("reference_imagery.gpkg", "intersections"): "intersections",
+    ("reference_imagery.gpkg", "ridge_centrelines"): "road_centrelines",  # styled as the layer it mirrors
     ("features.gpkg", "intersections"): "intersections",
     ("features.gpkg", "road_centrelines"): "road_centrelines",
     ("fixes_vector_db.gpkg", "fixes"): "registration_fixes",
