@@ -171,6 +171,18 @@ class RegistrationParams:
         metres: the likelihood counts ``n_samples * sample_step_m / residual_corr_m``
         independent samples (at a wrong place whole roads are off together, not sample by
         sample).
+    vegetation_evidence : bool
+        When the lines are refused for want of evidence (too few line samples, no fit, not
+        ambiguity), run the association once more with the frame's vegetation edges and the
+        DB's imagery-drawn ones added to the lines, under ``vegetation_min_inlier_fraction``:
+        field and forest edges are line evidence of their own where roads are few (the Bali
+        orthophoto: one road through rice fields; same imagery 0 → 4 fixes of 15). Imagery DBs
+        only, as for ``vegetation_tiebreak``; the second run costs about as much as the first,
+        on such frames only.
+    vegetation_min_inlier_fraction : float
+        ``min_inlier_fraction`` of a fix from ``vegetation_evidence``: vegetation edges follow
+        the season and the light, so the fix must fit tightly (Bali, same imagery: the right
+        fixes 0.83–0.93 of their samples within 2 m of a DB line, a fix 54 m off 0.62).
     ridge_min_inlier_fraction : float
         ``min_inlier_fraction`` of a fix from the dark-ridge road evidence
         (``register_frame(ridge_fallback=True)``), whose lines are fewer and noisier than the
@@ -203,6 +215,8 @@ class RegistrationParams:
     prior_arbitration: bool = False
     min_posterior_odds: float = 100.0
     residual_corr_m: float = 50.0
+    vegetation_evidence: bool = True
+    vegetation_min_inlier_fraction: float = 0.8
     ridge_min_inlier_fraction: float = 0.8
 
     def __post_init__(self) -> None:
@@ -458,6 +472,10 @@ def register_features(
     once more with the vegetation edges of the frame and of the DB added (the vegetation
     tie-break, ``RegistrationParams.vegetation_tiebreak``); its fix is taken only when it passes
     every check and lies within ``distinct_m`` of one of the places the lines alone fitted.
+    When they are refused for want of evidence instead (too few samples, no fit, a failed
+    check), the vegetation edges join the lines as evidence of their own
+    (``RegistrationParams.vegetation_evidence``), under a stricter inlier test; a fix from them
+    has ``"vegetation"`` among its modules and ``details["vegetation_evidence"]``.
 
     Parameters
     ----------
@@ -491,13 +509,17 @@ def register_features(
         time_budget_s=time_budget_s, footprint=footprint, d_int=db.intersections, shared={},
     )  # fmt: skip
     out = _associate(features, region, centre, frame_lines, db_lines, **kw)
-    if not (
-        p.vegetation_tiebreak and isinstance(out, FailedRegistration) and out.details.get("ambiguous_lines")
-    ):
+    if not isinstance(out, FailedRegistration):
         return out
     db_veg = db.vegetation
     frame_veg = _layer_geoms(features, VEGETATION_EDGES)
-    if not db_veg or not frame_veg:
+    if not out.details.get("ambiguous_lines"):
+        if p.vegetation_evidence and db_veg and frame_veg:
+            return _with_vegetation_evidence(
+                out, features, region, centre, frame_lines + frame_veg, db_lines + db_veg, kw, t0
+            )
+        return out
+    if not (p.vegetation_tiebreak and db_veg and frame_veg):
         return out
     if time_budget_s is not None:  # the second run gets what the first left of the budget
         kw["time_budget_s"] = time_budget_s - (time.perf_counter() - t0)
@@ -518,6 +540,41 @@ def register_features(
         }
         return out
     details["tiebreak"] = {"lines_refusal": out.reason, "gap_m": gap, "places": len(places)}
+    details["modules"] = (*details["modules"], "vegetation")
+    return corr, details
+
+
+def _with_vegetation_evidence(
+    out: FailedRegistration,
+    features: dict[str, Any],
+    region: Region,
+    centre: tuple[float, float],
+    frame_lines: list[shapely.Geometry],
+    db_lines: list[shapely.Geometry],
+    kw: dict[str, Any],
+    t0: float,
+) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
+    """:attr:`RegistrationParams.vegetation_evidence`: the association once more on the lines
+    with the vegetation edges (``frame_lines``, ``db_lines``: both added), under the stricter
+    :attr:`RegistrationParams.vegetation_min_inlier_fraction`, after the lines alone gave
+    ``out`` for want of evidence."""
+    p: RegistrationParams = kw["p"]
+    kw = dict(
+        kw, p=replace(p, min_inlier_fraction=max(p.min_inlier_fraction, p.vegetation_min_inlier_fraction))
+    )
+    if kw["time_budget_s"] is not None:  # the second run gets what the first left of the budget
+        kw["time_budget_s"] -= time.perf_counter() - t0
+        if kw["time_budget_s"] <= 0:
+            return out
+    veg = _associate(features, region, centre, frame_lines, db_lines, **kw)
+    if isinstance(veg, FailedRegistration):
+        return FailedRegistration(
+            f"{out.reason}; with the vegetation edges: {veg.reason}",
+            out.modules,
+            details={**out.details, "vegetation_evidence": {"reason": veg.reason}},
+        )
+    corr, details = veg
+    details["vegetation_evidence"] = {"lines_refusal": out.reason}
     details["modules"] = (*details["modules"], "vegetation")
     return corr, details
 

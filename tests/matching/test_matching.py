@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import geopandas as gpd
 import numpy as np
+import pandas as pd
 import pytest
 import shapely
 from pyproj import CRS
@@ -549,3 +551,43 @@ def test_a_vegetation_fit_away_from_every_road_place_is_not_taken() -> None:
     reason = out.details["tiebreak"]["reason"]
     assert "from every place the lines fitted" in reason
     assert float(reason.split(" lies ")[1].split(" m ")[0]) > 10.0
+
+
+def _woods_only_frame(source: str) -> tuple[dict[str, gpd.GeoDataFrame], Region]:
+    """A frame that shows no road, only the two woods of :func:`_woods_near_the_truth` (their
+    edges as the image chain's vegetation edges), and a DB with the roads and the woods."""
+    f, region = _with_woods(source)
+    f["road_centrelines"] = f["road_centrelines"].iloc[:0]
+    return f, region
+
+
+def test_the_vegetation_edges_of_an_imagery_db_fix_a_frame_without_roads() -> None:
+    frame, region = _woods_only_frame("imagery:ortho.tif")
+    params = RegistrationParams(min_samples_per_radius=0.0, min_line_samples=60)
+    kw = dict(sigma_h_m=30.0, sigma_yaw_deg=3.0)
+    off = register_features(frame, region, C, params=replace(params, vegetation_evidence=False), **kw)  # type: ignore[arg-type]
+    assert isinstance(off, FailedRegistration) and "0 line samples" in off.reason, off
+    out = register_features(frame, region, C, params=params, **kw)  # type: ignore[arg-type]
+    assert not isinstance(out, FailedRegistration), out
+    corr, details = out
+    assert np.hypot(corr.tx - TRUE.tx, corr.ty - TRUE.ty) < 0.5
+    assert "vegetation" in details["modules"]
+    assert "0 line samples" in details["vegetation_evidence"]["lines_refusal"]
+    # the stricter inlier test applies: 120 m of edge the DB does not have (a field boundary
+    # that changed) leaves 78 % of the samples on DB features, under the 80 % needed, where the
+    # lines' own 30 % would pass
+    clutter = LineString([(C[0] - 60.0, C[1] - 200.0), (C[0] + 60.0, C[1] - 200.0)])
+    frame["vegetation_edges"] = pd.concat(
+        [frame["vegetation_edges"], gpd.GeoDataFrame(geometry=[clutter], crs=UTM)], ignore_index=True
+    )
+    out = register_features(frame, region, C, params=params, **kw)  # type: ignore[arg-type]
+    assert isinstance(out, FailedRegistration) and "with the vegetation edges: only" in out.reason, out
+    loose = replace(params, vegetation_min_inlier_fraction=0.5)
+    assert not isinstance(register_features(frame, region, C, params=loose, **kw), FailedRegistration)  # type: ignore[arg-type]
+
+
+def test_a_maps_forest_outlines_are_no_vegetation_evidence() -> None:
+    frame, region = _woods_only_frame("osm")
+    params = RegistrationParams(min_samples_per_radius=0.0, min_line_samples=60)
+    out = register_features(frame, region, C, sigma_h_m=30.0, sigma_yaw_deg=3.0, params=params)
+    assert isinstance(out, FailedRegistration) and "vegetation_evidence" not in out.details, out

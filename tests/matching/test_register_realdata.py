@@ -17,6 +17,7 @@ from tan_gis.frames import Pose
 from tan_gis.frames.crs import from_projected, to_projected
 from tan_gis.imagery import ArraySource, GeoImage, read_image
 from tan_gis.matching import register_frame
+from tan_gis.matching.register import RegistrationParams
 from tan_gis.refdb import ReferenceDB, build_reference_db
 from tan_gis.refdb.build import layers_from_vectors
 from tan_gis.refdb.query import Region
@@ -152,3 +153,33 @@ def test_bali_frames_against_a_db_built_from_the_ortho_give_no_false_fix(tmp_pat
         else:
             assert res.reason  # a refusal says why
     assert n == 3, "three frames inside the orthophoto's valid area"
+
+
+# A Bali frame of the benchmark (benchmarks/bench_register.py, rng 4): truth, and a prior 20 m and
+# 0.2° off (σ_h 20 m).
+BALI_FRAME = (
+    Pose(-8.585435905320491, 115.16110195857927, 175.0, 0.0, 0.0, 313.7886987075563),
+    Pose(-8.585545457187845, 115.16125639850556, 175.0, 0.0, 0.0, 313.56023394594837),
+)
+
+
+def test_a_bali_frame_with_too_little_road_is_fixed_with_its_field_edges(tmp_path: Path) -> None:
+    # one road through rice fields in a 112 x 84 m frame: too few road samples for a 60 m search,
+    # but the field edges (vegetation edges of frame and imagery DB) are evidence of their own
+    tif = shared_file("orthophotos/bali_pix4d_0p35m.tif")
+    with rasterio.open(tif) as s:
+        rgba, transform, crs = s.read(), s.transform, s.crs
+    built = build_reference_db(tmp_path / "bali.gpkg", imagery=[tif], epoch="1", crs=crs)
+    region = ReferenceDB.open(built.path).load_region()
+    src = ArraySource(rgba[:3], transform, crs, valid=rgba[3] > 0)
+    cam = PinholeCamera(320, 240, 500.0, 500.0, 159.5, 119.5, name="uav_tiny")
+    truth, prior = BALI_FRAME
+    fr = render_frame(src, cam, truth, height_m=0.0)
+    frame = GeoImage(fr.image.astype(np.float32) / 255.0, fr.valid, Affine.identity(), None, 1.0, "frame")
+    res = register_frame(frame, cam, prior, region, sigma_h_m=20.0, sigma_yaw_deg=5.0, height_m=0.0)
+    assert res, res.reason
+    assert "vegetation" in res.modules and "lines_refusal" in res.details["vegetation_evidence"]
+    assert _error_m(res, truth, crs) <= 1.0
+    off = RegistrationParams(vegetation_evidence=False)
+    res = register_frame(frame, cam, prior, region, sigma_h_m=20.0, sigma_yaw_deg=5.0, height_m=0.0, params=off)
+    assert not res and "vegetation edges" not in res.reason, res
