@@ -164,6 +164,7 @@ def test_registration_stage(demo_dir: Path) -> None:
     assert len(fixes) == s["frames"] and fixes.crs.to_epsg() == 4326
     assert s["frames_anchored"] == 0  # a vector DB stores no classifier
     assert s["db_ridge_centrelines"] == 0  # nor dark-ridge roads: they come from imagery
+    assert s["frames_fixed_with_vegetation_evidence"] == 0  # nor imagery-drawn vegetation edges
     _check_dark_ridge_counts(s, fixes)
 
 
@@ -187,6 +188,7 @@ def test_registration_against_the_imagery_db_is_anchored(demo_dir: Path) -> None
     s = json.loads((demo_dir / "summary.json").read_text())["registration"]["imagery"]
     assert s["frames_anchored"] == s["frames"] == 4
     assert s["db_ridge_centrelines"] > 20  # the world ortho's dark-ridge roads, stored apart
+    assert 0 <= s["frames_fixed_with_vegetation_evidence"] <= s["registered"]
     assert 0 <= s["frames_anchored_then_own_classifier"] <= s["frames"]
     assert s["registered"] >= 2 and s["false_fixes_over_5m"] == 0
     fixes = gpd.read_file(demo_dir / "fixes_imagery_db.gpkg", layer="fixes")

@@ -92,6 +92,7 @@ def registration_stage(
         ridge_tried = ridge_fixed = 0  # frames the colour classes left unfixed, and of them the
         # ones fixed from the dark-ridge road (register_frame's ridge_fallback)
         ridge_db_fixed = 0  # of those, the ones fixed against the DB's own dark-ridge roads
+        veg_fixed = 0  # frames fixed with their vegetation edges as evidence (imagery DBs only)
         for k, r in enumerate(truth.itertuples()):
             report(progress, "register", k / len(truth), f"{name} DB: frame {k + 1}/{len(truth)}")
             x, y = to_projected(r.lat_deg, r.lon_deg, db.crs)
@@ -118,6 +119,7 @@ def registration_stage(
             ridge_tried += "ridge" in res.modules
             ridge_fixed += bool(res) and res.details.get("evidence") == "dark ridge"
             ridge_db_fixed += bool(res) and res.details.get("ridge_against") == "ridge roads"
+            veg_fixed += bool(res) and "vegetation_evidence" in res.details
             timing = res.details.get("timing", {})
             split.append((timing.get("features_ms", np.nan), timing.get("association_ms", np.nan)))
             row = fix_row(r.file, res)
@@ -147,6 +149,7 @@ def registration_stage(
             "frames_tried_from_dark_ridges": ridge_tried,
             "frames_fixed_from_dark_ridges": ridge_fixed,
             "frames_fixed_against_db_ridge_roads": ridge_db_fixed,
+            "frames_fixed_with_vegetation_evidence": veg_fixed,
             "db_ridge_centrelines": db.counts().get("ridge_centrelines", 0),
         }
     return {"paths": paths, "summary": summary}
