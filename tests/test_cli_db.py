@@ -131,3 +131,18 @@ def test_missing_db_is_one_clear_error(tmp_path: Path, args: list[str]) -> None:
     cmd = [args[0], str(tmp_path / "none.gpkg"), *args[1:]]
     r = CliRunner().invoke(db, cmd, obj={"progress": "none"})
     assert isinstance(r.exception, ReferenceDBError) and "does not exist" in str(r.exception)
+
+
+@pytest.mark.realdata
+def test_build_from_imagery_with_and_without_the_ridge_layers(tmp_path: Path) -> None:
+    from tests.conftest import shared_file
+
+    tif = shared_file("spacenet_vegas_gray/road_mask_input.tif")
+    on, off = tmp_path / "on.gpkg", tmp_path / "off.gpkg"
+    code, text = _run("build", "-o", str(on), "--imagery", str(tif))
+    assert code == 0 and "ridge_centrelines" in text, text
+    code, text = _run("build", "-o", str(off), "--imagery", str(tif), "--no-ridge-layers")
+    assert code == 0 and "ridge_centrelines" not in text, text
+    assert "ridge_centrelines" in ReferenceDB.open(on).layer_names()
+    assert "ridge_centrelines" not in ReferenceDB.open(off).layer_names()
+    assert ReferenceDB.open(off).metadata["build_parameters"]["imagery"]["ridge_layers"] is False

@@ -100,6 +100,15 @@ def test_the_dark_ridge_roads_are_stored_whole_across_the_seams(scene: Path, tmp
     assert len(region.ridge.layers["road_centrelines"]) > 0 and len(region.ridge.layers["water_bodies"]) == 0
 
 
+def test_a_build_without_the_ridge_layers_has_none(scene: Path, tmp_path: Path) -> None:
+    r = build_reference_db(
+        tmp_path / "db.gpkg", imagery=[scene], params=ImageryParams(tile_size_m=200.0, ridge_layers=False)
+    )
+    assert not set(RIDGE_LAYERS) & set(r.counts) and r.counts["road_centrelines"] > 0
+    db = ReferenceDB.open(r.path)
+    assert db.layer_names() == FEATURE_LAYERS and db.load_region().ridge is None
+
+
 def test_mosaic_and_tile_classifiers_both_keep_the_scene(scene: Path, tmp_path: Path) -> None:
     lengths = {}
     for mode in ("mosaic", "tile"):

@@ -53,6 +53,13 @@ def _field_map(values: tuple[str, ...]) -> dict[str, str]:
 @click.option(
     "--workers", type=click.IntRange(min=1), default=1, show_default=True, help="Processes for imagery tiles."
 )
+@click.option(
+    "--ridge-layers/--no-ridge-layers",
+    default=True,
+    show_default=True,
+    help="Imagery: also store the roads of the tone alone (dark bars of road width) as the layers "
+    "ridge_intersections and ridge_centrelines, what a frame's dark-ridge fallback is matched against.",
+)
 @click.option("--keep-work", is_flag=True, help="Keep the per-tile cache after a successful build.")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.pass_context
@@ -71,13 +78,14 @@ def build(
     tile_size_m: float,
     overlap_m: float,
     workers: int,
+    ridge_layers: bool,
     keep_work: bool,
     seed: int,
 ) -> None:
     """Build a reference DB from imagery, OSM and vector files (written atomically)."""
     from tan_gis.refdb import ImageryParams, build_reference_db
 
-    params = ImageryParams(tile_size_m=tile_size_m, overlap_m=overlap_m, seed=seed)
+    params = ImageryParams(tile_size_m=tile_size_m, overlap_m=overlap_m, seed=seed, ridge_layers=ridge_layers)
     with progress_renderer(ctx.obj["progress"] if ctx.obj else "none") as progress:
         result = build_reference_db(
             output,

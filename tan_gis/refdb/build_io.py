@@ -98,6 +98,13 @@ class ImageryParams:
         the per-tile fits keep 9.1 km within 5 m of the 10.8 km of true road, the mosaic fit
         6.7 km (as little as one whole-image extraction, 6.0 km); on the 1.6 km world (seed 7,
         800 m tiles) both keep 15.9 km of 15.8 km.
+    ridge_layers : bool
+        Extract every tile a second time with the road from its tone alone and store the
+        result as the optional layers ``ridge_intersections`` and ``ridge_centrelines``
+        (:data:`~tan_gis.refdb.schema.RIDGE_LAYERS`), what a frame's dark-ridge fallback is
+        matched against (default; SpaceNet Vegas frames against a DB of the tile: 0 → 15 of 15
+        fixes). The second extraction costs about a tenth of the build (Vegas 0.95 → 1.05 s,
+        world seed 7 7.7 → 7.9 s), the two layers their features and indexes.
     """
 
     tile_size_m: float = 1000.0
@@ -105,6 +112,7 @@ class ImageryParams:
     seam_tol_m: float = 3.0
     seed: int = 0
     classifier: str = "tile"
+    ridge_layers: bool = True
 
     def __post_init__(self) -> None:
         if self.classifier not in ("mosaic", "tile"):
@@ -372,7 +380,9 @@ def _tile_job(
 
     fitted: ClassifierModel | None = None
     if valid.sum() < 64 or min(valid.shape) < 16:
-        layers = {n: empty_layer(n, crs) for n in (*FEATURE_LAYERS, *RIDGE_LAYERS)}
+        layers = {
+            n: empty_layer(n, crs) for n in (*FEATURE_LAYERS, *(RIDGE_LAYERS if params.ridge_layers else ()))
+        }
     else:
         gsd = float(np.sqrt(abs(transform.a * transform.e)))
         image = GeoImage(data, valid, transform, crs, gsd, name=f"{path} tile {tile.index}")
@@ -388,11 +398,16 @@ def _tile_job(
         fs = extract_features(work, classification=cls, source=source, epoch=epoch, seed=params.seed)
         fitted = fitted.with_context(fs.context)
         layers = tile_layers(fs.layers, tile)
-        # the roads of the tone alone, as register_frame's dark-ridge fallback extracts a frame
-        ridge = extract_features(
-            work, classification=ridge_road_classification(work), source=source, epoch=epoch, seed=params.seed
-        )
-        layers.update(as_ridge(tile_layers(ridge.layers, tile)))
+        if params.ridge_layers:
+            # the roads of the tone alone, as register_frame's dark-ridge fallback extracts a frame
+            ridge = extract_features(
+                work,
+                classification=ridge_road_classification(work),
+                source=source,
+                epoch=epoch,
+                seed=params.seed,
+            )
+            layers.update(as_ridge(tile_layers(ridge.layers, tile)))
     models = None
     if fitted is not None:
         models = pd.DataFrame(
@@ -466,7 +481,7 @@ def _imagery_layers(
     cores = [t.core for t in tiles]
     merged = merge_tiles(per_tile, cores, grid_crs, tol_m=params.seam_tol_m)
     ridge_tiles = [ridge_as_layers(d, grid_crs) for d in per_tile]
-    if all(r is not None for r in ridge_tiles):  # (every tile's cache holds them: its key says so)
+    if params.ridge_layers and all(r is not None for r in ridge_tiles):  # (the cache key says they are there)
         merged.update(as_ridge(merge_tiles(ridge_tiles, cores, grid_crs, tol_m=params.seam_tol_m)))  # type: ignore[arg-type]
     merged = {n: g.to_crs(crs) for n, g in merged.items()}
     info = {"tiles": len(tiles), "tiles_cached": cached, "area_km2": area_km2, "crs": grid_crs.name}

@@ -181,5 +181,7 @@ def test_a_bali_frame_with_too_little_road_is_fixed_with_its_field_edges(tmp_pat
     assert "vegetation" in res.modules and "lines_refusal" in res.details["vegetation_evidence"]
     assert _error_m(res, truth, crs) <= 1.0
     off = RegistrationParams(vegetation_evidence=False)
-    res = register_frame(frame, cam, prior, region, sigma_h_m=20.0, sigma_yaw_deg=5.0, height_m=0.0, params=off)
+    res = register_frame(
+        frame, cam, prior, region, sigma_h_m=20.0, sigma_yaw_deg=5.0, height_m=0.0, params=off
+    )
     assert not res and "vegetation edges" not in res.reason, res

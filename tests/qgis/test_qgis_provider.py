@@ -228,6 +228,24 @@ def test_db_build_from_osm(qgis_app, tmp_path: Path) -> None:  # type: ignore[no
     assert layer_fields(res["INTERSECTIONS"])[0] > 10 and layer_fields(res["ROAD_CENTRELINES"])[0] > 10
 
 
+def test_db_build_from_imagery_with_and_without_the_ridge_layers(qgis_app, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    import sqlite3
+
+    tif = shared_file("spacenet_vegas_gray/road_mask_input.tif")
+
+    def tables(path: str) -> set[str]:
+        con = sqlite3.connect(path)
+        try:
+            return {r[0] for r in con.execute("SELECT table_name FROM gpkg_contents")}
+        finally:
+            con.close()
+
+    on = run("dbbuild", {"IMAGERY": [str(tif)], "OUTPUT": str(tmp_path / "on.gpkg")})
+    off = run("dbbuild", {"IMAGERY": [str(tif)], "RIDGE_LAYERS": False, "OUTPUT": str(tmp_path / "off.gpkg")})
+    assert {"ridge_intersections", "ridge_centrelines", "road_centrelines"} <= tables(on["OUTPUT"])
+    assert "ridge_centrelines" not in tables(off["OUTPUT"]) and "road_centrelines" in tables(off["OUTPUT"])
+
+
 # ---- simulation and navigation -----------------------------------------------------------------
 @pytest.fixture(scope="module")
 def world(qgis_app, tmp_path_factory) -> dict:  # type: ignore[no-untyped-def]

@@ -6,6 +6,7 @@ from qgis.core import (
     QgsProcessing,
     QgsProcessingException,
     QgsProcessingOutputVectorLayer,
+    QgsProcessingParameterBoolean,
     QgsProcessingParameterCrs,
     QgsProcessingParameterFileDestination,
     QgsProcessingParameterMultipleLayers,
@@ -95,6 +96,11 @@ class DbBuild(TanAlgorithm):
             )
         )
         self.addParameter(
+            QgsProcessingParameterBoolean(
+                "RIDGE_LAYERS", "Imagery: also store the roads of the tone alone (dark-ridge layers)", True
+            )
+        )
+        self.addParameter(
             QgsProcessingParameterNumber("SEED", "Seed", QgsProcessingParameterNumber.Integer, 0)
         )
         self.addParameter(
@@ -121,7 +127,8 @@ class DbBuild(TanAlgorithm):
         if run.string("EPOCH"):
             args += ["--epoch", run.string("EPOCH")]
         return [*args, "--tile-size-m", repr(run.number("TILE_SIZE_M")), "--overlap-m", repr(run.number("OVERLAP_M")),
-                "--workers", str(run.integer("WORKERS")), "--seed", str(run.integer("SEED"))]  # fmt: skip
+                "--workers", str(run.integer("WORKERS")), "--seed", str(run.integer("SEED")),
+                *([] if run.flag("RIDGE_LAYERS") else ["--no-ridge-layers"])]  # fmt: skip
 
     def results(self, run, tan):  # type: ignore[no-untyped-def]
         out = run.final("OUTPUT")

@@ -52,7 +52,10 @@ class Register(TanAlgorithm):
         self.addParameter(num("SEED", "Seed", num.Integer, 0))
         self.addParameter(
             QgsProcessingParameterEnum(
-                "ANCHOR", "Imagery DB: classify frames with its stored classifier", options=ANCHOR, defaultValue=0
+                "ANCHOR",
+                "Imagery DB: classify frames with its stored classifier",
+                options=ANCHOR,
+                defaultValue=0,
             )
         )
         self.addParameter(
