@@ -229,6 +229,10 @@ class RegistrationParams:
             raise ValidationError(
                 f"residual_corr_m must be a finite length > 0 metres, got {self.residual_corr_m!r}"
             )
+        for name in ("min_inlier_fraction", "vegetation_min_inlier_fraction", "ridge_min_inlier_fraction"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and 0.0 <= value <= 1.0):
+                raise ValidationError(f"{name} must be a fraction in [0, 1] of the line samples, got {value!r}")
 
 
 @dataclass(frozen=True)

@@ -136,6 +136,9 @@ def test_the_prior_arbitration_is_opt_in_at_100_to_1() -> None:
         {"residual_corr_m": 0.0},
         {"residual_corr_m": -5.0},
         {"residual_corr_m": float("nan")},
+        {"min_inlier_fraction": 1.5},
+        {"vegetation_min_inlier_fraction": -0.1},
+        {"ridge_min_inlier_fraction": float("nan")},
     ],
 )
 def test_prior_parameters_are_validated(kw: dict[str, float]) -> None:
