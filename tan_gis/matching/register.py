@@ -232,7 +232,9 @@ class RegistrationParams:
         for name in ("min_inlier_fraction", "vegetation_min_inlier_fraction", "ridge_min_inlier_fraction"):
             value = getattr(self, name)
             if not (np.isfinite(value) and 0.0 <= value <= 1.0):
-                raise ValidationError(f"{name} must be a fraction in [0, 1] of the line samples, got {value!r}")
+                raise ValidationError(
+                    f"{name} must be a fraction in [0, 1] of the line samples, got {value!r}"
+                )
 
 
 @dataclass(frozen=True)
