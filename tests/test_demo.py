@@ -188,7 +188,10 @@ def test_registration_against_the_imagery_db_is_anchored(demo_dir: Path) -> None
     s = json.loads((demo_dir / "summary.json").read_text())["registration"]["imagery"]
     assert s["frames_anchored"] == s["frames"] == 4
     assert s["db_ridge_centrelines"] > 20  # the world ortho's dark-ridge roads, stored apart
-    assert 0 <= s["frames_fixed_with_vegetation_evidence"] <= s["registered"]
+    # a fix from the vegetation evidence carries "vegetation" among its modules (fixes layer)
+    fixes_ = gpd.read_file(demo_dir / "fixes_imagery_db.gpkg", layer="fixes")
+    veg = fixes_["ok"].astype(bool) & fixes_["modules"].astype(str).str.contains("vegetation")
+    assert s["frames_fixed_with_vegetation_evidence"] <= int(veg.sum())
     assert 0 <= s["frames_anchored_then_own_classifier"] <= s["frames"]
     assert s["registered"] >= 2 and s["false_fixes_over_5m"] == 0
     fixes = gpd.read_file(demo_dir / "fixes_imagery_db.gpkg", layer="fixes")

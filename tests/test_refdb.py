@@ -176,6 +176,10 @@ def test_a_vector_db_has_no_ridge_layers(tmp_path: Path) -> None:
     r = Region.from_layers(layers)
     assert "ridge_centrelines" not in r.layers and r.ridge is not None
     assert len(r.ridge.layers["road_centrelines"]) == 1 and len(r.ridge.layers["intersections"]) == 0
+    # a ridge-intersections layer without the schema's columns: one clear error, not a KeyError
+    layers["ridge_intersections"] = gpd.GeoDataFrame({"x": [1]}, geometry=[Point(0, 0)], crs=32633)
+    with pytest.raises(ValidationError, match="n_branches"):
+        Region.from_layers(layers)
 
 
 def test_open_refuses_other_schema_version_and_non_db(tmp_path: Path) -> None:

@@ -527,11 +527,9 @@ def register_features(
         return out
     if not (p.vegetation_tiebreak and db_veg and frame_veg):
         return out
-    if time_budget_s is not None:  # the second run gets what the first left of the budget
-        kw["time_budget_s"] = time_budget_s - (time.perf_counter() - t0)
-        if kw["time_budget_s"] <= 0:
-            out.details["tiebreak"] = {"reason": "time budget exceeded"}
-            return out
+    if not _budget_left(kw, t0):
+        out.details["tiebreak"] = {"reason": "time budget exceeded"}
+        return out
     veg = _associate(features, region, centre, frame_lines + frame_veg, db_lines + db_veg, **kw)
     if isinstance(veg, FailedRegistration):
         out.details["tiebreak"] = {"reason": veg.reason}
@@ -548,6 +546,16 @@ def register_features(
     details["tiebreak"] = {"lines_refusal": out.reason, "gap_m": gap, "places": len(places)}
     details["modules"] = (*details["modules"], "vegetation")
     return corr, details
+
+
+def _budget_left(kw: dict[str, Any], t0: float) -> bool:
+    """Give a second association run (the keyword arguments ``kw`` of :func:`_associate`) what
+    the first, started at ``t0`` (``time.perf_counter``), left of ``kw["time_budget_s"]``, in
+    place; False when nothing is left."""
+    if kw["time_budget_s"] is None:
+        return True
+    kw["time_budget_s"] -= time.perf_counter() - t0
+    return bool(kw["time_budget_s"] > 0)
 
 
 def _with_vegetation_evidence(
@@ -568,10 +576,8 @@ def _with_vegetation_evidence(
     kw = dict(
         kw, p=replace(p, min_inlier_fraction=max(p.min_inlier_fraction, p.vegetation_min_inlier_fraction))
     )
-    if kw["time_budget_s"] is not None:  # the second run gets what the first left of the budget
-        kw["time_budget_s"] -= time.perf_counter() - t0
-        if kw["time_budget_s"] <= 0:
-            return out
+    if not _budget_left(kw, t0):
+        return out
     veg = _associate(features, region, centre, frame_lines, db_lines, **kw)
     if isinstance(veg, FailedRegistration):
         return FailedRegistration(
@@ -1070,14 +1076,16 @@ def register_frame(
     t_features, c_features = time.perf_counter(), time.process_time()
     report(progress, "register", 0.6, "associating with the DB")
 
-    def associate(layers: dict[str, Any]) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
+    def associate(
+        layers: dict[str, Any], db: Region = region, with_params: RegistrationParams | None = params
+    ) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
         return register_features(
             layers,
-            region,
+            db,
             centre,
             sigma_h_m=sigma_h_m,
             sigma_yaw_deg=sigma_yaw_deg,
-            params=params,
+            params=with_params,
             parallel=parallel,
             time_budget_s=time_budget_s,
             footprint=view,
@@ -1110,30 +1118,17 @@ def register_frame(
         p = params or RegistrationParams()
         strict = replace(p, min_inlier_fraction=max(p.min_inlier_fraction, p.ridge_min_inlier_fraction))
 
-        def associate_ridge(db: Region) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
-            return register_features(
-                dict(fs.layers),
-                db,
-                centre,
-                sigma_h_m=sigma_h_m,
-                sigma_yaw_deg=sigma_yaw_deg,
-                params=strict,
-                parallel=parallel,
-                time_budget_s=time_budget_s,
-                footprint=view,
-            )
-
         # against the DB's roads first; then, for an imagery DB, against its own dark-ridge
         # roads (the same tone-only chain on the DB imagery), which hold the roads its colour
         # classes missed — asphalt darker than any road cluster (SpaceNet Vegas)
-        out_r = associate_ridge(region)
+        out_r = associate(dict(fs.layers), region, strict)
         against = "roads"
         reason = f"from the dark-ridge road: {out_r.reason}" if isinstance(out_r, FailedRegistration) else ""
         ridge_details: dict[str, Any] = (
             {"ridge": out_r.details} if isinstance(out_r, FailedRegistration) else {}
         )
         if isinstance(out_r, FailedRegistration) and region.ridge is not None and len(region.ridge):
-            out_r = associate_ridge(region.ridge)
+            out_r = associate(dict(fs.layers), region.ridge, strict)
             against = "ridge roads"
             if isinstance(out_r, FailedRegistration):
                 reason += f"; against the DB's dark-ridge roads: {out_r.reason}"

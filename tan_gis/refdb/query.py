@@ -86,6 +86,11 @@ class Region:
         if missing:
             raise ValidationError(f"Region: layers {missing} missing; expected all of {list(FEATURE_LAYERS)}")
         pts = self.layers[INTERSECTIONS]
+        if len(pts) and "n_branches" not in pts.columns:
+            raise ValidationError(
+                f"Region: the intersections layer has no 'n_branches' column (columns {list(pts.columns)}); "
+                "expected the reference DB schema's (rebuild the DB with 'tan db build')"
+            )
         xy = (
             shapely.get_coordinates(np.asarray(pts.geometry.array, dtype=object))
             if len(pts)

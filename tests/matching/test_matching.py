@@ -495,6 +495,15 @@ def _with_woods(source: str) -> tuple[dict[str, gpd.GeoDataFrame], Region]:
     return f, Region.from_layers(layers)
 
 
+def _fixed_at_the_truth_by_the_vegetation(out: object) -> dict[str, object]:
+    """The details of ``out``, a fix within 0.5 m of ``TRUE`` with the vegetation among its modules."""
+    assert not isinstance(out, FailedRegistration), out
+    corr, details = out  # type: ignore[misc]
+    assert np.hypot(corr.tx - TRUE.tx, corr.ty - TRUE.ty) < 0.5
+    assert "vegetation" in details["modules"]
+    return details  # type: ignore[no-any-return]
+
+
 def test_vegetation_edges_of_an_imagery_db_break_a_tie_between_two_road_places() -> None:
     # The roads alone fit the truth and an exact copy 250 m east equally (ambiguous); the woods
     # of the imagery DB, which the frame shows too, lie only at the truth.
@@ -503,11 +512,7 @@ def test_vegetation_edges_of_an_imagery_db_break_a_tie_between_two_road_places()
     off = RegistrationParams(min_samples_per_radius=0.0, vegetation_tiebreak=False)
     out = register_features(frame, region, C, params=off, **kw)  # type: ignore[arg-type]
     assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason, out
-    out = register_features(frame, region, C, params=SMALL, **kw)  # type: ignore[arg-type]
-    assert not isinstance(out, FailedRegistration), out
-    corr, details = out
-    assert np.hypot(corr.tx - TRUE.tx, corr.ty - TRUE.ty) < 0.5
-    assert "vegetation" in details["modules"]
+    details = _fixed_at_the_truth_by_the_vegetation(register_features(frame, region, C, params=SMALL, **kw))  # type: ignore[arg-type]
     assert "ambiguous" in details["tiebreak"]["lines_refusal"]
 
 
@@ -567,11 +572,7 @@ def test_the_vegetation_edges_of_an_imagery_db_fix_a_frame_without_roads() -> No
     kw = dict(sigma_h_m=30.0, sigma_yaw_deg=3.0)
     off = register_features(frame, region, C, params=replace(params, vegetation_evidence=False), **kw)  # type: ignore[arg-type]
     assert isinstance(off, FailedRegistration) and "0 line samples" in off.reason, off
-    out = register_features(frame, region, C, params=params, **kw)  # type: ignore[arg-type]
-    assert not isinstance(out, FailedRegistration), out
-    corr, details = out
-    assert np.hypot(corr.tx - TRUE.tx, corr.ty - TRUE.ty) < 0.5
-    assert "vegetation" in details["modules"]
+    details = _fixed_at_the_truth_by_the_vegetation(register_features(frame, region, C, params=params, **kw))  # type: ignore[arg-type]
     assert "0 line samples" in details["vegetation_evidence"]["lines_refusal"]
     # the stricter inlier test applies: 120 m of edge the DB does not have (a field boundary
     # that changed) leaves 78 % of the samples on DB features, under the 80 % needed, where the

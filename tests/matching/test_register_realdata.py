@@ -4,7 +4,7 @@ built from the tile itself, and the Bali orthophoto against a DB built from it."
 
 from __future__ import annotations
 
-from pathlib import Path
+from dataclasses import dataclass
 
 import geopandas as gpd
 import numpy as np
@@ -38,6 +38,42 @@ FRAMES = [
         Pose(36.13983678343607, -115.23191757782807, 150.0, 0.0, 0.0, 351.8743671532669),
     ),
 ]
+
+
+@dataclass(frozen=True)
+class _Scene:
+    """A real orthophoto as a frame source, an imagery DB built from it, and the DB's region."""
+
+    src: ArraySource
+    crs: object
+    transform: Affine
+    counts: dict[str, int]
+    region: Region
+
+
+@pytest.fixture(scope="module")
+def vegas_db(tmp_path_factory: pytest.TempPathFactory) -> _Scene:
+    """The SpaceNet Vegas tile (grey, as 8-bit RGB frames see it) and a DB built from it."""
+    tif = shared_file("spacenet_vegas_gray/road_mask_input.tif")
+    img = read_image(tif)
+    out = tmp_path_factory.mktemp("vegas") / "vegas.gpkg"
+    built = build_reference_db(out, imagery=[tif], epoch="1", crs=img.crs)
+    grey = np.clip(img.grey * 255, 0, 255).astype(np.uint8)
+    src = ArraySource(np.stack([grey] * 3), img.transform, img.crs, valid=img.valid)
+    return _Scene(src, img.crs, img.transform, built.counts, ReferenceDB.open(built.path).load_region())
+
+
+@pytest.fixture(scope="module")
+def bali_db(tmp_path_factory: pytest.TempPathFactory) -> _Scene:
+    """The Bali orthophoto (RGBA, nodata corners) and a DB built from it."""
+    tif = shared_file("orthophotos/bali_pix4d_0p35m.tif")
+    with rasterio.open(tif) as s:
+        rgba, transform, crs = s.read(), s.transform, s.crs
+    built = build_reference_db(
+        tmp_path_factory.mktemp("bali") / "bali.gpkg", imagery=[tif], epoch="1", crs=crs
+    )
+    src = ArraySource(rgba[:3], transform, crs, valid=rgba[3] > 0)
+    return _Scene(src, crs, transform, built.counts, ReferenceDB.open(built.path).load_region())
 
 
 def test_vegas_frames_register_to_the_labelled_centrelines() -> None:
@@ -76,37 +112,27 @@ def _error_m(res: object, truth: Pose, crs: object) -> float:
     return float(np.hypot(fx - tx, fy - ty))
 
 
-def test_vegas_frames_against_a_db_built_from_the_tile_give_no_false_fix(tmp_path: Path) -> None:
-    tif = shared_file("spacenet_vegas_gray/road_mask_input.tif")
-    img = read_image(tif)
-    built = build_reference_db(tmp_path / "vegas.gpkg", imagery=[tif], epoch="1", crs=img.crs)
-    assert built.counts["road_centrelines"] > 0  # the builder reads the real tile
-    region = ReferenceDB.open(built.path).load_region()
-    grey = np.clip(img.grey * 255, 0, 255).astype(np.uint8)
-    src = ArraySource(np.stack([grey] * 3), img.transform, img.crs, valid=img.valid)
+def test_vegas_frames_against_a_db_built_from_the_tile_give_no_false_fix(vegas_db: _Scene) -> None:
+    assert vegas_db.counts["road_centrelines"] > 0  # the builder reads the real tile
+    src, region, crs = vegas_db.src, vegas_db.region, vegas_db.crs
     cam = PinholeCamera(640, 480, 500.0, 500.0, 319.5, 239.5, name="uav_small")
     for truth, prior in FRAMES:
         fr = render_frame(src, cam, truth, height_m=0.0)
         frame = GeoImage(fr.image.astype(np.float32) / 255.0, fr.valid, Affine.identity(), None, 1.0, "frame")
         res = register_frame(frame, cam, prior, region, sigma_h_m=20.0, sigma_yaw_deg=5.0, height_m=0.0)
         if res:
-            assert _error_m(res, truth, img.crs) <= 5.0, res.details.get("refine")
+            assert _error_m(res, truth, crs) <= 5.0, res.details.get("refine")
         else:
             assert res.reason
 
 
-def test_a_vegas_frame_the_colour_classes_miss_is_fixed_from_the_dbs_ridge_roads(tmp_path: Path) -> None:
+def test_a_vegas_frame_the_colour_classes_miss_is_fixed_from_the_dbs_ridge_roads(vegas_db: _Scene) -> None:
     # the first frame looks down a dark asphalt street that no road cluster of the tile or the
     # frame holds: the DB's dark-ridge roads (built from the same tile) fix it, its colour
     # layers alone do not
-    tif = shared_file("spacenet_vegas_gray/road_mask_input.tif")
-    img = read_image(tif)
-    built = build_reference_db(tmp_path / "vegas.gpkg", imagery=[tif], epoch="1", crs=img.crs)
-    assert built.counts["ridge_centrelines"] > built.counts["road_centrelines"]
-    region = ReferenceDB.open(built.path).load_region()
+    assert vegas_db.counts["ridge_centrelines"] > vegas_db.counts["road_centrelines"]
+    src, region, crs = vegas_db.src, vegas_db.region, vegas_db.crs
     assert region.ridge is not None and len(region.ridge.layers["road_centrelines"]) > 0
-    grey = np.clip(img.grey * 255, 0, 255).astype(np.uint8)
-    src = ArraySource(np.stack([grey] * 3), img.transform, img.crs, valid=img.valid)
     cam = PinholeCamera(640, 480, 500.0, 500.0, 319.5, 239.5, name="uav_small")
     truth, prior = FRAMES[0]
     fr = render_frame(src, cam, truth, height_m=0.0)
@@ -114,21 +140,16 @@ def test_a_vegas_frame_the_colour_classes_miss_is_fixed_from_the_dbs_ridge_roads
     res = register_frame(frame, cam, prior, region, sigma_h_m=20.0, sigma_yaw_deg=5.0, height_m=0.0)
     assert res, res.reason
     assert "ridge" in res.modules and res.details["ridge_against"] == "ridge roads"
-    assert _error_m(res, truth, img.crs) <= 1.0
+    assert _error_m(res, truth, crs) <= 1.0
     without = Region(region.layers, region.crs, region.area, region.models)  # no ridge layers
     res = register_frame(frame, cam, prior, without, sigma_h_m=20.0, sigma_yaw_deg=5.0, height_m=0.0)
     assert not res and "dark-ridge roads" not in res.reason, res
 
 
-def test_bali_frames_against_a_db_built_from_the_ortho_give_no_false_fix(tmp_path: Path) -> None:
+def test_bali_frames_against_a_db_built_from_the_ortho_give_no_false_fix(bali_db: _Scene) -> None:
     # the single-curved-road case: one road through rice fields, 0.35 m, RGBA with nodata corners
-    tif = shared_file("orthophotos/bali_pix4d_0p35m.tif")
-    with rasterio.open(tif) as s:
-        rgba, transform, crs = s.read(), s.transform, s.crs
-    built = build_reference_db(tmp_path / "bali.gpkg", imagery=[tif], epoch="1", crs=crs)
-    region = ReferenceDB.open(built.path).load_region()
+    src, region, crs, transform = bali_db.src, bali_db.region, bali_db.crs, bali_db.transform
     assert len(region.layers["vegetation_edges"]) > 0  # rice-field edges drawn from the imagery
-    src = ArraySource(rgba[:3], transform, crs, valid=rgba[3] > 0)
     cam = PinholeCamera(320, 240, 500.0, 500.0, 159.5, 119.5, name="uav_tiny")
     x0, y1 = transform.c, transform.f
     rng = np.random.default_rng(4)
@@ -163,15 +184,10 @@ BALI_FRAME = (
 )
 
 
-def test_a_bali_frame_with_too_little_road_is_fixed_with_its_field_edges(tmp_path: Path) -> None:
+def test_a_bali_frame_with_too_little_road_is_fixed_with_its_field_edges(bali_db: _Scene) -> None:
     # one road through rice fields in a 112 x 84 m frame: too few road samples for a 60 m search,
     # but the field edges (vegetation edges of frame and imagery DB) are evidence of their own
-    tif = shared_file("orthophotos/bali_pix4d_0p35m.tif")
-    with rasterio.open(tif) as s:
-        rgba, transform, crs = s.read(), s.transform, s.crs
-    built = build_reference_db(tmp_path / "bali.gpkg", imagery=[tif], epoch="1", crs=crs)
-    region = ReferenceDB.open(built.path).load_region()
-    src = ArraySource(rgba[:3], transform, crs, valid=rgba[3] > 0)
+    src, region, crs = bali_db.src, bali_db.region, bali_db.crs
     cam = PinholeCamera(320, 240, 500.0, 500.0, 159.5, 119.5, name="uav_tiny")
     truth, prior = BALI_FRAME
     fr = render_frame(src, cam, truth, height_m=0.0)
