@@ -146,3 +146,28 @@ def test_build_from_imagery_with_and_without_the_ridge_layers(tmp_path: Path) ->
     assert "ridge_centrelines" in ReferenceDB.open(on).layer_names()
     assert "ridge_centrelines" not in ReferenceDB.open(off).layer_names()
     assert ReferenceDB.open(off).metadata["build_parameters"]["imagery"]["ridge_layers"] is False
+
+
+def test_build_with_building_footprints(tmp_path: Path) -> None:
+    import shapely
+
+    houses = [shapely.box(500_010.0 + 30 * i, 6_600_010.0, 500_025.0 + 30 * i, 6_600_022.0) for i in range(5)]
+    bfile = tmp_path / "houses.geojson"
+    gpd.GeoDataFrame({"height": ["9", "12 m", None, "x", "7.5"]}, geometry=houses, crs=UTM33).to_file(bfile)
+    out = tmp_path / "ref.gpkg"
+    code, text = _run(
+        "build", "-o", str(out), "--roads", str(_roads_file(tmp_path)), "--buildings", str(bfile)
+    )
+    assert code == 0 and "5 buildings" in text, text
+    db_ = ReferenceDB.open(out)
+    assert "buildings" in db_.layer_names() and db_.info()["layers"]["buildings"]["rtree"]
+    region = db_.load_region(center=(500_040.0, 6_600_016.0), radius_m=20.0)
+    got = region.layers["buildings"]
+    assert 1 <= len(got) < 5 and set(got["class"]) == {"building"}
+    assert sorted(db_.load_region().layers["buildings"]["height_m"].dropna()) == [7.5, 9.0, 12.0]
+    # a line file given as buildings is refused, naming it
+    r = CliRunner().invoke(
+        db, ["build", "-o", str(tmp_path / "bad.gpkg"), "--buildings", str(_roads_file(tmp_path))], obj={}
+    )
+    msg = str(r.exception)
+    assert r.exit_code != 0 and "buildings file" in msg and "roads.gpkg" in msg and "Polygon" in msg, msg

@@ -341,9 +341,9 @@ def test_shipped_spec_matches_schema() -> None:
         n: {"geometry_type": s.geometry_type, "columns": dict(s.columns)} for n, s in COLUMNS.items()
     }
     assert spec["metadata_table"]["keys"] == list(METADATA_KEYS)
-    from tan_gis.refdb.schema import RIDGE_LAYERS
+    from tan_gis.refdb.schema import OPTIONAL_LAYERS
 
-    assert list(spec["optional_layers"]) == list(RIDGE_LAYERS)
+    assert list(spec["optional_layers"]) == list(OPTIONAL_LAYERS)
     from tan_gis.refdb.schema import CLASSIFIER_MODEL_COLUMNS, CLASSIFIER_MODELS
 
     models = spec["classifier_models_table"]

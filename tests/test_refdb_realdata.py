@@ -25,6 +25,7 @@ def test_helsinki_osm_pbf(tmp_path: Path) -> None:
     c = {k: v["features"] for k, v in info["layers"].items()}
     assert c["intersections"] > 150 and c["road_centrelines"] > c["intersections"]
     assert c["water_bodies"] > 0 and c["shorelines"] > 0
+    assert c["buildings"] > 400  # OSM building=* polygons (497 in this extract), some with heights
     assert all(v["rtree"] for v in info["layers"].values())
     region = db.load_region()
     inter = region.layers["intersections"]

@@ -36,11 +36,20 @@ def _field_map(values: tuple[str, ...]) -> dict[str, str]:
 @click.option("--imagery", type=_FILE, multiple=True, help="Georeferenced mosaic (GeoTIFF); repeatable.")
 @click.option("--osm", type=_FILE, multiple=True, help="OSM extract (.osm.pbf or .osm); repeatable.")
 @click.option(
-    "--vectors", type=_FILE, multiple=True, help="GeoPackage with layers roads, water, forest; repeatable."
+    "--vectors",
+    type=_FILE,
+    multiple=True,
+    help="GeoPackage with layers roads, water, forest, buildings (any present); repeatable.",
 )
 @click.option("--roads", type=_FILE, multiple=True, help="Road lines, any OGR format; repeatable.")
 @click.option("--water", type=_FILE, multiple=True, help="Water polygons, any OGR format; repeatable.")
 @click.option("--forest", type=_FILE, multiple=True, help="Forest polygons, any OGR format; repeatable.")
+@click.option(
+    "--buildings",
+    type=_FILE,
+    multiple=True,
+    help="Building footprint polygons, any OGR format; repeatable (OSM extracts bring their own).",
+)
 @click.option("--field", "fields", multiple=True, help="Column of --roads files: road_class=COLUMN.")
 @click.option("--crs", default=None, help="Projected CRS of the DB (default: UTM of the inputs' centre).")
 @click.option("--epoch", default="", help="Value of the 'epoch' column (e.g. 2024).")
@@ -72,6 +81,7 @@ def build(
     roads: tuple[Path, ...],
     water: tuple[Path, ...],
     forest: tuple[Path, ...],
+    buildings: tuple[Path, ...],
     fields: tuple[str, ...],
     crs: str | None,
     epoch: str,
@@ -95,6 +105,7 @@ def build(
             roads=roads,
             water=water,
             forest=forest,
+            buildings=buildings,
             field_map=_field_map(fields),
             crs=crs,
             epoch=epoch,

@@ -52,7 +52,8 @@ def read_osm(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
         ``roads`` (LineString: ``osm_id``, ``highway`` as in the file, ``road_class`` mapped by
         :data:`OSM_ROAD_CLASSES`), ``water`` (polygons: natural=water, waterway=riverbank,
         landuse=reservoir/basin), ``forest`` (landuse=forest, natural=wood) and ``buildings``
-        (polygons with a ``building`` tag), all EPSG:4326. Invalid OSM polygons (unclosed
+        (polygons with a ``building`` tag; ``height``: the ``height`` tag as text, where
+        tagged), all EPSG:4326. Invalid OSM polygons (unclosed
         rings, as real extracts contain) are skipped.
     """
     path = Path(path)
@@ -87,7 +88,9 @@ def read_osm(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
         "roads": roads[["osm_id", "highway", "road_class", "geometry"]].reset_index(drop=True),
         "water": water[keep].reset_index(drop=True),
         "forest": forest[keep].reset_index(drop=True),
-        "buildings": buildings[keep].reset_index(drop=True),
+        "buildings": buildings[keep]
+        .assign(height=_tag(buildings.other_tags, "height"))
+        .reset_index(drop=True),
     }
 
 

@@ -1,7 +1,7 @@
 """Builders of reference-DB layers (pure: GeoDataFrames and images in, schema layers out).
 
-- :func:`layers_from_vectors` — roads, water and forest vectors (OSM, GEODATA, the simulated
-  world, labelled centrelines) → the five schema layers;
+- :func:`layers_from_vectors` — roads, water, forest and building vectors (OSM, GEODATA, the
+  simulated world, labelled centrelines) → the five schema layers and the optional buildings;
 - :func:`tile_grid`, :func:`tile_layers` and :func:`merge_tiles` — the imagery builder's
   per-tile work (the extraction chain on one window, kept to the tile's core) and the merge
   across tile seams; the file side (windowed reads, process pool, cache) is in
@@ -28,6 +28,7 @@ from scipy.spatial import cKDTree
 
 from tan_gis._errors import CRSError, ValidationError
 from tan_gis.refdb.schema import (
+    BUILDINGS,
     COLUMNS,
     FEATURE_LAYERS,
     INTERSECTIONS,
@@ -134,12 +135,13 @@ def layers_from_vectors(
     water: gpd.GeoDataFrame | None = None,
     forest: gpd.GeoDataFrame | None = None,
     coastline: gpd.GeoDataFrame | None = None,
+    buildings: gpd.GeoDataFrame | None = None,
     class_column: str | None = "road_class",
     sigma_m: float = 2.0,
     confidence: float = 0.9,
     min_water_m2: float = 0.0,
 ) -> Layers:
-    """The five schema layers from map vectors.
+    """The five schema layers from map vectors, and the optional ``buildings``.
 
     Parameters
     ----------
@@ -156,6 +158,9 @@ def layers_from_vectors(
         Forest / wood (multi)polygons → their boundaries as ``vegetation_edges``.
     coastline : GeoDataFrame, optional
         Coastline lines (OSM natural=coastline) → more ``shorelines``.
+    buildings : GeoDataFrame, optional
+        Building footprints ((multi)polygons; ``height_m`` or ``height`` in metres where known)
+        → the optional :data:`~tan_gis.refdb.schema.BUILDINGS` layer, one polygon per part.
     class_column : str or None
         Road class column of ``roads``.
     sigma_m, confidence : float
@@ -167,7 +172,8 @@ def layers_from_vectors(
     -------
     dict
         Layer name → GeoDataFrame in ``crs``, every layer of
-        :data:`~tan_gis.refdb.schema.FEATURE_LAYERS` present (possibly empty).
+        :data:`~tan_gis.refdb.schema.FEATURE_LAYERS` present (possibly empty), and
+        ``buildings`` when ``buildings`` has a polygon.
 
     Raises
     ------
@@ -179,7 +185,14 @@ def layers_from_vectors(
     crs = CRS.from_user_input(crs)
     if not crs.is_projected:
         raise CRSError(f"reference DB CRS: expected a projected (metric) CRS, got {crs.name}")
-    for what, g in (("roads", roads), ("water", water), ("forest", forest), ("coastline", coastline)):
+    given = (
+        ("roads", roads),
+        ("water", water),
+        ("forest", forest),
+        ("coastline", coastline),
+        ("buildings", buildings),
+    )
+    for what, g in given:
         if g is not None and g.crs is None:
             raise CRSError(f"{source}: the {what} layer has no CRS; set one (e.g. ogr2ogr -a_srs)")
     common = {"source": source, "epoch": epoch, "confidence": float(confidence)}
@@ -210,7 +223,33 @@ def layers_from_vectors(
     out[VEGETATION_EDGES] = _edge_layer(
         VEGETATION_EDGES, _boundaries(_polygons(forest, crs)), crs, "vegetation", common
     )
-    return {name: conform(name, out[name]) for name in FEATURE_LAYERS}
+    result = {name: conform(name, out[name]) for name in FEATURE_LAYERS}
+    if buildings is not None and len(buildings):
+        b = _building_layer(buildings, crs, common)
+        if len(b):
+            result[BUILDINGS] = b
+    return result
+
+
+def _building_layer(buildings: gpd.GeoDataFrame, crs: Any, common: Mapping[str, Any]) -> gpd.GeoDataFrame:
+    """The :data:`~tan_gis.refdb.schema.BUILDINGS` layer: one valid polygon per part of each
+    footprint, ``height_m`` from the ``height_m`` or ``height`` column (OSM's ``height`` tag is
+    text such as ``"12"`` or ``"12 m"``: its leading number), NaN where there is none."""
+    col = next((c for c in ("height_m", "height") if c in buildings.columns), None)
+    height = (
+        pd.to_numeric(buildings[col].astype(str).str.extract(r"^\s*([0-9.]+)", expand=False), errors="coerce")
+        if col is not None
+        else pd.Series(np.nan, index=buildings.index)
+    )
+    geoms = np.asarray(buildings.to_crs(crs).geometry.array, dtype=object)
+    parts, index = shapely.get_parts(geoms, return_index=True)
+    polys = shapely.make_valid(parts)
+    # make_valid may return a collection (a bow-tie ring): its polygons, each with its height
+    polys, sub = shapely.get_parts(polys, return_index=True)
+    keep = (shapely.get_type_id(polys) == 3) & ~shapely.is_empty(polys) & (shapely.area(polys) > 0)
+    h = height.to_numpy(dtype=float)[index[sub]][keep]
+    gdf = gpd.GeoDataFrame({"height_m": h, "class": "building", **common}, geometry=polys[keep], crs=crs)
+    return conform(BUILDINGS, gdf)
 
 
 def ridge_as_layers(layers: Mapping[str, gpd.GeoDataFrame], crs: Any) -> Layers | None:
@@ -242,8 +281,10 @@ def combine(sources: Sequence[Mapping[str, gpd.GeoDataFrame]], crs: Any) -> Laye
     epoch, and a consumer selects by them.
     """
     out: Layers = {}
-    for name in FEATURE_LAYERS:
+    for name in (*FEATURE_LAYERS, BUILDINGS):
         frames = [conform(name, s[name].to_crs(crs)) for s in sources if name in s and len(s[name])]
+        if name == BUILDINGS and not frames:
+            continue  # optional: only when a source has it
         out[name] = conform(name, pd.concat(frames, ignore_index=True)) if frames else empty_layer(name, crs)
         out[name] = out[name].set_crs(crs, allow_override=True)
     offset = 0

@@ -63,6 +63,7 @@ from tan_gis.refdb.schema import (
     AZIMUTH_REFERENCE,
     CLASSIFIER_MODEL_COLUMNS,
     FEATURE_LAYERS,
+    OPTIONAL_LAYERS,
     RIDGE_LAYERS,
     SCHEMA_VERSION,
 )
@@ -544,6 +545,7 @@ def build_reference_db(
     roads: Sequence[str | Path] = (),
     water: Sequence[str | Path] = (),
     forest: Sequence[str | Path] = (),
+    buildings: Sequence[str | Path] = (),
     field_map: Mapping[str, str] | None = None,
     crs: Any = None,
     epoch: str = "",
@@ -563,11 +565,13 @@ def build_reference_db(
         Georeferenced mosaics (GeoTIFF, any CRS), built tile by tile.
     osm : paths
         ``.osm.pbf`` / ``.osm`` extracts (roads by :data:`tan_gis.features.io.OSM_ROAD_CLASSES`,
-        water, forest, coastline).
+        water, forest, coastline, buildings).
     vectors : paths
-        GeoPackages with layers ``roads``, ``water``, ``forest``.
-    roads, water, forest : paths
-        Single OGR-readable files of one kind each.
+        GeoPackages with layers ``roads``, ``water``, ``forest``, ``buildings`` (any present).
+    roads, water, forest, buildings : paths
+        Single OGR-readable files of one kind each. Building footprints (from any source)
+        become the optional ``buildings`` layer, which the registration uses to break grid
+        ambiguities (:mod:`tan_gis.matching.edges`).
     field_map : mapping, optional
         Column names of the single files (``{"road_class": "type"}``), see
         :func:`tan_gis.refdb.io.read_vector_file`.
@@ -599,17 +603,18 @@ def build_reference_db(
         raise ValidationError(f"workers must be >= 1, got {workers}")
     inputs = [("imagery", Path(p)) for p in imagery] + [("osm", Path(p)) for p in osm]
     inputs += [("vectors", Path(p)) for p in vectors]
-    inputs += [(k, Path(p)) for k, ps in (("roads", roads), ("water", water), ("forest", forest)) for p in ps]
+    singles = (("roads", roads), ("water", water), ("forest", forest), ("buildings", buildings))
+    inputs += [(k, Path(p)) for k, ps in singles for p in ps]
     if not inputs:
         raise ValidationError(
-            "tan db build: no sources; give --imagery, --osm, --vectors, --roads, --water or --forest"
+            "tan db build: no sources; give --imagery, --osm, --vectors, --roads, --water, --forest or --buildings"
         )
     for kind, p in inputs:
         if not p.exists():
             raise ValidationError(f"{kind} source {p} does not exist")
     report(progress, "read", 0.0, "reading vector sources")
     vec_sources: list[tuple[str, Path, dict[str, gpd.GeoDataFrame]]] = []
-    single: dict[str, list[Path]] = {"roads": [], "water": [], "forest": []}
+    single: dict[str, list[Path]] = {"roads": [], "water": [], "forest": [], "buildings": []}
     for i, (kind, p) in enumerate(inputs):
         if kind == "osm":
             vec_sources.append((f"osm:{p.name}", p, read_osm_sources(p)))
@@ -653,6 +658,7 @@ def build_reference_db(
                 water=s.get("water"),
                 forest=s.get("forest"),
                 coastline=s.get("coastline"),
+                buildings=s.get("buildings"),
                 confidence=1.0 if label.startswith("roads:") else 0.9,
             )
         )
@@ -697,7 +703,7 @@ def build_reference_db(
         if extent
         else None
     )
-    counts = {n: len(layers[n]) for n in (*FEATURE_LAYERS, *(r for r in RIDGE_LAYERS if r in layers))}
+    counts = {n: len(layers[n]) for n in (*FEATURE_LAYERS, *(r for r in OPTIONAL_LAYERS if r in layers))}
     metadata: dict[str, Any] = {
         "schema_version": SCHEMA_VERSION,
         "crs": crs.to_wkt(),

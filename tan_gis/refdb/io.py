@@ -33,6 +33,7 @@ from tan_gis.refdb.schema import (
     FEATURE_LAYERS,
     GEOMETRY_TYPES,
     METADATA,
+    OPTIONAL_LAYERS,
     RIDGE_LAYERS,
     SCHEMA_VERSION,
 )
@@ -65,9 +66,10 @@ def file_checksum(path: str | Path, *, chunk: int = 1 << 22) -> str:
 
 # ------------------------------------------------------------------------------ source readers
 def read_osm_sources(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
-    """Roads, water, forest and coastline of an OSM file (.osm.pbf or .osm XML), EPSG:4326.
+    """Roads, water, forest, buildings and coastline of an OSM file (.osm.pbf or .osm XML),
+    EPSG:4326.
 
-    Roads, water and forest are those of :func:`tan_gis.features.io.read_osm` (its
+    Roads, water, forest and buildings are those of :func:`tan_gis.features.io.read_osm` (its
     ``OSM_ROAD_CLASSES`` is the road class filter); ``coastline`` adds the natural=coastline
     ways (lines), whose land/sea sides OSM fixes (land on the left).
     """
@@ -86,7 +88,7 @@ def read_osm_sources(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
     except (pyogrio.errors.DataSourceError, pyogrio.errors.DataLayerError, pyogrio.errors.FieldError) as e:
         raise FileFormatError(f"OSM file {path}: cannot read coastline ways ({e})") from e
     layers["coastline"] = coast[["osm_id", "geometry"]].set_crs(4326, allow_override=True)
-    return {k: layers[k] for k in ("roads", "water", "forest", "coastline")}
+    return {k: layers[k] for k in ("roads", "water", "forest", "buildings", "coastline")}
 
 
 def _read(path: Path, layer: str | None, what: str) -> gpd.GeoDataFrame:
@@ -110,8 +112,8 @@ def read_vector_file(
     ----------
     path : path
         The file.
-    kind : {"roads", "water", "forest"}
-        What it holds: roads must be lines, water and forest polygons.
+    kind : {"roads", "water", "forest", "buildings"}
+        What it holds: roads must be lines, water, forest and buildings polygons.
     layer : str, optional
         Layer of a multi-layer file (default: the first).
     field_map : mapping, optional
@@ -144,8 +146,8 @@ def read_vector_file(
 
 
 def read_vectors_gpkg(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
-    """A GeoPackage with layers ``roads``, ``water``, ``forest`` (any present), as the
-    simulated world writes them (``tan_gis.sim.io.write_world``)."""
+    """A GeoPackage with layers ``roads``, ``water``, ``forest``, ``buildings`` (any present),
+    as the simulated world writes them (``tan_gis.sim.io.write_world``)."""
     path = Path(path)
     if not path.exists():
         raise FileFormatError(f"vectors file {path} does not exist")
@@ -154,7 +156,9 @@ def read_vectors_gpkg(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
     except pyogrio.errors.DataSourceError as e:
         raise FileFormatError(f"vectors file {path}: cannot be read ({e})") from e
     found: dict[str, gpd.GeoDataFrame] = {
-        k: read_vector_file(path, kind=k, layer=k) for k in ("roads", "water", "forest") if k in names
+        k: read_vector_file(path, kind=k, layer=k)
+        for k in ("roads", "water", "forest", "buildings")
+        if k in names
     }
     if not found:
         raise FileFormatError(f"vectors file {path}: none of the layers roads, water, forest; it has {names}")
@@ -163,10 +167,10 @@ def read_vectors_gpkg(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
 
 def read_layers_file(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
     """The schema layers of a GeoPackage (a DB or a cached tile), each present layer (the
-    optional ridge layers too)."""
+    optional layers too)."""
     names = [str(n) for n, _ in pyogrio.list_layers(path)]
     out = {}
-    for n in (*FEATURE_LAYERS, *RIDGE_LAYERS):
+    for n in (*FEATURE_LAYERS, *OPTIONAL_LAYERS):
         if n in names:
             gdf = pyogrio.read_dataframe(path, layer=n)
             out[n] = gdf.rename_geometry("geometry") if gdf.geometry.name != "geometry" else gdf
@@ -228,7 +232,7 @@ def _write_gpkg(
     models: pd.DataFrame | None = None,
 ) -> None:
     delay = float(os.environ.get(_WRITE_DELAY_ENV, "0") or 0)
-    for name in (*FEATURE_LAYERS, *(r for r in RIDGE_LAYERS if r in layers)):
+    for name in (*FEATURE_LAYERS, *(r for r in OPTIONAL_LAYERS if r in layers)):
         gdf = layers[name]
         pyogrio.write_dataframe(
             gdf,
@@ -270,7 +274,8 @@ def write_db(
         Target GeoPackage.
     layers : mapping
         Every layer of :data:`~tan_gis.refdb.schema.FEATURE_LAYERS`, and any of the optional
-        :data:`~tan_gis.refdb.schema.RIDGE_LAYERS`, one projected CRS.
+        :data:`~tan_gis.refdb.schema.OPTIONAL_LAYERS` (ridge layers, buildings), one projected
+        CRS.
     metadata : mapping or None
         Key → JSON-serialisable value for the ``metadata`` table; None writes no table (the
         imagery builder's tile cache).
@@ -285,7 +290,7 @@ def write_db(
         raise ValidationError(
             f"{path}: layers {missing} missing; a reference DB has all of {list(FEATURE_LAYERS)}"
         )
-    crss = {str(layers[n].crs) for n in (*FEATURE_LAYERS, *(r for r in RIDGE_LAYERS if r in layers))}
+    crss = {str(layers[n].crs) for n in (*FEATURE_LAYERS, *(r for r in OPTIONAL_LAYERS if r in layers))}
     if len(crss) != 1 or layers[FEATURE_LAYERS[0]].crs is None:
         raise CRSError(f"{path}: the layers must share one projected CRS, got {sorted(crss)}")
     with atomic_path(path) as tmp:
@@ -353,9 +358,10 @@ class ReferenceDB:
 
     def layer_names(self) -> tuple[str, ...]:
         """The DB's spatial layers: every one of :data:`~tan_gis.refdb.schema.FEATURE_LAYERS`,
-        then the optional :data:`~tan_gis.refdb.schema.RIDGE_LAYERS` it has."""
+        then the optional :data:`~tan_gis.refdb.schema.OPTIONAL_LAYERS` it has (the ridge
+        layers, the buildings)."""
         names = {str(n) for n, _ in pyogrio.list_layers(self.path)}
-        return (*FEATURE_LAYERS, *(r for r in RIDGE_LAYERS if r in names))
+        return (*FEATURE_LAYERS, *(r for r in OPTIONAL_LAYERS if r in names))
 
     def counts(self) -> dict[str, int]:
         """Features per layer (from the GeoPackage's feature counts, without reading them)."""

@@ -15,6 +15,7 @@ from tan_gis.features.extract import LAYERS as _IMAGE_LAYERS
 
 __all__ = [
     "AZIMUTH_REFERENCE",
+    "BUILDINGS",
     "CLASSIFIER_MODELS",
     "CLASSIFIER_MODEL_COLUMNS",
     "COLUMNS",
@@ -25,6 +26,7 @@ __all__ = [
     "METADATA",
     "METADATA_KEYS",
     "NO_INTERSECTION",
+    "OPTIONAL_LAYERS",
     "RIDGE_CENTRELINES",
     "RIDGE_INTERSECTIONS",
     "RIDGE_LAYERS",
@@ -82,6 +84,17 @@ assert FEATURE_LAYERS == tuple(_IMAGE_LAYERS), "refdb layer names must be the im
 RIDGE_INTERSECTIONS = "ridge_intersections"
 RIDGE_CENTRELINES = "ridge_centrelines"
 RIDGE_LAYERS: dict[str, str] = {RIDGE_INTERSECTIONS: INTERSECTIONS, RIDGE_CENTRELINES: ROAD_CENTRELINES}
+
+#: Optional layer of a vector DB: building footprints (Polygon; ``height_m``, NaN where the
+#: source does not say), from OSM ``building=*`` or any polygon file. They do not repeat from
+#: block to block as a town's street grid does, so the registration takes them into the frame
+#: to break a grid ambiguity (:mod:`tan_gis.matching.edges`). Absent from imagery DBs and from
+#: DBs built before it; a DB without it is read as one without (so :data:`SCHEMA_VERSION`
+#: stays 1).
+BUILDINGS = "buildings"
+
+#: Every optional spatial layer, in the order they are written and listed.
+OPTIONAL_LAYERS: tuple[str, ...] = (*RIDGE_LAYERS, BUILDINGS)
 
 #: ``start_intersection`` / ``end_intersection`` of a centreline that ends elsewhere (dead end,
 #: edge of the data).
@@ -167,6 +180,7 @@ COLUMNS: dict[str, LayerSpec] = {
 COLUMNS.update(
     {r: LayerSpec(r, COLUMNS[base].geometry_type, COLUMNS[base].columns) for r, base in RIDGE_LAYERS.items()}
 )
+COLUMNS[BUILDINGS] = LayerSpec(BUILDINGS, "Polygon", (("height_m", "float64"), *_COMMON))
 
 #: Geometry type of each spatial layer.
 GEOMETRY_TYPES: dict[str, str] = {name: spec.geometry_type for name, spec in COLUMNS.items()}

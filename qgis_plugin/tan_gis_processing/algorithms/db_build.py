@@ -24,8 +24,10 @@ class DbBuild(TanAlgorithm):
     HELP = (
         "Build the reference GeoPackage (intersections with branch azimuths, road centreline splines, "
         "water bodies, shorelines, vegetation edges; R-tree indexed; written atomically) from "
-        "georeferenced imagery, OSM extracts (.osm.pbf/.osm), GeoPackages with layers roads/water/forest, "
-        "and road, water and forest layers."
+        "georeferenced imagery, OSM extracts (.osm.pbf/.osm), GeoPackages with layers "
+        "roads/water/forest/buildings, and road, water, forest and building layers. Building footprints "
+        "(from OSM or a layer) are kept in a 'buildings' layer: they let registration tell one block of "
+        "a street grid from the next."
     )
 
     def define(self) -> None:
@@ -43,7 +45,7 @@ class DbBuild(TanAlgorithm):
         self.addParameter(
             QgsProcessingParameterMultipleLayers(
                 "VECTORS",
-                "GeoPackages with layers roads, water, forest",
+                "GeoPackages with layers roads, water, forest, buildings",
                 QgsProcessing.TypeFile,
                 **opt_layers,
             )
@@ -61,6 +63,11 @@ class DbBuild(TanAlgorithm):
         self.addParameter(
             QgsProcessingParameterMultipleLayers(
                 "FOREST", "Forest polygons", QgsProcessing.TypeVectorPolygon, **opt_layers
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterMultipleLayers(
+                "BUILDINGS", "Building footprints", QgsProcessing.TypeVectorPolygon, **opt_layers
             )
         )
         self.addParameter(
@@ -112,12 +119,13 @@ class DbBuild(TanAlgorithm):
     def arguments(self, run):  # type: ignore[no-untyped-def]
         args: list[str] = ["-o", run.output_file("OUTPUT")]
         for flag, name in (("--imagery", "IMAGERY"), ("--osm", "OSM"), ("--vectors", "VECTORS"),
-                           ("--roads", "ROADS"), ("--water", "WATER"), ("--forest", "FOREST")):  # fmt: skip
+                           ("--roads", "ROADS"), ("--water", "WATER"), ("--forest", "FOREST"),
+                           ("--buildings", "BUILDINGS")):  # fmt: skip
             for path in run.files(name):
                 args += [flag, path]
         if len(args) == 2:
             raise QgsProcessingException(
-                "give at least one input: imagery, OSM, vectors, roads, water or forest"
+                "give at least one input: imagery, OSM, vectors, roads, water, forest or buildings"
             )
         if run.string("FIELD"):
             args += ["--field", run.string("FIELD")]
