@@ -46,6 +46,7 @@ from tan_gis.imagery.model import work_image
 from tan_gis.imagery.onboard import rectify_frame, single_threaded
 from tan_gis.imagery.raster import GeoImage, percentile_stretch
 from tan_gis.imagery.ridge_mask import ridge_road_classification
+from tan_gis.matching.edges import EdgeMap, edge_map, outline_contrast, outline_samples
 from tan_gis.matching.intersections import IntersectionSet, match_intersections
 from tan_gis.matching.lines import (
     DistanceField,
@@ -61,6 +62,7 @@ from tan_gis.matching.result import FailedRegistration, Registration, Rigid2D
 from tan_gis.progress import ProgressCallback, report
 from tan_gis.refdb.query import Region
 from tan_gis.refdb.schema import (
+    BUILDINGS,
     INTERSECTIONS,
     ROAD_CENTRELINES,
     SHORELINES,
@@ -190,6 +192,32 @@ class RegistrationParams:
         its right fixes have 0.78–1.0 of their samples within 2 m of a DB line, with one
         exception of 0.52–0.69 per seed and epoch, and every fix more than 4 m off 0.55–0.75
         (``docs/registration.md``).
+    building_tiebreak : bool
+        When the lines are refused as ambiguous and the region has a ``buildings`` layer (a
+        vector DB from OSM or a cadastre), take the DB's building outlines into the frame at
+        the winner and at each close rival, and measure how well they run along the frame's
+        image edges (:func:`~tan_gis.matching.edges.outline_contrast`); the placement that
+        stands out by ``min_building_ratio`` and ``min_building_contrast`` is taken as the
+        winner — the data's winner or a rival, which then passes every check a winner does. A
+        town grid repeats; its buildings do not. Benchmark worlds (seeds 7, 11, 5 × same epoch /
+        other season / strong change, vector DB, 15 frames each): 41/27/9 → 44/32/11 of 45
+        fixes each, no false fix (``docs/registration.md``).
+    min_building_contrast : float
+        The picked placement's contrast must reach this (1: outlines no sharper than the
+        frame's average pixel; right placements on the benchmark worlds 2.3–3.7, one block
+        over 0.9–2.2).
+    min_building_ratio : float
+        ... and this many times every other candidate's (a wrong winner whose rivals were
+        wrong too scored 1.45 against 1.19).
+    min_building_samples : int
+        Every candidate needs this many outline samples (0.5 m apart) inside the frame, or the
+        buildings do not decide (200 m of outline: a few houses at a frame's edge decide nothing).
+    building_tolerance_m : float
+        Radius of the maximum filter over the frame's gradient magnitude, metres: an outline
+        this far off its roof edge still finds it (footprints under roofs, relief displacement
+        of tall buildings). 0 on the benchmark worlds, which render roofs flat on the ground: 1 m
+        raised the rivals' contrast more than the right placements' (ratios 1.27–1.36 where
+        they were 1.66–1.77) and resolved fewer frames.
     """
 
     search_sigmas: float = 3.0
@@ -218,6 +246,11 @@ class RegistrationParams:
     vegetation_evidence: bool = True
     vegetation_min_inlier_fraction: float = 0.8
     ridge_min_inlier_fraction: float = 0.8
+    building_tiebreak: bool = True
+    min_building_contrast: float = 2.0
+    min_building_ratio: float = 1.4
+    min_building_samples: int = 400
+    building_tolerance_m: float = 0.0
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.min_posterior_odds) and self.min_posterior_odds >= 1.0):
@@ -228,6 +261,15 @@ class RegistrationParams:
         if not (np.isfinite(self.residual_corr_m) and self.residual_corr_m > 0):
             raise ValidationError(
                 f"residual_corr_m must be a finite length > 0 metres, got {self.residual_corr_m!r}"
+            )
+        if not (np.isfinite(self.min_building_ratio) and self.min_building_ratio >= 1.0):
+            raise ValidationError(
+                f"min_building_ratio must be a finite number >= 1 (the picked placement's contrast "
+                f"over every other's), got {self.min_building_ratio!r}"
+            )
+        if not (np.isfinite(self.building_tolerance_m) and self.building_tolerance_m >= 0.0):
+            raise ValidationError(
+                f"building_tolerance_m must be a finite length >= 0 metres, got {self.building_tolerance_m!r}"
             )
         for name in ("min_inlier_fraction", "vegetation_min_inlier_fraction", "ridge_min_inlier_fraction"):
             value = getattr(self, name)
@@ -246,6 +288,7 @@ class _DBSide:
     lines: list[shapely.Geometry]
     vegetation: list[shapely.Geometry]
     intersections: IntersectionSet
+    building_outlines: np.ndarray  # (N, 2) metres, every 0.5 m along the footprints' rings
 
 
 # Per loaded region, kept as long as the Region object lives (keyed by identity: a Region's
@@ -266,7 +309,12 @@ def _db_side(region: Region) -> _DBSide:
             d_int = IntersectionSet.from_frame(db_pts, azimuth_offset_deg=conv)
         else:
             d_int = IntersectionSet(np.empty((0, 2)), ())
-        got = _DBSide(_line_geoms(region.layers), _imagery_vegetation(region.layers), d_int)
+        got = _DBSide(
+            _line_geoms(region.layers),
+            _imagery_vegetation(region.layers),
+            d_int,
+            outline_samples(_layer_geoms(region.layers, BUILDINGS), BUILDING_STEP_M),
+        )
         _DB_SIDES[region] = got
     return got
 
@@ -302,6 +350,7 @@ def _line_geoms(layers: dict[str, Any]) -> list[shapely.Geometry]:
     return out
 
 
+BUILDING_STEP_M = 0.5  # spacing of the building outline samples (about two frame pixels at 0.3 m)
 WIDE_CLIP_M = 8.0
 WIDE_TOL_M = 0.05  # the wide stage stops at 5 cm steps, the tight one at 1 cm
 TIGHT_TOL_M = 0.01
@@ -397,6 +446,45 @@ def _close_rivals(
     ]
 
 
+def _building_pick(
+    fit: LineFit,
+    close: list[LineFit],
+    record: dict[str, Any],
+    db_outlines: np.ndarray,
+    edges: EdgeMap | None,
+    p: RegistrationParams,
+) -> LineFit | None:
+    """The building tie-break (:attr:`RegistrationParams.building_tiebreak`): of the winner
+    ``fit`` and its ``close`` rivals, the one at which the DB's building outlines
+    (``db_outlines``, ``(N, 2)`` metres) run along the frame's image edges clearly better than at
+    every other (:func:`~tan_gis.matching.edges.outline_contrast`), or None when none does or
+    the frame and DB have too little of them in common. ``record`` gets the contrasts and
+    sample counts, and why nothing was picked."""
+    if edges is None or not len(db_outlines) or not close:
+        record["reason"] = "no building outlines in the DB" if not len(db_outlines) else "no edge map"
+        return None
+    cands = [fit, *close]
+    scores = [outline_contrast(edges, db_outlines, f.correction) for f in cands]
+    contrast = [g for g, _ in scores]
+    counts = [n for _, n in scores]
+    record.update(contrast=contrast, samples=counts)
+    if min(counts) < p.min_building_samples:
+        record["reason"] = (
+            f"too few building outline samples in view ({min(counts)} < {p.min_building_samples})"
+        )
+        return None
+    best = int(np.argmax(contrast))
+    others = max(g for k, g in enumerate(contrast) if k != best)
+    if contrast[best] < p.min_building_contrast or contrast[best] < p.min_building_ratio * others:
+        record["reason"] = (
+            f"no placement stands out: contrast {contrast[best]:.2f} against {others:.2f} "
+            f"({p.min_building_contrast:g} and {p.min_building_ratio:g}× needed)"
+        )
+        return None
+    record["picked"] = "winner" if best == 0 else "rival"
+    return cands[best]
+
+
 def _posterior_log_odds(
     fit: LineFit,
     rival: LineFit,
@@ -470,6 +558,7 @@ def register_features(
     parallel: bool = False,
     time_budget_s: float | None = None,
     footprint: shapely.Geometry | None = None,
+    image: GeoImage | None = None,
 ) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
     """Associate frame features (layers in the region's CRS, placed by the prior) with the DB.
 
@@ -497,6 +586,10 @@ def register_features(
         The frame's ground footprint under the prior (metres, the region's CRS), for the
         DB → frame diagnostic ``details["refine"]["db_in_view_explained"]``; default the convex
         hull of the frame's line samples.
+    image : GeoImage, optional
+        The image the features were extracted on (the frame placed by the prior), for the
+        building tie-break (:attr:`RegistrationParams.building_tiebreak`); without it, or
+        without a ``buildings`` layer in the region, ambiguities stay refused.
 
     Returns
     -------
@@ -513,6 +606,7 @@ def register_features(
     kw: dict[str, Any] = dict(
         sigma_h_m=sigma_h_m, sigma_yaw_deg=sigma_yaw_deg, p=p, parallel=parallel,
         time_budget_s=time_budget_s, footprint=footprint, d_int=db.intersections, shared={},
+        image=image, db_outlines=db.building_outlines,
     )  # fmt: skip
     out = _associate(features, region, centre, frame_lines, db_lines, **kw)
     if not isinstance(out, FailedRegistration):
@@ -606,13 +700,29 @@ def _associate(
     footprint: shapely.Geometry | None,
     d_int: IntersectionSet,
     shared: dict[str, Any],
+    image: GeoImage | None,
+    db_outlines: np.ndarray,
 ) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
     """:func:`register_features` on the given frame and DB lines (metres, the region's CRS).
 
     ``d_int`` are the region's intersections (grid azimuths); ``shared`` keeps the intersection
-    module's outcome for a second run on the same frame (the vegetation tie-break changes only
-    the lines: the same frame and DB intersections give the same polygons)."""
+    module's outcome (and the frame's edge map) for a second run on the same frame (the
+    vegetation tie-break changes only the lines: the same frame and DB intersections give the
+    same polygons). ``image`` is the frame the features were extracted on and
+    ``db_outlines`` the region's building outline samples (``(N, 2)`` metres), for the building
+    tie-break."""
     t0 = time.perf_counter()
+
+    def edges() -> EdgeMap | None:
+        if "edges" not in shared:  # made once per frame, and only when a tie-break needs it
+            shared["edges"] = (
+                edge_map(image, tolerance_m=p.building_tolerance_m)
+                if image is not None and len(db_outlines)
+                else None
+            )
+        got: EdgeMap | None = shared["edges"]
+        return got
+
     radius = p.search_sigmas * sigma_h_m
     yaw_range = p.search_sigmas * sigma_yaw_deg
     details: dict[str, Any] = {}
@@ -742,21 +852,40 @@ def _associate(
     if not fits:
         return FailedRegistration("too few line samples to refine the fix", tuple(modules), details=details)
     fits.sort(key=lambda fm: (fm[1] > p.max_refine_shift_m, -fm[0].inliers, fm[0].cost_m2))
-    fit, moved = fits[0]
-    rivals = [f for f, m in fits[1:] if m <= p.max_refine_shift_m]
-    floor = p.cost_floor_m2 * fit.n_samples
-    best_cost = fit.cost_m2 + floor
+    buildings: dict[str, Any] = {}
+    for attempt in range(2):  # a second pass when the buildings pick a rival over the winner
+        fit, moved = fits[0]
+        rivals = [f for f, m in fits[1:] if m <= p.max_refine_shift_m]
+        floor = p.cost_floor_m2 * fit.n_samples
+        best_cost = fit.cost_m2 + floor
+        # Early refusal: the probes below only add rivals (the winner is the coarse hypotheses'
+        # best whatever they find), so a frame already refused without them — a rival among the
+        # hypotheses' fits, a spread already too wide, or a winner that fails a check of its
+        # own — is refused with them too, and they are not run (the same decisions, a third of
+        # the fits saved on refused frames).
+        rival, spread = _rival_and_spread(fit, rivals, floor, best_cost, p)
+        if rival is None or not p.building_tiebreak:
+            break
+        record: dict[str, Any] = {}
+        close = _close_rivals(fit, rivals, floor, best_cost, p)
+        pick = _building_pick(fit, close, record, db_outlines, edges(), p)
+        buildings["rivals" if attempt == 0 else "after_swap"] = record
+        if pick is fit:
+            rival = None
+            buildings["decided"] = True
+            break
+        if pick is None or attempt == 1:
+            break
+        # the buildings place the frame at a rival: it becomes the winner, and every check
+        # below (and the probes) runs on it as on any winner
+        i = next(k for k, (f, _) in enumerate(fits) if f is pick)
+        fits.insert(0, fits.pop(i))
+        buildings["swapped"] = True
     sigma_h = (
         float(np.sqrt(np.max(np.linalg.eigvalsh(fit.covariance[1:, 1:]))))
         if np.isfinite(fit.covariance).all()
         else np.inf
     )
-    # Early refusal: the probes below only add rivals (the winner is the coarse hypotheses'
-    # best whatever they find), so a frame already refused without them — a rival among the
-    # hypotheses' fits, a spread already too wide, or a winner that fails a check of its own —
-    # is refused with them too, and they are not run (the same decisions, a third of the fits
-    # saved on refused frames).
-    rival, spread = _rival_and_spread(fit, rivals, floor, best_cost, p)
     arbitration: dict[str, Any] = {}
 
     def arbitrate() -> LineFit | None:
@@ -801,8 +930,18 @@ def _associate(
             if f is not None:
                 rivals.append(f)
         rival, spread = _rival_and_spread(fit, rivals, floor, best_cost, p)
+        if rival is not None and p.building_tiebreak:
+            # the probes' rivals weighed by the buildings too (accepting the winner only)
+            record = {}
+            close = _close_rivals(fit, rivals, floor, best_cost, p)
+            if _building_pick(fit, close, record, db_outlines, edges(), p) is fit:
+                rival = None
+                buildings["decided"] = True
+            buildings["probes"] = record
         if p.prior_arbitration and rival is not None:  # the probes' rivals weighed too
             rival = arbitrate()
+    if buildings:
+        details["buildings"] = buildings
     if arbitration:
         details["prior_arbitration"] = arbitration
         # the lines were ambiguous before the prior spoke: should a later check refuse the
@@ -888,6 +1027,8 @@ def _associate(
             if dm <= p.polish_max_m and pol.inliers >= fit.inliers * 0.95:
                 fit = pol
     details.pop("ambiguous_lines", None)  # resolved by the prior
+    if buildings.get("decided"):
+        modules.append("buildings")  # the lines were ambiguous: the buildings decided
     details.update(
         modules=tuple(modules), matches=fit.inliers, residual_m=fit.rms_m, covariance=fit.covariance
     )
@@ -1077,10 +1218,10 @@ def register_frame(
     report(progress, "register", 0.6, "associating with the DB")
 
     def associate(
-        layers: dict[str, Any], db: Region = region, with_params: RegistrationParams | None = params
+        feats: FeatureSet, db: Region = region, with_params: RegistrationParams | None = params
     ) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
         return register_features(
-            layers,
+            dict(feats.layers),
             db,
             centre,
             sigma_h_m=sigma_h_m,
@@ -1089,9 +1230,10 @@ def register_frame(
             parallel=parallel,
             time_budget_s=time_budget_s,
             footprint=view,
+            image=feats.image,
         )
 
-    out = associate(dict(fs.layers))
+    out = associate(fs)
     # where the time goes: rectification + extraction (both extractions when the fallback
     # runs), association + fine stage (both associations)
     feat_s, feat_c = t_features - t0, c_features - c0
@@ -1102,7 +1244,7 @@ def register_frame(
             fs = extract_features(rect, seed=seed, work_gsd_m=work_gsd_m, ridge_road=ridge_road)
         t_b, c_b = time.perf_counter(), time.process_time()
         feat_s, feat_c = feat_s + (t_b - t_a), feat_c + (c_b - c_a)
-        out = associate(dict(fs.layers))
+        out = associate(fs)
         if anchored is not None:
             anchored["fell_back"] = True
     evidence = "classes"
@@ -1121,14 +1263,14 @@ def register_frame(
         # against the DB's roads first; then, for an imagery DB, against its own dark-ridge
         # roads (the same tone-only chain on the DB imagery), which hold the roads its colour
         # classes missed — asphalt darker than any road cluster (SpaceNet Vegas)
-        out_r = associate(dict(fs.layers), region, strict)
+        out_r = associate(fs, region, strict)
         against = "roads"
         reason = f"from the dark-ridge road: {out_r.reason}" if isinstance(out_r, FailedRegistration) else ""
         ridge_details: dict[str, Any] = (
             {"ridge": out_r.details} if isinstance(out_r, FailedRegistration) else {}
         )
         if isinstance(out_r, FailedRegistration) and region.ridge is not None and len(region.ridge):
-            out_r = associate(dict(fs.layers), region.ridge, strict)
+            out_r = associate(fs, region.ridge, strict)
             against = "ridge roads"
             if isinstance(out_r, FailedRegistration):
                 reason += f"; against the DB's dark-ridge roads: {out_r.reason}"
