@@ -4,7 +4,8 @@ ORB and SIFT + RANSAC homography baselines on the same frames (success, errors, 
 World (procedural, seed 7): 1024 × 768 frames, f = 1000 px, 300 m above ground (0.3 m GSD),
 random position and heading, roll = pitch = 0 (known to the prior); priors off by 20–200 m
 horizontally and ±5° in yaw, with σ_h = max(offset / 2, 20 m) and σ_yaw = 5° (so the truth lies at
-about 2σ). Real orthophotos: the SpaceNet Vegas tile (640 × 480 frames at 0.3 m, priors 10–40 m;
+about 2σ). The vector DB holds the world's roads, water, forest and building footprints (as an OSM
+extract would); the same DB without its buildings is run too. Real orthophotos: the SpaceNet Vegas tile (640 × 480 frames at 0.3 m, priors 10–40 m;
 DBs: its labelled centrelines, and one built from the tile by ``build_reference_db``) and the Bali
 Pix4D orthophoto (320 × 240 frames at 0.35 m, priors 10–30 m; a DB built from it), each as is
 and with the strong change ``STRONG``. The Colorado (57 × 35 m) and Duluth (106 × 106 m)
@@ -39,6 +40,7 @@ from tan_gis.refdb import ImageryParams, ReferenceDB, build_reference_db
 from tan_gis.refdb.build import layers_from_vectors
 from tan_gis.refdb.io import read_vectors_gpkg
 from tan_gis.refdb.query import Region
+from tan_gis.refdb.schema import BUILDINGS
 from tan_gis.sim.effects import apply_effects
 from tan_gis.sim.io import write_world
 from tan_gis.sim.render import render_frame
@@ -215,7 +217,11 @@ def _world(rows: list[dict[str, object]], tmp: Path) -> None:
     files = write_world(spec, tmp / "world", n_movers=0)
     vec = read_vectors_gpkg(files["vectors_epoch1"])
     crs = vec["roads"].crs
-    vec_region = Region.from_layers(layers_from_vectors(crs=crs, source="world vectors", **vec))
+    # the world's vectors as a map gives them: roads, water, forest and building footprints; the
+    # same DB without its buildings measures the building tie-break (RegistrationParams)
+    vec_layers = layers_from_vectors(crs=crs, source="world vectors", **vec)
+    vec_region = Region.from_layers(vec_layers)
+    no_buildings = Region.from_layers({k: v for k, v in vec_layers.items() if k != BUILDINGS})
     t = time.perf_counter()
     img_db = build_reference_db(
         tmp / "img.gpkg",
@@ -245,6 +251,9 @@ def _world(rows: list[dict[str, object]], tmp: Path) -> None:
     def vec_of(c: Case) -> Region:
         return vec_region
 
+    def vec_nob_of(c: Case) -> Region:
+        return no_buildings
+
     def img_of(c: Case) -> Region:
         return load_search_region(idb, cam, c.prior, sigma_h_m=c.sigma_h, height_m=0.0)
 
@@ -268,6 +277,7 @@ def _world(rows: list[dict[str, object]], tmp: Path) -> None:
         bench = f"registration, world, {label}"
         for name, region_of, anchor in (
             ("ours, vector DB", vec_of, "off"),
+            ("ours, vector DB without its buildings", vec_nob_of, "off"),
             ("ours, imagery DB (epoch 1)", img_of, "off"),
             (f"ours, imagery DB (epoch 1), anchored ({ANCHOR})", img_of, ANCHOR),
         ):

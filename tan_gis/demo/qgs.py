@@ -375,6 +375,8 @@ _DEMO: tuple[tuple[str, str | None, str, str, str | None, bool], ...] = (
     ("fixes_imagery_db.gpkg", "fixes", "registration fixes (imagery DB)", "Registration", "registration_fixes", False),
     ("footprints.gpkg", "footprints", "camera footprints", "Registration", "footprints", False),
     *(("reference_vectors.gpkg", n, n, "Reference DB/from vectors (OSM-like)", n, True) for n in _DB_LAYERS),
+    # the vector DB's building footprints (refdb.schema.BUILDINGS), the registration's tie-break
+    ("reference_vectors.gpkg", "buildings", "buildings", "Reference DB/from vectors (OSM-like)", "buildings", False),
     *(("reference_imagery.gpkg", n, n, "Reference DB/from imagery", n, False) for n in _DB_LAYERS),
     # the imagery DB's dark-ridge roads (refdb.schema.RIDGE_LAYERS), styled as the layers they mirror
     ("reference_imagery.gpkg", "ridge_intersections", "ridge_intersections (tone only)", "Reference DB/from imagery", "intersections", False),

@@ -25,6 +25,7 @@ EXPECTED_STYLE = {
     ("reference_vectors.gpkg", "water_bodies"): "water_bodies",
     ("reference_vectors.gpkg", "shorelines"): "shorelines",
     ("reference_vectors.gpkg", "vegetation_edges"): "vegetation_edges",
+    ("reference_vectors.gpkg", "buildings"): "buildings",  # the DB's footprints, the map's style
     ("reference_imagery.gpkg", "intersections"): "intersections",
     ("reference_imagery.gpkg", "ridge_centrelines"): "road_centrelines",  # styled as the layer it mirrors
     ("features.gpkg", "intersections"): "intersections",
