@@ -11,8 +11,9 @@
 3. **Consistency**: a hypothesis is refused when it is ambiguous (a second, different
    hypothesis — a coarse peak, or a basin probe restarted 15 m off the winner — with nearly as
    many inliers and a robust cost less than 1.5 times the winner's, or any cost within 15 %: a
-   self-similar grid; costs compared above a noise floor; against an imagery DB the vegetation
-   edges may then break the tie), when equally good fits scatter
+   self-similar grid; costs compared above a noise floor; the DB's building footprints, taken
+   into the frame's image edges, and against an imagery DB the vegetation edges may then break
+   the tie), when equally good fits scatter
    along one basin (a road slid along itself), when the frame shows almost none of the DB
    lines in its view, when the line evidence does not support it,
    or when the fine alignment moves it far or leaves large residuals.
@@ -563,7 +564,11 @@ def register_features(
     """Associate frame features (layers in the region's CRS, placed by the prior) with the DB.
 
     Road centrelines and shorelines decide. When they are refused as ambiguous (two places fit
-    almost equally) and the DB has vegetation edges drawn from imagery, the association is run
+    almost equally) and the region has building footprints and ``image`` is given, the place at
+    which the footprints' outlines run along the frame's image edges clearly better than at the
+    others is taken (the building tie-break, ``RegistrationParams.building_tiebreak``; a fix it
+    decided has ``"buildings"`` among its modules). When they stay ambiguous and the DB has
+    vegetation edges drawn from imagery, the association is run
     once more with the vegetation edges of the frame and of the DB added (the vegetation
     tie-break, ``RegistrationParams.vegetation_tiebreak``); its fix is taken only when it passes
     every check and lies within ``distinct_m`` of one of the places the lines alone fitted.
