@@ -339,7 +339,15 @@ class FuzzyCMeans:
         mu32 = mu.astype(np.float32)[:, None]
         power = np.float32(-1.0 / (self.m - 1.0))
         ones_k = np.ones(k, np.float32)
-        step = 32_768  # chunks that stay in cache
+        # chunks whose buffers stay in the core's L2 cache (2 MB here): 8192 pixels are ~0.9 MB
+        # of (2F + 1, step) samples, distances and class sums; 32768 spilled it (memberships of
+        # the 1024 × 768 benchmark crop 19 → 12 ms CPU, of the 0.3 m registration frame 44 →
+        # 29 ms). The steps are per pixel, so the chunk size changes no value, with one
+        # exception: OpenBLAS adds the sum over the clusters (the vector-matrix product below)
+        # in another order on chunks wider than ~16k pixels when k > 8, so with 12 or 16
+        # clusters (the retries) memberships move by an ulp or two against 32768-pixel chunks
+        # (world epoch 1 of the benchmark, k = 12: labels, road mask and layers unchanged).
+        step = 8_192
         # one set of chunk buffers, reused (fresh ones each chunk cost their page faults)
         buf = np.empty((2 * F + 1, step), dtype=np.float32)
         buf[2 * F] = 1.0
