@@ -427,13 +427,13 @@ def _timing(rows: list[dict[str, object]], img: GeoImage, what: str, data: str) 
     """Rows of the chain's CPU time on ``img``: whole chain best of 5, wall clock, the first
     frame of its size (the per-size caches empty) and each stage's best."""
     # the first frame of a size fills the linear support's per-size caches (rotated in-image
-    # weights, their integral images and source pixels, tan_gis.imagery.morphology) and the
+    # weights, their box sums and source pixels, tan_gis.imagery.morphology) and the
     # structuring elements' decompositions; later frames of that size reuse them
     from tan_gis.imagery import morphology
 
     for cache in (
         morphology._rotated_ones,
-        morphology._rotated_ones_integral,
+        morphology._rotated_ones_sums,
         morphology._rotated_sources,
         morphology._plan,
     ):

@@ -486,9 +486,11 @@ def linear_support_with_seeds(
     weak = np.zeros((h, w), dtype=bool) if grow_min_along is not None else None
     d = int(np.ceil(np.hypot(w, h))) + 2
     # Without hysteresis only the cells under mask pixels decide anything (kept = up(keep) &
-    # mask): when they are few, the sums are evaluated at those cells only, from integral
-    # images of the rotated grids (4 look-ups per box), instead of box-filtering every canvas
-    # pixel — the same integer sums and float32 tests, so the same result.
+    # mask): when they are few, the sums are evaluated at those cells only — the mask's from an
+    # integral image of its rotation (4 look-ups per box), the in-image weights' from their
+    # cached box sums at every cell (one look-up, _rotated_ones_sums: the support 26 → 16 ms
+    # CPU on the benchmark crop) — instead of box-filtering every canvas pixel: the same
+    # integer sums and float32 tests, so the same result.
     needed = _needed_cells(mask, (h, w)) if weak is None else None
     if needed is not None and needed.size > _SPARSE_MAX_FRACTION * h * w:
         needed = None
@@ -519,7 +521,7 @@ def linear_support_with_seeds(
                 min_along=min_along,
                 max_across=max_across,
                 sources=_rotated_sources(h, w, theta, dw, dh),
-                ones_integral=_rotated_ones_integral(h, w, theta, dw, dh),
+                ones_sums=_rotated_ones_sums(h, w, theta, dw, dh, (la, lc)),
             )
             continue
         rk = np.zeros((dh, dw), dtype=bool)
@@ -664,18 +666,19 @@ def _support_at(
     min_along: float,
     max_across: float,
     sources: tuple[NDArray[np.uint16], NDArray[np.uint16]] | None = None,
-    ones_integral: NDArray[np.int32 | np.float64] | None = None,
+    ones_sums: tuple[NDArray[np.uint16], ...] | None = None,
 ) -> NDArray[np.bool_]:
     """Full support, at the grid ``cells`` (flat indices into ``grid`` = (h, w)), of one rotation
     ``m`` (rotated mask and ones ``rf``, ``rn``, 8-bit, on the rotation's canvas): what the dense
     path's box filters, tests and nearest-neighbour warp back give at those cells.
 
     The rotated pixel each cell reads is found by warping index images back with the very warp
-    the dense path uses (so the rounding is OpenCV's); the box sums ``Σ`` over boxes of
-    ``lengths`` = (along, across) pixels, zero outside, come from integral images; the tests
+    the dense path uses (so the rounding is OpenCV's); the box sums ``Σ rf`` over boxes of
+    ``lengths`` = (along, across) pixels, zero outside, come from an integral image; the tests
     are the float32 arithmetic of ``cv2.addWeighted``. ``sources`` are those pixels for every
-    grid cell (:func:`_source_pixels` of ``m``; computed when not given), ``ones_integral`` the
-    flat integral image of ``rn`` (:func:`_integral`; computed when not given).
+    grid cell (:func:`_source_pixels` of ``m``; computed when not given), ``ones_sums`` the box
+    sums ``Σ rn`` at every grid cell's source pixel (:func:`_ones_sums`; computed when not
+    given): they depend on the grid, the angle and the box sizes only.
     """
     dh, dw = rf.shape
     r_all, c_all = _source_pixels(m, grid, (dh, dw)) if sources is None else sources
@@ -686,15 +689,16 @@ def _support_at(
     if not inside.any():
         return out
     r, c = r_src[inside].astype(np.int64), c_src[inside].astype(np.int64)
+    at_cell = cells[inside]
     If = _integral(rf)
-    In = _integral(rn) if ones_integral is None else ones_integral
+    Sn = _ones_sums(rn, (r_all, c_all), lengths) if ones_sums is None else ones_sums
     stride = dw + 1
-    r *= stride  # each point's row offset into the flat integral images, once
+    r *= stride  # each point's row offset into the flat integral image, once
 
-    def box(kx: int, ky: int, at: NDArray[np.int64]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-        """Σ rf and Σ rn over a kx × ky box centred on the points ``at`` (indices into r, c),
-        as float32 (exact: integer sums below 2**24). The box is clipped to the canvas (a
-        point lies on it, so a 1-wide side needs no clipping, a longer one one bound each)."""
+    def box(kx: int, ky: int, at: NDArray[np.int64]) -> NDArray[np.float32]:
+        """Σ rf over a kx × ky box centred on the points ``at`` (indices into r, c), as
+        float32 (exact: integer sums below 2**24). The box is clipped to the canvas (a point
+        lies on it, so a 1-wide side needs no clipping, a longer one one bound each)."""
         rr, cc_ = r[at], c[at]
         if ky == 1:
             r0, r1 = rr, rr + stride
@@ -705,20 +709,18 @@ def _support_at(
             c0, c1 = cc_, cc_ + 1
         else:
             c0, c1 = np.maximum(cc_ - kx // 2, 0), np.minimum(cc_ + kx // 2 + 1, dw)
-        a, b, cc, d = r1 + c1, r0 + c1, r1 + c0, r0 + c0
-        sf = (If.take(a) - If.take(b) - If.take(cc) + If.take(d)).astype(np.float32)
-        sn = (In.take(a) - In.take(b) - In.take(cc) + In.take(d)).astype(np.float32)
-        return sf, sn
+        return (If.take(r1 + c1) - If.take(r0 + c1) - If.take(r1 + c0) + If.take(r0 + c0)).astype(np.float32)
 
     la, lc = lengths
     f_along, f_across = np.float32(min_along), np.float32(max_across)
     hit = np.zeros(r.size, dtype=bool)
-    for along, across in (((la, 1), (1, lc)), ((1, la), (lc, 1))):  # as the dense path
+    boxes = (((la, 1), (1, lc)), ((1, la), (lc, 1)))  # as the dense path
+    for b, (along, across) in enumerate(boxes):
         # only points not yet kept, and the across test only where the along test passes
         at = np.flatnonzero(~hit)
-        sf, sn = box(*along, at)
+        sf, sn = box(*along, at), Sn[2 * b].take(at_cell[at]).astype(np.float32)
         at = at[sf - f_along * sn >= 1e-3]
-        sf, sn = box(*across, at)
+        sf, sn = box(*across, at), Sn[2 * b + 1].take(at_cell[at]).astype(np.float32)
         hit[at[sf - f_across * sn <= 0.0]] = True
     out[inside] = hit
     return out
@@ -732,13 +734,43 @@ def _integral(x: NDArray[np.uint8]) -> NDArray[np.int32 | np.float64]:
     return out.astype(np.int32 if depth == cv2.CV_32S else np.float64, copy=False)
 
 
+def _ones_sums(
+    rn: NDArray[np.uint8], sources: tuple[NDArray[np.uint16], NDArray[np.uint16]], lengths: tuple[int, int]
+) -> tuple[NDArray[np.uint16], ...]:
+    """Box sums of the rotated ones ``rn`` (``(dh, dw)`` uint8) at the source pixel of every
+    grid cell (``sources``, :func:`_source_pixels`), for the boxes :func:`_support_at` tests in
+    its order — along x, across y, along y, across x, of ``lengths`` = (along, across) pixels —
+    as four flat ``(h · w,)`` uint16 arrays (0 where a cell's source is off the canvas).
+
+    The dense path's box filters (16-bit, zero outside; the sums fit: 255 · length < 2**16),
+    so the same integers as an integral image's four look-ups, at one look-up per cell."""
+    la, lc = lengths
+    r, c = sources
+    big = np.iinfo(np.uint16).max
+    on = (r != big) & (c != big)
+    ri, ci = r[on].astype(np.intp), c[on].astype(np.intp)
+    out = []
+    for ksize in ((la, 1), (1, lc), (1, la), (lc, 1)):
+        s = np.asarray(
+            cv2.boxFilter(rn, cv2.CV_16U, ksize, normalize=False, borderType=cv2.BORDER_CONSTANT),
+            dtype=np.uint16,
+        )
+        v = np.zeros(r.size, dtype=np.uint16)
+        v[on] = s[ri, ci]
+        out.append(v)
+    return tuple(out)
+
+
 @functools.lru_cache(maxsize=12)
-def _rotated_ones_integral(h: int, w: int, theta: float, dw: int, dh: int) -> NDArray[np.int32 | np.float64]:
-    """:func:`_integral` of :func:`_rotated_ones`, read-only and cached like it (7 MB per
-    angle for a 1024 × 768 grid; 12 entries: two frame sizes): one integral image per angle
-    and frame less."""
-    out = _integral(_rotated_ones(h, w, theta, dw, dh))
-    out.flags.writeable = False
+def _rotated_ones_sums(
+    h: int, w: int, theta: float, dw: int, dh: int, lengths: tuple[int, int]
+) -> tuple[NDArray[np.uint16], ...]:
+    """:func:`_ones_sums` of :func:`_rotated_ones` at :func:`_rotated_sources`, read-only and
+    cached like them (4 × 1.6 MB per angle and box lengths for a 1024 × 768 grid; 12 entries:
+    two frame sizes): the ones' half of the support's look-ups, which depends on no image."""
+    out = _ones_sums(_rotated_ones(h, w, theta, dw, dh), _rotated_sources(h, w, theta, dw, dh), lengths)
+    for v in out:
+        v.flags.writeable = False
     return out
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from tan_gis.imagery.morphology import (
     _rotated_ones,
-    _rotated_ones_integral,
+    _rotated_ones_sums,
     _rotated_sources,
     _rotation,
     _source_pixels,
@@ -48,7 +48,7 @@ def test_support_is_the_same_on_frames_of_other_sizes_after_caching() -> None:
     args = {"length_m": 20.0, "width_m": 30.0, "min_along": 0.8, "max_across": 0.6}
     _rotated_ones.cache_clear()
     _rotated_sources.cache_clear()
-    _rotated_ones_integral.cache_clear()
+    _rotated_ones_sums.cache_clear()
     alone = linear_support(m, 1.0, **args)
     linear_support(np.ones((90, 200), bool), 1.0, **args)
     again = linear_support(m, 1.0, **args)
@@ -56,12 +56,24 @@ def test_support_is_the_same_on_frames_of_other_sizes_after_caching() -> None:
     assert alone[60, 80] and not alone[35, 35]  # the road stays, the blob goes
 
 
-def test_cached_ones_integral_is_the_integral_of_the_cached_ones() -> None:
-    h, w, theta = 40, 70, 30.0
+def test_cached_ones_sums_are_box_sums_at_the_source_pixels() -> None:
+    h, w, theta, la, lc = 40, 70, 30.0, 7, 11
     d = int(np.ceil(np.hypot(w, h))) + 2
-    ones = _rotated_ones(h, w, theta, d, d)
-    got = _rotated_ones_integral(h, w, theta, d, d)
-    assert not got.flags.writeable
-    want = cv2.integral(ones, sdepth=cv2.CV_32S).reshape(-1)
-    np.testing.assert_array_equal(got, want)
-    assert got[-1] == int(ones.sum())
+    ones = _rotated_ones(h, w, theta, d, d).astype(np.int64)
+    r, c = _rotated_sources(h, w, theta, d, d)
+    got = _rotated_ones_sums(h, w, theta, d, d, (la, lc))
+    assert got is _rotated_ones_sums(h, w, theta, d, d, (la, lc))  # cached
+    assert len(got) == 4 and all(not g.flags.writeable and g.shape == (h * w,) for g in got)
+    # Σ ones over each box (kx, ky) centred on each cell's source pixel, zero off the canvas,
+    # in the support's order: along x, across y, along y, across x
+    padded = np.pad(ones, lc)
+    for g, (kx, ky) in zip(got, ((la, 1), (1, lc), (1, la), (lc, 1)), strict=True):
+        want = np.array(
+            [
+                padded[
+                    rr + lc - ky // 2 : rr + lc + ky // 2 + 1, cc + lc - kx // 2 : cc + lc + kx // 2 + 1
+                ].sum()
+                for rr, cc in zip(r.astype(int), c.astype(int), strict=True)
+            ]
+        )
+        np.testing.assert_array_equal(g, want)
