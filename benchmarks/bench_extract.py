@@ -434,6 +434,7 @@ def _timing(rows: list[dict[str, object]], img: GeoImage, what: str, data: str) 
     for cache in (
         morphology._rotated_ones,
         morphology._rotated_ones_sums,
+        morphology._rotated_ones_box,
         morphology._rotated_sources,
         morphology._plan,
     ):

@@ -529,8 +529,10 @@ def linear_support_with_seeds(
         for a, c_ in (((la, 1), (1, lc)), ((1, la), (lc, 1))):  # along x / across y, then swapped
             # along ≥ min_along ⇔ Σf − min_along Σ1 ≥ 0 (and some in-image cell: the 1e-3);
             # across ≤ max_across ⇔ Σf − max_across Σ1 ≤ 0 (sums and difference in OpenCV)
-            narrow = _excess(rf, rn, c_, max_across) <= 0.0
-            sf, sn = _sums(rf, rn, a)
+            # (the in-image weights' sums depend on the grid, angle and box only: cached)
+            sf, sn = _sums(rf, rn, c_, _rotated_ones_box(h, w, theta, dw, dh, c_))
+            narrow = _weighted(sf, sn, max_across) <= 0.0
+            sf, sn = _sums(rf, rn, a, _rotated_ones_box(h, w, theta, dw, dh, a))
             rk |= (_weighted(sf, sn, min_along) >= 1e-3) & narrow
             if rw is not None and grow_min_along is not None:
                 rw |= (_weighted(sf, sn, grow_min_along) >= 1e-3) & narrow
@@ -775,29 +777,41 @@ def _rotated_ones_sums(
 
 
 def _sums(
-    f: NDArray[np.uint8], n: NDArray[np.uint8], ksize: tuple[int, int]
+    f: NDArray[np.uint8],
+    n: NDArray[np.uint8],
+    ksize: tuple[int, int],
+    n_sum: NDArray[np.uint16] | None = None,
 ) -> tuple[NDArray[np.uint16], NDArray[np.uint16]]:
-    """Box sums ``Σ f`` and ``Σ n`` over a box of ``ksize`` (zero outside), 16-bit."""
-    sf, sn = (
-        np.asarray(
+    """Box sums ``Σ f`` and ``Σ n`` over a box of ``ksize`` (zero outside), 16-bit; ``n_sum``:
+    ``Σ n`` when already known (:func:`_rotated_ones_box`)."""
+
+    def box(x: NDArray[np.uint8]) -> NDArray[np.uint16]:
+        return np.asarray(
             cv2.boxFilter(x, cv2.CV_16U, ksize, normalize=False, borderType=cv2.BORDER_CONSTANT),
             dtype=np.uint16,
         )
-        for x in (f, n)
-    )
-    return sf, sn
+
+    return box(f), (box(n) if n_sum is None else n_sum)
+
+
+@functools.lru_cache(maxsize=24)
+def _rotated_ones_box(
+    h: int, w: int, theta: float, dw: int, dh: int, ksize: tuple[int, int]
+) -> NDArray[np.uint16]:
+    """The box sums of :func:`_rotated_ones` over a box of ``ksize`` (:func:`_sums`' second),
+    ``(dh, dw)`` uint16, read-only: the dense support's in-image weights for each of its boxes,
+    which depend on the grid's size, the angle and the box only, so cached like the weights: half
+    of the dense support's box filters (0.3 m benchmark frame: 48 → 24 a frame). 24 entries,
+    the 4 boxes of the 6 angles of one grid size: 0.6 MB each for that frame's 1 m grid (383 ×
+    377 cells, 14 MB in all), 3.4 MB for a 1024 × 768 one (82 MB)."""
+    out = _sums(_rotated_ones(h, w, theta, dw, dh), _rotated_ones(h, w, theta, dw, dh), ksize)[1]
+    out.flags.writeable = False
+    return out
 
 
 def _weighted(sf: NDArray[np.uint16], sn: NDArray[np.uint16], frac: float) -> NDArray[np.float32]:
     """``sf − frac · sn``, float32 (in OpenCV)."""
     return np.asarray(cv2.addWeighted(sf, 1.0, sn, -frac, 0.0, dtype=cv2.CV_32F), dtype=np.float32)
-
-
-def _excess(
-    f: NDArray[np.uint8], n: NDArray[np.uint8], ksize: tuple[int, int], frac: float
-) -> NDArray[np.float32]:
-    """``Σ f − frac · Σ n`` over a box of ``ksize`` (zero outside), float32."""
-    return _weighted(*_sums(f, n, ksize), frac)
 
 
 def adaptive_threshold(membership: NDArray[np.floating], valid: NDArray[np.bool_]) -> float:

@@ -9,6 +9,7 @@ import pytest
 
 from tan_gis.imagery.morphology import (
     _rotated_ones,
+    _rotated_ones_box,
     _rotated_ones_sums,
     _rotated_sources,
     _rotation,
@@ -49,6 +50,7 @@ def test_support_is_the_same_on_frames_of_other_sizes_after_caching() -> None:
     _rotated_ones.cache_clear()
     _rotated_sources.cache_clear()
     _rotated_ones_sums.cache_clear()
+    _rotated_ones_box.cache_clear()
     alone = linear_support(m, 1.0, **args)
     linear_support(np.ones((90, 200), bool), 1.0, **args)
     again = linear_support(m, 1.0, **args)
@@ -77,3 +79,15 @@ def test_cached_ones_sums_are_box_sums_at_the_source_pixels() -> None:
             ]
         )
         np.testing.assert_array_equal(g, want)
+
+
+def test_cached_ones_box_sums_are_a_fresh_box_filter_of_the_cached_ones() -> None:
+    h, w, theta = 40, 70, 60.0
+    d = int(np.ceil(np.hypot(w, h))) + 2
+    ones = _rotated_ones(h, w, theta, d, d)
+    for ksize in ((9, 1), (1, 13)):
+        got = _rotated_ones_box(h, w, theta, d, d, ksize)
+        assert got is _rotated_ones_box(h, w, theta, d, d, ksize)  # cached
+        assert not got.flags.writeable and got.dtype == np.uint16
+        want = cv2.boxFilter(ones, cv2.CV_16U, ksize, normalize=False, borderType=cv2.BORDER_CONSTANT)
+        np.testing.assert_array_equal(got, want)
