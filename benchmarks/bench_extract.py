@@ -437,6 +437,8 @@ def _timing(rows: list[dict[str, object]], img: GeoImage, what: str, data: str) 
         morphology._rotated_ones_box,
         morphology._rotated_sources,
         morphology._plan,
+        morphology._kernel_plan,
+        morphology._points_kernel,
     ):
         cache.cache_clear()
     c = time.process_time()

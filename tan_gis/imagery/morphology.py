@@ -293,12 +293,20 @@ def _points_op(x: NDArray[np.uint8], pts: tuple[tuple[int, int], ...], dilate: b
     for erosion, 0 for dilation — OpenCV's defaults)."""
     if pts == ((0, 0),):
         return x
+    k, anchor = _points_kernel(pts)
+    return np.asarray((cv2.dilate if dilate else cv2.erode)(x, k, anchor=anchor), dtype=np.uint8)
+
+
+@functools.lru_cache(maxsize=256)
+def _points_kernel(pts: tuple[tuple[int, int], ...]) -> tuple[NDArray[np.uint8], tuple[int, int]]:
+    """The kernel image (read-only) and anchor of the offsets ``pts`` for :func:`_points_op`,
+    cached (a plan's levels recur on every call: ~0.1 ms of small numpy calls per opening)."""
     P = np.asarray(pts, dtype=np.int64).reshape(-1, 2)
     lo = np.minimum(P.min(axis=0), 0)  # the box holds the anchor (OpenCV's requirement)
     k = np.zeros(np.maximum(P.max(axis=0), 0) - lo + 1, dtype=np.uint8)
     k[tuple((P - lo).T)] = 1
-    anchor = (int(-lo[1]), int(-lo[0]))
-    return np.asarray((cv2.dilate if dilate else cv2.erode)(x, k, anchor=anchor), dtype=np.uint8)
+    k.flags.writeable = False
+    return k, (int(-lo[1]), int(-lo[0]))
 
 
 def _run_plan(
@@ -348,24 +356,44 @@ def binary_morphology(mask: NDArray[np.uint8], op: int, kernel: NDArray[np.uint8
     """
     if op not in (cv2.MORPH_ERODE, cv2.MORPH_DILATE, cv2.MORPH_OPEN, cv2.MORPH_CLOSE):
         raise ValidationError(f"binary_morphology supports erode, dilate, open and close, got op={op}")
-    kh, kw = kernel.shape
-    ay, ax = kh // 2, kw // 2
-    pts = tuple((int(r) - ay, int(c) - ax) for r, c in zip(*np.nonzero(kernel), strict=True))
-    if not pts:
+    kernel = np.ascontiguousarray(kernel, dtype=np.uint8)
+    if not kernel.any():
         raise ValidationError("binary_morphology needs a kernel with at least one non-zero element")
     x = np.asarray(mask, dtype=np.uint8)
-    if len(pts) < _MIN_POINTS:  # short lines and small disks: OpenCV's own passes are cheaper
+    decomposed = _kernel_plan(kernel.shape, kernel.tobytes())
+    if decomposed is None:  # short lines, small disks, little to gain: OpenCV's own passes
         return np.asarray(cv2.morphologyEx(x, op, kernel), dtype=np.uint8)
-    plan, cost = _plan(pts)
+    plan, pad = decomposed
     steps = {
         cv2.MORPH_ERODE: (False,),
         cv2.MORPH_DILATE: (True,),
         cv2.MORPH_OPEN: (False, True),
         cv2.MORPH_CLOSE: (True, False),
     }[op]
-    if plan[1] is None or cost > 0.75 * len(pts):  # little to gain: OpenCV's own passes
-        return np.asarray(cv2.morphologyEx(x, op, kernel), dtype=np.uint8)
-    # the pad each side that the shifts' shrinking domains need
+    for dilate in steps:
+        padded = np.asarray(
+            cv2.copyMakeBorder(x, *pad, cv2.BORDER_CONSTANT, value=0 if dilate else 1), np.uint8
+        )
+        x = _run_plan(padded, plan, dilate, pad)
+    return np.ascontiguousarray(x)
+
+
+@functools.lru_cache(maxsize=64)
+def _kernel_plan(shape: tuple[int, ...], data: bytes) -> tuple[_Plan, tuple[int, int, int, int]] | None:
+    """:func:`binary_morphology`'s decomposition of the kernel image of ``shape`` and bytes
+    ``data`` (0/1 uint8, centred anchor): its plan (:func:`_plan`) and the pad (top, bottom,
+    left, right) that the shifts' shrinking domains need, or None where OpenCV's own passes are
+    cheaper. Cached per kernel image: the kernels are made afresh per call (``disk``,
+    ``line_kernel``), and listing a long line's points costs ~0.1 ms (0.3 m frame: ~1.5 ms)."""
+    kernel = np.frombuffer(data, dtype=np.uint8).reshape(shape)
+    kh, kw = kernel.shape
+    ay, ax = kh // 2, kw // 2
+    pts = tuple((int(r) - ay, int(c) - ax) for r, c in zip(*np.nonzero(kernel), strict=True))
+    if len(pts) < _MIN_POINTS:  # short lines and small disks: OpenCV's own passes are cheaper
+        return None
+    plan, cost = _plan(pts)
+    if plan[1] is None or cost > 0.75 * len(pts):  # little to gain
+        return None
     ws = np.asarray([w for _, w in _chain(plan) if w is not None], dtype=np.int64).reshape(-1, 2)
     pad = (
         int(np.maximum(-ws[:, 0], 0).sum()),
@@ -373,12 +401,7 @@ def binary_morphology(mask: NDArray[np.uint8], op: int, kernel: NDArray[np.uint8
         int(np.maximum(-ws[:, 1], 0).sum()),
         int(np.maximum(ws[:, 1], 0).sum()),
     )
-    for dilate in steps:
-        padded = np.asarray(
-            cv2.copyMakeBorder(x, *pad, cv2.BORDER_CONSTANT, value=0 if dilate else 1), np.uint8
-        )
-        x = _run_plan(padded, plan, dilate, pad)
-    return np.ascontiguousarray(x)
+    return plan, pad
 
 
 def linear_support(
