@@ -9,6 +9,7 @@ hard labels, so later stages can threshold adaptively.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -315,7 +316,12 @@ class FuzzyCMeans:
         return self._memberships_planar(planes, groups).T
 
     def _memberships_planar(
-        self, P: NDArray[np.float32], groups: NDArray[np.floating] | None = None
+        self,
+        P: NDArray[np.float32],
+        groups: NDArray[np.floating] | None = None,
+        *,
+        boxes: Sequence[tuple[int, ...]] | None = None,
+        shape: tuple[int, int] | None = None,
     ) -> NDArray[np.float32]:
         """:meth:`memberships` of band-sequential samples ``P`` ``(F, N)``, as ``(k or G, N)``.
 
@@ -324,6 +330,10 @@ class FuzzyCMeans:
         i.e. ``[x̃; x̃²; 1]`` times a fixed ``(k, 2F + 1)`` matrix. Planes and cluster rows are
         contiguous, so every step is a long vector operation; several times faster than an
         ``(N, k, F)`` broadcast, and well within float32 for centred features.
+
+        With ``boxes`` (rectangles ``(r0, r1, c0, c1, ...)`` of :func:`valid_boxes` on the
+        ``(rows, cols)`` grid ``shape`` of the N pixels), only the pixels in them are computed;
+        the others are left unset (the caller clears them).
         """
         if self.centres_ is None or self.scale_ is None:
             raise ValidationError("FCM is not fitted: call fit() first")
@@ -335,11 +345,12 @@ class FuzzyCMeans:
         A = A.astype(np.float32)
         Gt = None if groups is None else np.ascontiguousarray(np.asarray(groups, dtype=np.float32).T)
         N = P.shape[1]
-        out = np.empty((k if Gt is None else Gt.shape[0], N), dtype=np.float32)
+        G = k if Gt is None else Gt.shape[0]
+        out = np.empty((G, N), dtype=np.float32)
         mu32 = mu.astype(np.float32)[:, None]
         power = np.float32(-1.0 / (self.m - 1.0))
         ones_k = np.ones(k, np.float32)
-        # chunks whose buffers stay in the core's L2 cache (2 MB here): 8192 pixels are ~0.9 MB
+        # Chunks whose buffers stay in the core's L2 cache (2 MB here): 8192 pixels are ~0.9 MB
         # of (2F + 1, step) samples, distances and class sums; 32768 spilled it (memberships of
         # the 1024 × 768 benchmark crop 19 → 12 ms CPU, of the 0.3 m registration frame 44 →
         # 29 ms). The steps are per pixel, so the chunk size changes no value, with one
@@ -348,28 +359,53 @@ class FuzzyCMeans:
         # clusters (the retries) memberships move by an ulp or two against 32768-pixel chunks
         # (world epoch 1 of the benchmark, k = 12: labels, road mask and layers unchanged).
         step = 8_192
-        # one set of chunk buffers, reused (fresh ones each chunk cost their page faults)
-        buf = np.empty((2 * F + 1, step), dtype=np.float32)
-        buf[2 * F] = 1.0
-        d2_buf = np.empty((k, step), dtype=np.float32)
-        g_buf = None if Gt is None else np.empty((Gt.shape[0], step), dtype=np.float32)
-        norm_buf = np.empty(step, dtype=np.float32)
-        for i in range(0, N, step):
-            n = min(step, N - i)
-            xc, xx = buf[:F, :n], buf[F : 2 * F, :n]
-            np.subtract(P[:, i : i + n], mu32, out=xc)
+        # chunks: (first pixel, rows, row length, row stride) of P's pixels; a box's rows are
+        # taken as many at a time as fit a chunk, read and written through strided views
+        if boxes is None:
+            chunks = [(i, 1, min(step, N - i), 0) for i in range(0, N, step)]
+        else:
+            assert shape is not None
+            cols = shape[1]
+            chunks = []
+            for r0, r1, c0, c1, *_ in boxes:
+                nr = max(1, step // (c1 - c0))
+                chunks += [(r * cols + c0, min(nr, r1 - r), c1 - c0, cols) for r in range(r0, r1, nr)]
+        n_max = max((h * w for _, h, w, _ in chunks), default=0)
+        # one set of chunk buffers, reused (fresh ones each chunk cost their page faults); flat,
+        # so that each chunk's (rows, n) views are contiguous (matmul's out must be)
+        buf_f = np.empty((2 * F + 1) * n_max, dtype=np.float32)
+        d2_f = np.empty(k * n_max, dtype=np.float32)
+        g_f = None if Gt is None else np.empty(G * n_max, dtype=np.float32)
+        norm_f = np.empty(n_max, dtype=np.float32)
+        for i, h, w, stride in chunks:
+            n = h * w
+            buf = buf_f[: (2 * F + 1) * n].reshape(2 * F + 1, n)
+            xc, xx = buf[:F], buf[F : 2 * F]
+            if h == 1:
+                np.subtract(P[:, i : i + n], mu32, out=xc)
+            else:  # h rows of w pixels, `stride` apart
+                rows_ = np.lib.stride_tricks.as_strided(
+                    P[:, i:], (F, h, w), (P.strides[0], stride * P.strides[1], P.strides[1]), writeable=False
+                )
+                np.subtract(rows_, mu32[:, :, None], out=xc.reshape(F, h, w))
             np.multiply(xc, xc, out=xx)
-            d2 = d2_buf if n == step else d2_buf[:, :n].copy()  # matmul's out must be contiguous
-            np.matmul(A, buf if n == step else buf[:, :n], out=d2)
+            buf[2 * F] = 1.0
+            d2 = d2_f[: k * n].reshape(k, n)
+            np.matmul(A, buf, out=d2)
             cv2.max(d2, 1e-12, dst=d2)  # OpenCV's SIMD max: 7× numpy's NaN-aware np.maximum
             inv = np.reciprocal(d2, out=d2) if self.m == 2.0 else np.power(d2, power, out=d2)
-            norm = norm_buf if n == step else norm_buf[:n].copy()
+            norm = norm_f[:n]
             np.matmul(ones_k, inv, out=norm)
             np.reciprocal(norm, out=norm)
-            if Gt is not None and g_buf is not None:
-                g = g_buf if n == step else g_buf[:, :n].copy()
-                inv = np.matmul(Gt, inv, out=g)
-            np.multiply(inv, norm[None, :], out=out[:, i : i + n])
+            if Gt is not None and g_f is not None:
+                inv = np.matmul(Gt, inv, out=g_f[: G * n].reshape(G, n))
+            if h == 1:
+                np.multiply(inv, norm[None, :], out=out[:, i : i + n])
+            else:
+                dst = np.lib.stride_tricks.as_strided(
+                    out[:, i:], (G, h, w), (out.strides[0], stride * out.strides[1], out.strides[1])
+                )
+                np.multiply(inv.reshape(G, h, w), norm.reshape(1, h, w), out=dst)
         return out
 
     @property
@@ -632,8 +668,6 @@ def _classification(
     and its cluster → class table ``classes`` ``(k,)``; ``valid`` ``(rows · cols,)``."""
     to_class = np.zeros((len(classes), len(CLASSES)), dtype=np.float32)
     to_class[np.arange(len(classes)), classes] = 1.0
-    M = fcm._memberships_planar(P, to_class)  # cluster memberships summed per class, (6, N)
-    N = M.shape[1]
     all_valid = bool(valid.all())
     # Invalid pixels get memberships 0 and label −1 whatever their argmax, so a rectified
     # frame (half outside its footprint) clears and labels on bands of rows around its valid
@@ -641,6 +675,10 @@ def _classification(
     # argmax and masked clearing run inside them only. The same per-pixel operations, so the
     # same values (11.5 → 7 ms and 4.8 → ~2.5 ms on a 1280 × 1238 frame).
     boxes = None if all_valid else valid_boxes(valid.reshape(rows, cols), box_px=_BOX_PX)
+    # cluster memberships summed per class, (6, N), computed inside the boxes only (a frame's
+    # invalid half is cleared below without being computed: 0.3 m frame 29 → ~19 ms CPU)
+    M = fcm._memberships_planar(P, to_class, boxes=boxes, shape=(rows, cols))
+    N = M.shape[1]
     # the argmax over the 6 class planes (first maximum wins, as np.argmax): _first_argmax
     if boxes is None:
         if not all_valid:
