@@ -280,10 +280,22 @@ class FuzzyCMeans:
         U = np.empty((self.n_clusters, n), np.float32)
         C = np.ascontiguousarray(Z32[:, picks].T)
         power = np.float32(-1.0 / (self.m - 1.0))
+        # the centres augmented with [|c|², 1], (k, F + 2), written in place each iteration
+        # (np.hstack's allocations and copies: ~10 µs an iteration)
+        F = Z32.shape[0]
+        Ca = np.empty((self.n_clusters, F + 2), np.float32)
+        Ca[:, F + 1] = ones_k
         for it in range(self.max_iter):
             self.n_iter_ = it + 1
-            np.matmul(np.hstack([-2.0 * C, (C * C).sum(axis=1)[:, None], ones_k[:, None]]), Za, out=U)
-            cv2.max(U, 1e-12, dst=U)  # OpenCV's SIMD max: 7× numpy's NaN-aware np.maximum here
+            np.multiply(C, np.float32(-2.0), out=Ca[:, :F])
+            Ca[:, F] = (C * C).sum(axis=1)
+            np.matmul(Ca, Za, out=U)
+            # the clamp (OpenCV's SIMD max: 7× numpy's NaN-aware np.maximum here) only when a
+            # distance is below it, as in the first iteration, whose centres are samples: the
+            # minimum is a read-only pass, half the max's cost (the fit ~1 ms faster), and
+            # clamping values ≥ 1e-12 changes none (NaN fails the test: clamped as before)
+            if not U.min() >= 1e-12:
+                cv2.max(U, 1e-12, dst=U)
             if self.m == 2.0:
                 np.reciprocal(U, out=U)
             else:
@@ -392,7 +404,8 @@ class FuzzyCMeans:
             buf[2 * F] = 1.0
             d2 = d2_f[: k * n].reshape(k, n)
             np.matmul(A, buf, out=d2)
-            cv2.max(d2, 1e-12, dst=d2)  # OpenCV's SIMD max: 7× numpy's NaN-aware np.maximum
+            if not d2.min() >= 1e-12:  # the clamp only when needed (see fit)
+                cv2.max(d2, 1e-12, dst=d2)  # OpenCV's SIMD max: 7× numpy's NaN-aware np.maximum
             inv = np.reciprocal(d2, out=d2) if self.m == 2.0 else np.power(d2, power, out=d2)
             norm = norm_f[:n]
             np.matmul(ones_k, inv, out=norm)
