@@ -773,15 +773,18 @@ def _ones_sums(
     r, c = sources
     big = np.iinfo(np.uint16).max
     on = (r != big) & (c != big)
-    ri, ci = r[on].astype(np.intp), c[on].astype(np.intp)
+    dw = rn.shape[1]
+    # flat canvas indices (0 off the canvas, cleared below): one take per box
+    at = np.where(on, r.astype(np.intp) * dw + c, 0)
     out = []
     for ksize in ((la, 1), (1, lc), (1, la), (lc, 1)):
         s = np.asarray(
             cv2.boxFilter(rn, cv2.CV_16U, ksize, normalize=False, borderType=cv2.BORDER_CONSTANT),
             dtype=np.uint16,
         )
-        v = np.zeros(r.size, dtype=np.uint16)
-        v[on] = s[ri, ci]
+        v = s.reshape(-1).take(at)
+        if not on.all():
+            v[~on] = 0
         out.append(v)
     return tuple(out)
 
