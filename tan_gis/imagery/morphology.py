@@ -293,12 +293,20 @@ def _points_op(x: NDArray[np.uint8], pts: tuple[tuple[int, int], ...], dilate: b
     for erosion, 0 for dilation — OpenCV's defaults)."""
     if pts == ((0, 0),):
         return x
+    k, anchor = _points_kernel(pts)
+    return np.asarray((cv2.dilate if dilate else cv2.erode)(x, k, anchor=anchor), dtype=np.uint8)
+
+
+@functools.lru_cache(maxsize=256)
+def _points_kernel(pts: tuple[tuple[int, int], ...]) -> tuple[NDArray[np.uint8], tuple[int, int]]:
+    """The kernel image (read-only) and anchor of the offsets ``pts`` for :func:`_points_op`,
+    cached (a plan's levels recur on every call: ~0.1 ms of small numpy calls per opening)."""
     P = np.asarray(pts, dtype=np.int64).reshape(-1, 2)
     lo = np.minimum(P.min(axis=0), 0)  # the box holds the anchor (OpenCV's requirement)
     k = np.zeros(np.maximum(P.max(axis=0), 0) - lo + 1, dtype=np.uint8)
     k[tuple((P - lo).T)] = 1
-    anchor = (int(-lo[1]), int(-lo[0]))
-    return np.asarray((cv2.dilate if dilate else cv2.erode)(x, k, anchor=anchor), dtype=np.uint8)
+    k.flags.writeable = False
+    return k, (int(-lo[1]), int(-lo[0]))
 
 
 def _run_plan(
@@ -348,24 +356,44 @@ def binary_morphology(mask: NDArray[np.uint8], op: int, kernel: NDArray[np.uint8
     """
     if op not in (cv2.MORPH_ERODE, cv2.MORPH_DILATE, cv2.MORPH_OPEN, cv2.MORPH_CLOSE):
         raise ValidationError(f"binary_morphology supports erode, dilate, open and close, got op={op}")
-    kh, kw = kernel.shape
-    ay, ax = kh // 2, kw // 2
-    pts = tuple((int(r) - ay, int(c) - ax) for r, c in zip(*np.nonzero(kernel), strict=True))
-    if not pts:
+    kernel = np.ascontiguousarray(kernel, dtype=np.uint8)
+    if not kernel.any():
         raise ValidationError("binary_morphology needs a kernel with at least one non-zero element")
     x = np.asarray(mask, dtype=np.uint8)
-    if len(pts) < _MIN_POINTS:  # short lines and small disks: OpenCV's own passes are cheaper
+    decomposed = _kernel_plan(kernel.shape, kernel.tobytes())
+    if decomposed is None:  # short lines, small disks, little to gain: OpenCV's own passes
         return np.asarray(cv2.morphologyEx(x, op, kernel), dtype=np.uint8)
-    plan, cost = _plan(pts)
+    plan, pad = decomposed
     steps = {
         cv2.MORPH_ERODE: (False,),
         cv2.MORPH_DILATE: (True,),
         cv2.MORPH_OPEN: (False, True),
         cv2.MORPH_CLOSE: (True, False),
     }[op]
-    if plan[1] is None or cost > 0.75 * len(pts):  # little to gain: OpenCV's own passes
-        return np.asarray(cv2.morphologyEx(x, op, kernel), dtype=np.uint8)
-    # the pad each side that the shifts' shrinking domains need
+    for dilate in steps:
+        padded = np.asarray(
+            cv2.copyMakeBorder(x, *pad, cv2.BORDER_CONSTANT, value=0 if dilate else 1), np.uint8
+        )
+        x = _run_plan(padded, plan, dilate, pad)
+    return np.ascontiguousarray(x)
+
+
+@functools.lru_cache(maxsize=64)
+def _kernel_plan(shape: tuple[int, ...], data: bytes) -> tuple[_Plan, tuple[int, int, int, int]] | None:
+    """:func:`binary_morphology`'s decomposition of the kernel image of ``shape`` and bytes
+    ``data`` (0/1 uint8, centred anchor): its plan (:func:`_plan`) and the pad (top, bottom,
+    left, right) that the shifts' shrinking domains need, or None where OpenCV's own passes are
+    cheaper. Cached per kernel image: the kernels are made afresh per call (``disk``,
+    ``line_kernel``), and listing a long line's points costs ~0.1 ms (0.3 m frame: ~1.5 ms)."""
+    kernel = np.frombuffer(data, dtype=np.uint8).reshape(shape)
+    kh, kw = kernel.shape
+    ay, ax = kh // 2, kw // 2
+    pts = tuple((int(r) - ay, int(c) - ax) for r, c in zip(*np.nonzero(kernel), strict=True))
+    if len(pts) < _MIN_POINTS:  # short lines and small disks: OpenCV's own passes are cheaper
+        return None
+    plan, cost = _plan(pts)
+    if plan[1] is None or cost > 0.75 * len(pts):  # little to gain
+        return None
     ws = np.asarray([w for _, w in _chain(plan) if w is not None], dtype=np.int64).reshape(-1, 2)
     pad = (
         int(np.maximum(-ws[:, 0], 0).sum()),
@@ -373,12 +401,7 @@ def binary_morphology(mask: NDArray[np.uint8], op: int, kernel: NDArray[np.uint8
         int(np.maximum(-ws[:, 1], 0).sum()),
         int(np.maximum(ws[:, 1], 0).sum()),
     )
-    for dilate in steps:
-        padded = np.asarray(
-            cv2.copyMakeBorder(x, *pad, cv2.BORDER_CONSTANT, value=0 if dilate else 1), np.uint8
-        )
-        x = _run_plan(padded, plan, dilate, pad)
-    return np.ascontiguousarray(x)
+    return plan, pad
 
 
 def linear_support(
@@ -486,9 +509,11 @@ def linear_support_with_seeds(
     weak = np.zeros((h, w), dtype=bool) if grow_min_along is not None else None
     d = int(np.ceil(np.hypot(w, h))) + 2
     # Without hysteresis only the cells under mask pixels decide anything (kept = up(keep) &
-    # mask): when they are few, the sums are evaluated at those cells only, from integral
-    # images of the rotated grids (4 look-ups per box), instead of box-filtering every canvas
-    # pixel — the same integer sums and float32 tests, so the same result.
+    # mask): when they are few, the sums are evaluated at those cells only — the mask's from an
+    # integral image of its rotation (4 look-ups per box), the in-image weights' from their
+    # cached box sums at every cell (one look-up, _rotated_ones_sums: the support 26 → 16 ms
+    # CPU on the benchmark crop) — instead of box-filtering every canvas pixel: the same
+    # integer sums and float32 tests, so the same result.
     needed = _needed_cells(mask, (h, w)) if weak is None else None
     if needed is not None and needed.size > _SPARSE_MAX_FRACTION * h * w:
         needed = None
@@ -519,7 +544,7 @@ def linear_support_with_seeds(
                 min_along=min_along,
                 max_across=max_across,
                 sources=_rotated_sources(h, w, theta, dw, dh),
-                ones_integral=_rotated_ones_integral(h, w, theta, dw, dh),
+                ones_sums=_rotated_ones_sums(h, w, theta, dw, dh, (la, lc)),
             )
             continue
         rk = np.zeros((dh, dw), dtype=bool)
@@ -527,8 +552,10 @@ def linear_support_with_seeds(
         for a, c_ in (((la, 1), (1, lc)), ((1, la), (lc, 1))):  # along x / across y, then swapped
             # along ≥ min_along ⇔ Σf − min_along Σ1 ≥ 0 (and some in-image cell: the 1e-3);
             # across ≤ max_across ⇔ Σf − max_across Σ1 ≤ 0 (sums and difference in OpenCV)
-            narrow = _excess(rf, rn, c_, max_across) <= 0.0
-            sf, sn = _sums(rf, rn, a)
+            # (the in-image weights' sums depend on the grid, angle and box only: cached)
+            sf, sn = _sums(rf, rn, c_, _rotated_ones_box(h, w, theta, dw, dh, c_))
+            narrow = _weighted(sf, sn, max_across) <= 0.0
+            sf, sn = _sums(rf, rn, a, _rotated_ones_box(h, w, theta, dw, dh, a))
             rk |= (_weighted(sf, sn, min_along) >= 1e-3) & narrow
             if rw is not None and grow_min_along is not None:
                 rw |= (_weighted(sf, sn, grow_min_along) >= 1e-3) & narrow
@@ -664,18 +691,19 @@ def _support_at(
     min_along: float,
     max_across: float,
     sources: tuple[NDArray[np.uint16], NDArray[np.uint16]] | None = None,
-    ones_integral: NDArray[np.int32 | np.float64] | None = None,
+    ones_sums: tuple[NDArray[np.uint16], ...] | None = None,
 ) -> NDArray[np.bool_]:
     """Full support, at the grid ``cells`` (flat indices into ``grid`` = (h, w)), of one rotation
     ``m`` (rotated mask and ones ``rf``, ``rn``, 8-bit, on the rotation's canvas): what the dense
     path's box filters, tests and nearest-neighbour warp back give at those cells.
 
     The rotated pixel each cell reads is found by warping index images back with the very warp
-    the dense path uses (so the rounding is OpenCV's); the box sums ``Σ`` over boxes of
-    ``lengths`` = (along, across) pixels, zero outside, come from integral images; the tests
+    the dense path uses (so the rounding is OpenCV's); the box sums ``Σ rf`` over boxes of
+    ``lengths`` = (along, across) pixels, zero outside, come from an integral image; the tests
     are the float32 arithmetic of ``cv2.addWeighted``. ``sources`` are those pixels for every
-    grid cell (:func:`_source_pixels` of ``m``; computed when not given), ``ones_integral`` the
-    flat integral image of ``rn`` (:func:`_integral`; computed when not given).
+    grid cell (:func:`_source_pixels` of ``m``; computed when not given), ``ones_sums`` the box
+    sums ``Σ rn`` at every grid cell's source pixel (:func:`_ones_sums`; computed when not
+    given): they depend on the grid, the angle and the box sizes only.
     """
     dh, dw = rf.shape
     r_all, c_all = _source_pixels(m, grid, (dh, dw)) if sources is None else sources
@@ -686,15 +714,16 @@ def _support_at(
     if not inside.any():
         return out
     r, c = r_src[inside].astype(np.int64), c_src[inside].astype(np.int64)
+    at_cell = cells[inside]
     If = _integral(rf)
-    In = _integral(rn) if ones_integral is None else ones_integral
+    Sn = _ones_sums(rn, (r_all, c_all), lengths) if ones_sums is None else ones_sums
     stride = dw + 1
-    r *= stride  # each point's row offset into the flat integral images, once
+    r *= stride  # each point's row offset into the flat integral image, once
 
-    def box(kx: int, ky: int, at: NDArray[np.int64]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-        """Σ rf and Σ rn over a kx × ky box centred on the points ``at`` (indices into r, c),
-        as float32 (exact: integer sums below 2**24). The box is clipped to the canvas (a
-        point lies on it, so a 1-wide side needs no clipping, a longer one one bound each)."""
+    def box(kx: int, ky: int, at: NDArray[np.int64]) -> NDArray[np.float32]:
+        """Σ rf over a kx × ky box centred on the points ``at`` (indices into r, c), as
+        float32 (exact: integer sums below 2**24). The box is clipped to the canvas (a point
+        lies on it, so a 1-wide side needs no clipping, a longer one one bound each)."""
         rr, cc_ = r[at], c[at]
         if ky == 1:
             r0, r1 = rr, rr + stride
@@ -705,20 +734,18 @@ def _support_at(
             c0, c1 = cc_, cc_ + 1
         else:
             c0, c1 = np.maximum(cc_ - kx // 2, 0), np.minimum(cc_ + kx // 2 + 1, dw)
-        a, b, cc, d = r1 + c1, r0 + c1, r1 + c0, r0 + c0
-        sf = (If.take(a) - If.take(b) - If.take(cc) + If.take(d)).astype(np.float32)
-        sn = (In.take(a) - In.take(b) - In.take(cc) + In.take(d)).astype(np.float32)
-        return sf, sn
+        return (If.take(r1 + c1) - If.take(r0 + c1) - If.take(r1 + c0) + If.take(r0 + c0)).astype(np.float32)
 
     la, lc = lengths
     f_along, f_across = np.float32(min_along), np.float32(max_across)
     hit = np.zeros(r.size, dtype=bool)
-    for along, across in (((la, 1), (1, lc)), ((1, la), (lc, 1))):  # as the dense path
+    boxes = (((la, 1), (1, lc)), ((1, la), (lc, 1)))  # as the dense path
+    for b, (along, across) in enumerate(boxes):
         # only points not yet kept, and the across test only where the along test passes
         at = np.flatnonzero(~hit)
-        sf, sn = box(*along, at)
+        sf, sn = box(*along, at), Sn[2 * b].take(at_cell[at]).astype(np.float32)
         at = at[sf - f_along * sn >= 1e-3]
-        sf, sn = box(*across, at)
+        sf, sn = box(*across, at), Sn[2 * b + 1].take(at_cell[at]).astype(np.float32)
         hit[at[sf - f_across * sn <= 0.0]] = True
     out[inside] = hit
     return out
@@ -732,40 +759,85 @@ def _integral(x: NDArray[np.uint8]) -> NDArray[np.int32 | np.float64]:
     return out.astype(np.int32 if depth == cv2.CV_32S else np.float64, copy=False)
 
 
+def _ones_sums(
+    rn: NDArray[np.uint8], sources: tuple[NDArray[np.uint16], NDArray[np.uint16]], lengths: tuple[int, int]
+) -> tuple[NDArray[np.uint16], ...]:
+    """Box sums of the rotated ones ``rn`` (``(dh, dw)`` uint8) at the source pixel of every
+    grid cell (``sources``, :func:`_source_pixels`), for the boxes :func:`_support_at` tests in
+    its order — along x, across y, along y, across x, of ``lengths`` = (along, across) pixels —
+    as four flat ``(h · w,)`` uint16 arrays (0 where a cell's source is off the canvas).
+
+    The dense path's box filters (16-bit, zero outside; the sums fit: 255 · length < 2**16),
+    so the same integers as an integral image's four look-ups, at one look-up per cell."""
+    la, lc = lengths
+    r, c = sources
+    big = np.iinfo(np.uint16).max
+    on = (r != big) & (c != big)
+    dw = rn.shape[1]
+    # flat canvas indices (0 off the canvas, cleared below): one take per box
+    at = np.where(on, r.astype(np.intp) * dw + c, 0)
+    out = []
+    for ksize in ((la, 1), (1, lc), (1, la), (lc, 1)):
+        s = np.asarray(
+            cv2.boxFilter(rn, cv2.CV_16U, ksize, normalize=False, borderType=cv2.BORDER_CONSTANT),
+            dtype=np.uint16,
+        )
+        v = s.reshape(-1).take(at)
+        if not on.all():
+            v[~on] = 0
+        out.append(v)
+    return tuple(out)
+
+
 @functools.lru_cache(maxsize=12)
-def _rotated_ones_integral(h: int, w: int, theta: float, dw: int, dh: int) -> NDArray[np.int32 | np.float64]:
-    """:func:`_integral` of :func:`_rotated_ones`, read-only and cached like it (7 MB per
-    angle for a 1024 × 768 grid; 12 entries: two frame sizes): one integral image per angle
-    and frame less."""
-    out = _integral(_rotated_ones(h, w, theta, dw, dh))
-    out.flags.writeable = False
+def _rotated_ones_sums(
+    h: int, w: int, theta: float, dw: int, dh: int, lengths: tuple[int, int]
+) -> tuple[NDArray[np.uint16], ...]:
+    """:func:`_ones_sums` of :func:`_rotated_ones` at :func:`_rotated_sources`, read-only and
+    cached like them (4 × 1.6 MB per angle and box lengths for a 1024 × 768 grid; 12 entries:
+    two frame sizes): the ones' half of the support's look-ups, which depends on no image."""
+    out = _ones_sums(_rotated_ones(h, w, theta, dw, dh), _rotated_sources(h, w, theta, dw, dh), lengths)
+    for v in out:
+        v.flags.writeable = False
     return out
 
 
 def _sums(
-    f: NDArray[np.uint8], n: NDArray[np.uint8], ksize: tuple[int, int]
+    f: NDArray[np.uint8],
+    n: NDArray[np.uint8],
+    ksize: tuple[int, int],
+    n_sum: NDArray[np.uint16] | None = None,
 ) -> tuple[NDArray[np.uint16], NDArray[np.uint16]]:
-    """Box sums ``Σ f`` and ``Σ n`` over a box of ``ksize`` (zero outside), 16-bit."""
-    sf, sn = (
-        np.asarray(
+    """Box sums ``Σ f`` and ``Σ n`` over a box of ``ksize`` (zero outside), 16-bit; ``n_sum``:
+    ``Σ n`` when already known (:func:`_rotated_ones_box`)."""
+
+    def box(x: NDArray[np.uint8]) -> NDArray[np.uint16]:
+        return np.asarray(
             cv2.boxFilter(x, cv2.CV_16U, ksize, normalize=False, borderType=cv2.BORDER_CONSTANT),
             dtype=np.uint16,
         )
-        for x in (f, n)
-    )
-    return sf, sn
+
+    return box(f), (box(n) if n_sum is None else n_sum)
+
+
+@functools.lru_cache(maxsize=24)
+def _rotated_ones_box(
+    h: int, w: int, theta: float, dw: int, dh: int, ksize: tuple[int, int]
+) -> NDArray[np.uint16]:
+    """The box sums of :func:`_rotated_ones` over a box of ``ksize`` (:func:`_sums`' second),
+    ``(dh, dw)`` uint16, read-only: the dense support's in-image weights for each of its boxes,
+    which depend on the grid's size, the angle and the box only, so cached like the weights: half
+    of the dense support's box filters (0.3 m benchmark frame: 48 → 24 a frame). 24 entries,
+    the 4 boxes of the 6 angles of one grid size: 0.6 MB each for that frame's 1 m grid (383 ×
+    377 cells, 14 MB in all), 3.4 MB for a 1024 × 768 one (82 MB)."""
+    out = _sums(_rotated_ones(h, w, theta, dw, dh), _rotated_ones(h, w, theta, dw, dh), ksize)[1]
+    out.flags.writeable = False
+    return out
 
 
 def _weighted(sf: NDArray[np.uint16], sn: NDArray[np.uint16], frac: float) -> NDArray[np.float32]:
     """``sf − frac · sn``, float32 (in OpenCV)."""
     return np.asarray(cv2.addWeighted(sf, 1.0, sn, -frac, 0.0, dtype=cv2.CV_32F), dtype=np.float32)
-
-
-def _excess(
-    f: NDArray[np.uint8], n: NDArray[np.uint8], ksize: tuple[int, int], frac: float
-) -> NDArray[np.float32]:
-    """``Σ f − frac · Σ n`` over a box of ``ksize`` (zero outside), float32."""
-    return _weighted(*_sums(f, n, ksize), frac)
 
 
 def adaptive_threshold(membership: NDArray[np.floating], valid: NDArray[np.bool_]) -> float:
