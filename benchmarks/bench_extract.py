@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import json
+import pickle
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -388,7 +392,10 @@ def _run() -> list[dict[str, object]]:
         ortho.data[:768, :1024], ortho.valid[:768, :1024], ortho.transform, ortho.crs, ortho.gsd_m, "crop"
     )
     _timing(rows, crop, "1024 × 768 image", "world ortho crop, 1 m")
-    _timing(rows, _registration_frame(), "0.3 m registration frame", _REG_FRAME_DATA)
+    _timing_fresh(rows, crop, "1024 × 768 image", "world ortho crop, 1 m")
+    frame = _registration_frame()
+    _timing(rows, frame, "0.3 m registration frame", _REG_FRAME_DATA)
+    _timing_fresh(rows, frame, "0.3 m registration frame", _REG_FRAME_DATA)
     return rows
 
 
@@ -480,6 +487,51 @@ def _timing(rows: list[dict[str, object]], img: GeoImage, what: str, data: str) 
                     f"{base}, CPU time of the stage",
                 )
             )
+
+
+# The chain timed in a new interpreter, as ``tan extract`` or ``tan register`` runs it: the
+# benchmark's own process has run the quality rows before (Vegas, DeepGlobe, two worlds), and
+# the same code takes ~10 % more CPU there (2026-12-15: 162 against 140–148 ms on the crop).
+_FRESH = """
+import json, pickle, sys, time
+import cv2
+from threadpoolctl import threadpool_limits
+from tan_gis.features.extract import extract_features
+cv2.setNumThreads(1)
+with open(sys.argv[1], "rb") as f:
+    img = pickle.load(f)  # the benchmark's own temporary file
+with threadpool_limits(limits=1):
+    extract_features(img)
+    runs = []
+    for _ in range(5):
+        c = time.process_time()
+        extract_features(img)
+        runs.append(time.process_time() - c)
+print(json.dumps({"cpu_s": min(runs)}))
+"""
+
+
+def _timing_fresh(rows: list[dict[str, object]], img: GeoImage, what: str, data: str) -> None:
+    """The whole chain's CPU time on ``img`` in a new Python process (warm, best of 5)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "image.pkl"
+        with path.open("wb") as f:
+            pickle.dump(img, f)
+        out = subprocess.run(
+            [sys.executable, "-c", _FRESH, str(path)], capture_output=True, text=True, check=True, timeout=600
+        )
+    cpu = json.loads(out.stdout.strip().splitlines()[-1])["cpu_s"]
+    target = " (target 150 ms)" if what.startswith("1024") else ""
+    rows.append(
+        row(
+            "extraction time",
+            f"{what}, whole chain, fresh process",
+            1000 * cpu,
+            "ms",
+            f"{data}; a new Python process, as the CLI runs it; 1 core (OpenCV and BLAS "
+            f"single-threaded), warm, best of 5, CPU time{target}",
+        )
+    )
 
 
 def run() -> list[dict[str, object]]:

@@ -604,6 +604,11 @@ def register_features(
         there is none.
     """
     p = params or RegistrationParams()
+    if image is not None and image.crs is not None and region.crs is not None and image.crs != region.crs:
+        raise ValidationError(
+            f"register_features: the frame image {image.name} is in {image.crs.name}, the region in "
+            f"{region.crs.name}; give the image the features were extracted on, in the region's CRS"
+        )
     t0 = time.perf_counter()
     frame_lines = _line_geoms(features)
     db = _db_side(region)

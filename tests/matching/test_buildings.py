@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import shapely
 from affine import Affine
+from pyproj import CRS
 from rasterio.features import rasterize
 from shapely.geometry import LineString
 
@@ -206,3 +207,11 @@ def test_the_vector_builder_keeps_footprints_and_their_heights() -> None:
 def test_bad_building_parameters_are_refused(field: str, value: float) -> None:
     with pytest.raises(ValidationError, match=field):
         RegistrationParams(**{field: value})  # type: ignore[arg-type]
+
+
+def test_a_frame_image_in_another_crs_is_refused() -> None:
+    roads, frame_lines = _two_places(0.0)
+    img = _frame_image([])
+    other = GeoImage(img.data, img.valid, img.transform, CRS.from_epsg(32633), img.gsd_m, "frame.tif")
+    with pytest.raises(ValidationError, match=r"frame\.tif.*region's CRS"):
+        register_features(_frame_layers(frame_lines), _region(roads, []), C, image=other, **KW)  # type: ignore[arg-type]
