@@ -375,6 +375,9 @@ def _run() -> list[dict[str, object]]:
         _road_cue_seeds(rows, img, truth)
         _ridge_road_seeds(rows, img, truth)
         _discrimination(rows, img, truth)
+        vegas_img: GeoImage | None = img
+    else:
+        vegas_img = None
     with tempfile.TemporaryDirectory() as tmp:
         files = write_world(WorldSpec(size_m=1200.0, gsd_m=1.0, seed=11), tmp, n_movers=0)
         for epoch in (1, 2):
@@ -396,6 +399,10 @@ def _run() -> list[dict[str, object]]:
     frame = _registration_frame()
     _timing(rows, frame, "0.3 m registration frame", _REG_FRAME_DATA)
     _timing_fresh(rows, frame, "0.3 m registration frame", _REG_FRAME_DATA)
+    if vegas_img is not None:  # the second size: the whole 1300 × 1300 tile
+        tile_data = "SpaceNet Vegas tile (real, 11-bit grey, 0.3 m)"
+        _timing(rows, vegas_img, "1300 × 1300 tile", tile_data)
+        _timing_fresh(rows, vegas_img, "1300 × 1300 tile", tile_data)
     return rows
 
 
