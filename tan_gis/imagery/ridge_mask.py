@@ -23,11 +23,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tan_gis._errors import ValidationError
-from tan_gis.imagery.classify import Classification
+from tan_gis.imagery.classify import CLASSES, OTHER, ROAD, WATER, Classification
 from tan_gis.imagery.raster import GeoImage
 from tan_gis.imagery.road_cue import _coarse_tone, _dark_ridge
 
-__all__ = ["RidgeMask", "keep_wide_components", "ridge_road_classification", "width_tested_ridge"]
+__all__ = [
+    "RidgeMask",
+    "flat_field_tone",
+    "keep_wide_components",
+    "ridge_road_classification",
+    "shadow_robust_road_classification",
+    "width_tested_ridge",
+]
 
 #: Road-scale and line-scale Gaussians of :func:`ridge_road_classification`, metres: about
 #: half the width of the 8–14 m roads of the benchmark worlds (their residential and primary
@@ -260,3 +267,129 @@ def ridge_road_classification(
         image.grey, image.gsd_m, valid=image.valid, sigma_m=sigma_m, fine_sigma_m=fine_sigma_m
     )
     return Classification.from_mask(ridge.mask, image.valid)
+
+
+def flat_field_tone(
+    tone: NDArray[np.floating],
+    gsd_m: float,
+    *,
+    valid: NDArray[np.bool_] | None = None,
+    radius_m: float = 12.0,
+    cell_m: float = 1.8,
+) -> NDArray[np.float32]:
+    """``tone`` divided by its grey closing with a disk of ``radius_m`` metres (on a ``cell_m``
+    grid, bilinearly back): a multiplicative illumination that varies over more than the disk —
+    a cloud shadow, a low sun's ramp — is divided out, while a dark bar narrower than the disk
+    (a road) keeps its contrast *ratio* to its surroundings. Shape and pixels of ``tone``; about
+    1 on lit and shaded ground alike, below 1 on dark bars. Invalid pixels are filled with the
+    mean valid tone first (a nodata border is no illumination)."""
+    g = np.ascontiguousarray(tone, dtype=np.float32)
+    if valid is not None and not np.all(valid):
+        g = np.where(valid, g, np.float32(g[valid].mean() if np.any(valid) else 0.0))
+    rows, cols = g.shape
+    f = max(1, int(round(cell_m / gsd_m)))
+    small = cv2.resize(g, (max(1, cols // f), max(1, rows // f)), interpolation=cv2.INTER_AREA)
+    r = max(1, int(round(radius_m * small.shape[1] / (gsd_m * cols))))
+    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    env = cv2.morphologyEx(small, cv2.MORPH_CLOSE, disk, borderType=cv2.BORDER_REPLICATE)
+    env = cv2.resize(env, (cols, rows), interpolation=cv2.INTER_LINEAR)
+    return np.asarray(g / np.maximum(env, np.float32(0.02)), np.float32)
+
+
+def _blue_chromaticity(data: NDArray[np.floating], gsd_m: float, smooth_m: float) -> NDArray[np.float32]:
+    """``(b − r) / (r + g + b)`` of the bands smoothed by a Gaussian of ``smooth_m`` metres: a
+    ratio of bands, which a multiplicative shadow leaves unchanged (the Gaussian is linear, so
+    ``b − r`` and ``r + g + b`` are smoothed as two planes instead of three bands)."""
+    d = np.asarray(data[..., :3], dtype=np.float32)
+    planes = np.ascontiguousarray(np.stack([d[..., 2] - d[..., 0], d.sum(axis=2)], axis=2))
+    s = cv2.GaussianBlur(planes, (0, 0), smooth_m / gsd_m)
+    return np.asarray(s[..., 0] / (s[..., 1] + np.float32(3 / 255)), np.float32)
+
+
+def shadow_robust_road_classification(
+    image: GeoImage,
+    *,
+    sigma_m: float = RIDGE_EVIDENCE_SIGMA_M,
+    fine_sigma_m: float = RIDGE_EVIDENCE_FINE_SIGMA_M,
+    flat_radius_m: float = 12.0,
+    min_strength: float = 0.06,
+    max_chroma: float = 0.09,
+    min_water_blue: float = 0.08,
+    smooth_m: float = 0.9,
+    neutral_m: float = 1.0,
+) -> Classification:
+    """Road and water of a colour frame whose light changed: the dark ridges of its
+    :func:`flat_field_tone`, kept where the colour is neutral, and water where it is blue.
+
+    Under the benchmark's strong change (dry season, gamma, contrast, cloud shadows over half the
+    frame, blur) the colour classes take the forest's shadow edges for road, and the tone's dark
+    ridges (:func:`ridge_road_classification`) lose the roads inside the shadows (their strength
+    halves) and add the shadow edges, forest borders and river banks. Three things survive the
+    change: a road stays a dark bar *relative to its surroundings* (the flat-field tone divides the
+    shadow out), asphalt stays neutral grey (``|b − r| / (r + g + b)``, a band ratio, which the
+    shadow does not change: 0.02–0.03 on the world's roads, lit or shaded, 0.16–0.22 on fields,
+    forest and water), and water stays blue (``(b − r) / (r + g + b)`` +0.15 against −0.19 for
+    everything else). So: road = width-tested dark ridge of the flat-field tone (strength
+    ``min_strength``, in ratio units) where the chromaticity is below ``max_chroma``; water =
+    valid non-road pixels whose blue chromaticity exceeds ``min_water_blue``; the rest "other".
+    Grey images (one band) get :func:`ridge_road_classification` unchanged.
+
+    The thresholds were set on world seed 7's strong-change frames and are absolute colour
+    ratios: imagery with a colour cast (a blue haze, a white balance off) moves them. Used by
+    :func:`~tan_gis.matching.register.register_frame`'s dark-ridge fallback on frames only; the
+    imagery DB's ridge layers keep :func:`ridge_road_classification` (``docs/registration.md``).
+
+    Parameters
+    ----------
+    image : GeoImage
+        A ground image on its working grid (a rectified frame, e.g.
+        :func:`tan_gis.imagery.model.work_image`), 3 bands in 0–1 (or 1 band: see above).
+    sigma_m, fine_sigma_m : float
+        Road-scale and line-scale Gaussians of :func:`width_tested_ridge`, metres.
+    flat_radius_m : float
+        Radius of the flat field's closing, metres (wider than the roads' half-width).
+    min_strength : float
+        Least ridge strength of the flat-field tone (its units are ratios, about 1 off the roads).
+    max_chroma : float
+        Largest ``|b − r| / (r + g + b)`` of a road pixel.
+    min_water_blue : float
+        Least ``(b − r) / (r + g + b)`` of a water pixel.
+    smooth_m : float
+        Gaussian of the chromaticity, metres.
+    neutral_m : float
+        A road pixel's colour must be neutral over a disk of this radius, metres (a road is
+        wider than the one-or-two-pixel neutral strip between two complementary colours).
+
+    Returns
+    -------
+    Classification
+        Memberships 1 for road, water or "other" on the valid pixels; labels −1 where invalid.
+    """
+    valid = np.asarray(image.valid, dtype=bool)
+    if image.data.shape[2] < 3:
+        return ridge_road_classification(image, sigma_m=sigma_m, fine_sigma_m=fine_sigma_m)
+    for name, value in (("flat_radius_m", flat_radius_m), ("min_strength", min_strength),
+                        ("max_chroma", max_chroma), ("smooth_m", smooth_m), ("neutral_m", neutral_m)):  # fmt: skip
+        if not (np.isfinite(value) and value > 0):
+            raise ValidationError(
+                f"shadow_robust_road_classification: {name} must be finite and > 0, got {value}"
+            )
+    blue = _blue_chromaticity(image.data, image.gsd_m, smooth_m)
+    tone = flat_field_tone(image.grey, image.gsd_m, valid=valid, radius_m=flat_radius_m)
+    road = width_tested_ridge(
+        tone, image.gsd_m, valid=valid, sigma_m=sigma_m, fine_sigma_m=fine_sigma_m, min_strength=min_strength
+    ).mask
+    # asphalt is neutral; shadow and forest edges are not. Neutral over a disk of neutral_m: where
+    # blue water meets a yellow field the chromaticity passes through 0 on a strip of a pixel
+    # or two, which the river's own dark ridge would otherwise keep as two thin "roads"
+    neutral = (np.abs(blue) < np.float32(max_chroma)).view(np.uint8)
+    r = max(1, int(round(neutral_m / image.gsd_m)))
+    neutral = cv2.erode(neutral, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1)))
+    road &= neutral.astype(bool)
+    water = (blue > np.float32(min_water_blue)) & valid & ~road
+    m = np.zeros((*valid.shape, len(CLASSES)), np.float32)
+    m[..., ROAD] = road
+    m[..., WATER] = water
+    m[..., OTHER] = valid & ~road & ~water
+    labels = np.where(valid, np.where(road, ROAD, np.where(water, WATER, OTHER)), -1).astype(np.int8)
+    return Classification(m, labels, np.array([ROAD, WATER, OTHER], dtype=np.int64))

@@ -46,7 +46,7 @@ from tan_gis.imagery.dem import DEM
 from tan_gis.imagery.model import work_image
 from tan_gis.imagery.onboard import rectify_frame, single_threaded
 from tan_gis.imagery.raster import GeoImage, percentile_stretch
-from tan_gis.imagery.ridge_mask import ridge_road_classification
+from tan_gis.imagery.ridge_mask import shadow_robust_road_classification
 from tan_gis.matching.edges import EdgeMap, edge_map, outline_contrast, outline_samples
 from tan_gis.matching.intersections import IntersectionSet, match_intersections
 from tan_gis.matching.lines import (
@@ -1119,9 +1119,10 @@ def register_frame(
         (``benchmarks/results.md``, ``ridge road`` rows).
     ridge_fallback : bool
         When the colour classes give no fix (and no ``classification`` is given), extract the
-        frame once more with the road taken from its tone alone — dark bars of road width
-        (:func:`~tan_gis.imagery.ridge_mask.ridge_road_classification`) — and associate those
-        lines, under the stricter ``params.ridge_min_inlier_fraction``, with the DB's roads
+        frame once more with the road taken from its tone — dark bars of road width, of the
+        tone with the cloud shadows divided out and where the colour is neutral, and water
+        where it is blue (:func:`~tan_gis.imagery.ridge_mask.shadow_robust_road_classification`;
+        a grey frame's dark bars of its plain tone) — and associate those lines and shores, under the stricter ``params.ridge_min_inlier_fraction``, with the DB's roads
         and, when they give no fix and the DB has them (an imagery DB,
         :attr:`~tan_gis.refdb.query.Region.ridge`), with the DB's own dark-ridge roads. This is
         for frames whose colours changed (season, low sun, cloud shadows), and for roads the
@@ -1130,9 +1131,11 @@ def register_frame(
         ``"ridge"`` among its ``modules``, ``details["evidence"] == "dark ridge"`` and
         ``details["ridge_against"]`` ``"roads"`` or ``"ridge roads"``. Default on. On the
         benchmark worlds (seeds 7, 11 and 5, vector DB, 15 frames per case: same epoch /
-        other season / strong change), fixes rise from 33/18/1 to 36/21/7 with no false fix; the
-        inlier threshold was chosen on these frames
-        (``docs/registration.md``).
+        other season / strong change), fixes rose from 33/18/1 to 36/21/7 with no false fix
+        (the inlier threshold was chosen on these frames) with the plain tone's dark bars; the
+        shadow-divided, neutral-gated ridge and the blue water then took the strong-change
+        frames of seeds 7, 11, 5 and 9 (held out) from 4/3/4/2 to 6/13/9/8 of 15, the other
+        season's from 11/12/9/11 to 13/15/13/12, with no false fix (``docs/registration.md``).
 
     Returns
     -------
@@ -1264,7 +1267,7 @@ def register_frame(
         t_a, c_a = time.perf_counter(), time.process_time()
         with single_threaded():
             work = work_image(rect, work_gsd_m)
-            fs = extract_features(work, classification=ridge_road_classification(work), seed=seed)
+            fs = extract_features(work, classification=shadow_robust_road_classification(work), seed=seed)
         t_b, c_b = time.perf_counter(), time.process_time()
         feat_s, feat_c = feat_s + (t_b - t_a), feat_c + (c_b - c_a)
         p = params or RegistrationParams()

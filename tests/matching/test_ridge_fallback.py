@@ -1,5 +1,5 @@
 """The dark-ridge fallback of ``register_frame``: when the colour classes give no fix, the road
-from the frame's tone alone (``imagery.ridge_mask.ridge_road_classification``) is associated,
+from the frame's tone (``imagery.ridge_mask.shadow_robust_road_classification``) is associated,
 under a stricter inlier fraction."""
 
 from __future__ import annotations
