@@ -384,8 +384,8 @@ def shadow_robust_road_classification(
     # or two, which the river's own dark ridge would otherwise keep as two thin "roads"
     neutral = (np.abs(blue) < np.float32(max_chroma)).view(np.uint8)
     r = max(1, int(round(neutral_m / image.gsd_m)))
-    neutral = cv2.erode(neutral, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1)))
-    road &= neutral.astype(bool)
+    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    road &= np.asarray(cv2.erode(neutral, disk), np.uint8).astype(bool)
     water = (blue > np.float32(min_water_blue)) & valid & ~road
     m = np.zeros((*valid.shape, len(CLASSES)), np.float32)
     m[..., ROAD] = road
