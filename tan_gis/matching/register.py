@@ -1267,7 +1267,12 @@ def register_frame(
         t_a, c_a = time.perf_counter(), time.process_time()
         with single_threaded():
             work = work_image(rect, work_gsd_m)
+            colour = fs
             fs = extract_features(work, classification=shadow_robust_road_classification(work), seed=seed)
+            # the tone gives roads and water, no vegetation: the colour pass's vegetation edges
+            # go with them, for the vegetation tie-break of an ambiguous dark-ridge fit (imagery
+            # DBs; world seeds 7, 11, 5, 9, other season and strong change: one frame gained)
+            fs = replace(fs, layers={**fs.layers, VEGETATION_EDGES: colour.layers[VEGETATION_EDGES]})
         t_b, c_b = time.perf_counter(), time.process_time()
         feat_s, feat_c = feat_s + (t_b - t_a), feat_c + (c_b - c_a)
         p = params or RegistrationParams()
