@@ -192,7 +192,11 @@ class RegistrationParams:
         colour classes': on the benchmark worlds (seeds 7, 11 and 5 × 3 epochs, vector DB)
         its right fixes have 0.78–1.0 of their samples within 2 m of a DB line, with one
         exception of 0.52–0.69 per seed and epoch, and every fix more than 4 m off 0.55–0.75
-        (``docs/registration.md``).
+        (``docs/registration.md``); that was 0.8. With the shadow-robust road of the fallback
+        (:func:`~tan_gis.imagery.ridge_mask.shadow_robust_road_classification`) frames whose
+        road is not all in the DB fitted 74–77 %: at 0.75, seeds 7, 11, 5 and 9 × 3 epochs ×
+        vector and imagery DB (360 frames) gained 8 strong-change fixes (errors 0.6–1.2 m), no
+        false fix, the largest strong-change error 1.8 m.
     building_tiebreak : bool
         When the lines are refused as ambiguous and the region has a ``buildings`` layer (a
         vector DB from OSM or a cadastre), take the DB's building outlines into the frame at
@@ -246,7 +250,7 @@ class RegistrationParams:
     residual_corr_m: float = 50.0
     vegetation_evidence: bool = True
     vegetation_min_inlier_fraction: float = 0.8
-    ridge_min_inlier_fraction: float = 0.8
+    ridge_min_inlier_fraction: float = 0.75
     building_tiebreak: bool = True
     min_building_contrast: float = 2.0
     min_building_ratio: float = 1.4

@@ -120,7 +120,7 @@ def test_the_ridge_fix_must_fit_more_tightly(monkeypatch: pytest.MonkeyPatch) ->
 
     monkeypatch.setattr(reg, "register_features", capture)
     res = reg.register_frame(frame, CAM, prior, region, sigma_h_m=20.0, height_m=0.0)
-    assert res and [p is None or p.min_inlier_fraction for p in params] == [True, 0.8]
+    assert res and [p is None or p.min_inlier_fraction for p in params] == [True, 0.75]
     strict = reg.RegistrationParams(ridge_min_inlier_fraction=1.0)
     refused = reg.register_frame(frame, CAM, prior, region, sigma_h_m=20.0, height_m=0.0, params=strict)
     assert not refused and "; from the dark-ridge road: " in refused.reason
