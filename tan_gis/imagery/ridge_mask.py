@@ -282,17 +282,13 @@ def flat_field_tone(
     a cloud shadow, a low sun's ramp — is divided out, while a dark bar narrower than the disk
     (a road) keeps its contrast *ratio* to its surroundings. Shape and pixels of ``tone``; about
     1 on lit and shaded ground alike, below 1 on dark bars. Invalid pixels are filled with the
-    mean valid tone first (a nodata border is no illumination)."""
+    mean valid tone first (a nodata border is no illumination); their output is meaningless."""
     g = np.ascontiguousarray(tone, dtype=np.float32)
-    if valid is not None and not np.all(valid):
-        g = np.where(valid, g, np.float32(g[valid].mean() if np.any(valid) else 0.0))
-    rows, cols = g.shape
-    f = max(1, int(round(cell_m / gsd_m)))
-    small = cv2.resize(g, (max(1, cols // f), max(1, rows // f)), interpolation=cv2.INTER_AREA)
-    r = max(1, int(round(radius_m * small.shape[1] / (gsd_m * cols))))
+    small, cell = _coarse_tone(g, gsd_m, valid, cell_m, "flat_field_tone")  # filled, area-averaged
+    r = max(1, int(round(radius_m / cell)))
     disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
     env = cv2.morphologyEx(small, cv2.MORPH_CLOSE, disk, borderType=cv2.BORDER_REPLICATE)
-    env = cv2.resize(env, (cols, rows), interpolation=cv2.INTER_LINEAR)
+    env = cv2.resize(env, (g.shape[1], g.shape[0]), interpolation=cv2.INTER_LINEAR)
     return np.asarray(g / np.maximum(env, np.float32(0.02)), np.float32)
 
 

@@ -272,6 +272,15 @@ class RegistrationParams:
                 f"min_building_ratio must be a finite number >= 1 (the picked placement's contrast "
                 f"over every other's), got {self.min_building_ratio!r}"
             )
+        if not (np.isfinite(self.min_building_contrast) and self.min_building_contrast > 0.0):
+            raise ValidationError(
+                f"min_building_contrast must be a finite number > 0 (1 = the frame's mean gradient), "
+                f"got {self.min_building_contrast!r}"
+            )
+        if not (isinstance(self.min_building_samples, int) and self.min_building_samples >= 1):
+            raise ValidationError(
+                f"min_building_samples must be a whole number >= 1 of outline samples, got {self.min_building_samples!r}"
+            )
         if not (np.isfinite(self.building_tolerance_m) and self.building_tolerance_m >= 0.0):
             raise ValidationError(
                 f"building_tolerance_m must be a finite length >= 0 metres, got {self.building_tolerance_m!r}"

@@ -59,12 +59,12 @@ def test_the_road_is_found_in_the_shadow_and_the_river_is_water() -> None:
     assert np.allclose(m.sum(axis=2), 1.0) and (m[..., ROAD] == road).all()
 
 
-def test_the_plain_tone_loses_the_shaded_road_or_takes_the_river() -> None:
-    # what the frame's fallback did before: the tone's dark ridges of the same scene
+def test_the_plain_tone_takes_the_river_for_road() -> None:
+    # what the frame's fallback did before, on the same scene: the river is a dark bar of road
+    # width, so the tone's dark ridges call most of it road (the new gate: none of it)
     img, truth = _scene()
     road = ridge_road_classification(img).labels == ROAD
-    core = truth["road"] & (np.abs(np.mgrid[0:N, 0:N][0] - 300) * GSD < 2.0)
-    assert (road & truth["river"]).mean() > 0.0 or road[core & truth["shadow_left"]].mean() < 0.8
+    assert road[truth["river"]].mean() > 0.5
 
 
 def test_the_flat_field_divides_the_shadow_out() -> None:

@@ -153,34 +153,25 @@ def test_the_buildings_can_overrule_the_lines_winner() -> None:
     assert details["buildings"]["after_swap"]["picked"] == "winner"
 
 
-def test_buildings_repeated_at_both_places_decide_nothing() -> None:
+def _refused_by_the_buildings(db_houses: list[shapely.Polygon], seen: list[shapely.Polygon]) -> str:
+    """The building tie-break's reason for leaving the two-places tie unbroken, with
+    ``db_houses`` in the DB and ``seen`` (DB metres) on the frame's image."""
     roads, frame_lines = _two_places(0.0)
-    houses = _houses(1)
-    region = _region(roads, houses + _shifted(houses, EAST))
-    out = register_features(
-        _frame_layers(frame_lines),
-        region,
-        C,
-        image=_frame_image(houses),
-        **KW,  # type: ignore[arg-type]
-    )
+    frame = _frame_layers(frame_lines)
+    out = register_features(frame, _region(roads, db_houses), C, image=_frame_image(seen), **KW)  # type: ignore[arg-type]
     assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason, out
-    assert "no placement stands out" in out.details["buildings"]["rivals"]["reason"]
+    return str(out.details["buildings"]["rivals"]["reason"])
+
+
+def test_buildings_repeated_at_both_places_decide_nothing() -> None:
+    houses = _houses(1)
+    assert "no placement stands out" in _refused_by_the_buildings(houses + _shifted(houses, EAST), houses)
 
 
 def test_a_few_houses_at_the_frame_s_edge_decide_nothing() -> None:
-    roads, frame_lines = _two_places(0.0)
     houses = _houses(1, n=1)
-    region = _region(roads, houses + _shifted(_houses(2, n=1), EAST))
-    out = register_features(
-        _frame_layers(frame_lines),
-        region,
-        C,
-        image=_frame_image(houses),
-        **KW,  # type: ignore[arg-type]
-    )
-    assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason, out
-    assert "too few building outline samples" in out.details["buildings"]["rivals"]["reason"]
+    reason = _refused_by_the_buildings(houses + _shifted(_houses(2, n=1), EAST), houses)
+    assert "too few building outline samples" in reason
 
 
 def test_the_vector_builder_keeps_footprints_and_their_heights() -> None:
@@ -202,7 +193,13 @@ def test_the_vector_builder_keeps_footprints_and_their_heights() -> None:
 
 @pytest.mark.parametrize(
     "field, value",
-    [("min_building_ratio", 0.9), ("min_building_ratio", np.nan), ("building_tolerance_m", -1.0)],
+    [
+        ("min_building_ratio", 0.9),
+        ("min_building_ratio", np.nan),
+        ("building_tolerance_m", -1.0),
+        ("min_building_contrast", 0.0),
+        ("min_building_samples", 0),
+    ],
 )
 def test_bad_building_parameters_are_refused(field: str, value: float) -> None:
     with pytest.raises(ValidationError, match=field):
