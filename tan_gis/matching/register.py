@@ -213,7 +213,10 @@ class RegistrationParams:
         over 0.9–2.2).
     min_building_ratio : float
         ... and this many times every other candidate's (a wrong winner whose rivals were
-        wrong too scored 1.45 against 1.19).
+        wrong too scored 1.45 against 1.19). 1.3: a right placement under the strong change
+        scored 2.25 against 1.67 (world seed 7, #11); 1.4 → 1.3 on seeds 7/11/5/9 × 3 epochs
+        (180 frames, vector DB): +2 strong-change fixes (0.27 m, 0.51 m), the other counts
+        the same, no false fix.
     min_building_samples : int
         Every candidate needs this many outline samples (0.5 m apart) inside the frame, or the
         buildings do not decide (200 m of outline: a few houses at a frame's edge decide nothing).
@@ -253,7 +256,7 @@ class RegistrationParams:
     ridge_min_inlier_fraction: float = 0.75
     building_tiebreak: bool = True
     min_building_contrast: float = 2.0
-    min_building_ratio: float = 1.4
+    min_building_ratio: float = 1.3
     min_building_samples: int = 400
     building_tolerance_m: float = 0.0
 
