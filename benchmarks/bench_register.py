@@ -26,6 +26,7 @@ import cv2
 import geopandas as gpd
 import numpy as np
 import rasterio
+import shapely
 from affine import Affine
 from rasterio.windows import from_bounds
 
@@ -177,6 +178,32 @@ def _orb(
     return errs, times
 
 
+#: A frame's DB lines pin both axes when, in their weakest direction, they add up to this many
+#: 2 m samples of line across it (120 m): the smallest eigenvalue of the sum of the line
+#: normals' outer products (:func:`_line_constraint`). Chosen from the strong-change frames of
+#: world seeds 7, 11, 5 and 9 (docs/registration.md, eleventh round): below it none was fixed.
+MIN_CONSTRAINT_SAMPLES = 60.0
+
+
+def _line_constraint(region: Region, cam: PinholeCamera, pose: Pose, crs: Any) -> float:
+    """How well the DB's road centrelines and shorelines inside the frame's true footprint pin a
+    planar fit in its weakest direction: the smallest eigenvalue of ``sum(n nᵀ)`` over the lines'
+    unit normals ``n`` every 2 m (in samples; a straight road alone gives 0). A diagnostic of the
+    benchmark (it uses the truth), telling frames the DB cannot fix from frames it could."""
+    fp = footprint(cam, pose, height_m=0.0, crs=crs)
+    geoms = [g for name in ("road_centrelines", "shorelines") for g in region.layers[name].geometry]
+    info = np.zeros((2, 2))
+    for part in shapely.get_parts(shapely.intersection(np.asarray(geoms, dtype=object), fp)):
+        if part.is_empty or part.geom_type != "LineString" or part.length < 4.0:
+            continue
+        pts = shapely.get_coordinates(part.interpolate(np.arange(0.0, part.length, 2.0)))
+        t = np.gradient(pts, axis=0)
+        t /= np.linalg.norm(t, axis=1, keepdims=True) + 1e-12
+        n = np.column_stack([-t[:, 1], t[:, 0]])
+        info += n.T @ n
+    return float(np.linalg.eigvalsh(info)[0])
+
+
 def _report(
     rows: list[dict[str, object]],
     bench: str,
@@ -282,7 +309,25 @@ def _world(rows: list[dict[str, object]], tmp: Path) -> None:
             (f"ours, imagery DB (epoch 1), anchored ({ANCHOR})", img_of, ANCHOR),
         ):
             split: list[tuple[float, float, float, float]] = []
-            _report(rows, bench, name, *_ours(cases, cam, region_of, crs, split, anchor), data)
+            errs, times = _ours(cases, cam, region_of, crs, split, anchor)
+            _report(rows, bench, name, errs, times, data)
+            if name == "ours, vector DB":
+                # where the frame can be fixed at all: the DB lines in view pin both axes
+                pinned = [
+                    _line_constraint(vec_region, cam, c.truth, crs) >= MIN_CONSTRAINT_SAMPLES for c in cases
+                ]
+                sub = [e for e, k in zip(errs, pinned, strict=True) if k]
+                rows.append(
+                    row(
+                        bench,
+                        f"{name}: success where its lines pin both axes",
+                        100.0 * sum(e is not None and e <= 5.0 for e in sub) / max(len(sub), 1),
+                        "%",
+                        data + f"; the {len(sub)} of {len(cases)} frames whose DB roads and shorelines "
+                        f"in view give >= {MIN_CONSTRAINT_SAMPLES:.0f} samples (2 m) across their "
+                        "weakest direction (a diagnostic from the true pose)",
+                    )
+                )
             if split:
                 f_s, a_s, f_c, a_c = np.median(np.asarray(split), axis=0)
                 d = data + "; median, 1 process"
