@@ -41,7 +41,7 @@ from tan_gis.refdb import ImageryParams, ReferenceDB, build_reference_db
 from tan_gis.refdb.build import layers_from_vectors
 from tan_gis.refdb.io import read_vectors_gpkg
 from tan_gis.refdb.query import Region
-from tan_gis.refdb.schema import BUILDINGS
+from tan_gis.refdb.schema import BUILDINGS, PARCELS
 from tan_gis.sim.effects import apply_effects
 from tan_gis.sim.io import write_world
 from tan_gis.sim.render import render_frame
@@ -244,11 +244,13 @@ def _world(rows: list[dict[str, object]], tmp: Path) -> None:
     files = write_world(spec, tmp / "world", n_movers=0)
     vec = read_vectors_gpkg(files["vectors_epoch1"])
     crs = vec["roads"].crs
-    # the world's vectors as a map gives them: roads, water, forest and building footprints; the
-    # same DB without its buildings measures the building tie-break (RegistrationParams)
+    # the world's vectors as a map gives them: roads, water, forest, building footprints and land
+    # parcels; the same DB without its buildings measures the building tie-break, without its
+    # parcels the outline resolver (RegistrationParams)
     vec_layers = layers_from_vectors(crs=crs, source="world vectors", **vec)
     vec_region = Region.from_layers(vec_layers)
     no_buildings = Region.from_layers({k: v for k, v in vec_layers.items() if k != BUILDINGS})
+    no_parcels = Region.from_layers({k: v for k, v in vec_layers.items() if k != PARCELS})
     t = time.perf_counter()
     img_db = build_reference_db(
         tmp / "img.gpkg",
@@ -281,6 +283,9 @@ def _world(rows: list[dict[str, object]], tmp: Path) -> None:
     def vec_nob_of(c: Case) -> Region:
         return no_buildings
 
+    def vec_nop_of(c: Case) -> Region:
+        return no_parcels
+
     def img_of(c: Case) -> Region:
         return load_search_region(idb, cam, c.prior, sigma_h_m=c.sigma_h, height_m=0.0)
 
@@ -305,6 +310,7 @@ def _world(rows: list[dict[str, object]], tmp: Path) -> None:
         for name, region_of, anchor in (
             ("ours, vector DB", vec_of, "off"),
             ("ours, vector DB without its buildings", vec_nob_of, "off"),
+            ("ours, vector DB without its parcels", vec_nop_of, "off"),
             ("ours, imagery DB (epoch 1)", img_of, "off"),
             (f"ours, imagery DB (epoch 1), anchored ({ANCHOR})", img_of, ANCHOR),
         ):

@@ -170,6 +170,10 @@ def test_registration_stage(demo_dir: Path) -> None:
     assert s["db_buildings"] > 50  # 96 in the quick world
     decided = fixes["ok"].astype(bool) & fixes["modules"].astype(str).str.contains("buildings")
     assert s["frames_fixed_by_buildings"] == int(decided.sum())
+    # and its land parcels (the world's fields); a frame their outlines placed says so
+    assert s["db_parcels"] > 5
+    placed = fixes["ok"].astype(bool) & fixes["modules"].astype(str).str.contains("outlines")
+    assert s["frames_placed_by_outlines"] == int(placed.sum())
 
 
 def _check_dark_ridge_counts(s: dict[str, object], fixes: gpd.GeoDataFrame) -> None:
@@ -197,6 +201,7 @@ def test_registration_against_the_imagery_db_is_anchored(demo_dir: Path) -> None
     veg = fixes_["ok"].astype(bool) & fixes_["modules"].astype(str).str.contains("vegetation")
     assert s["frames_fixed_with_vegetation_evidence"] <= int(veg.sum())
     assert s["db_buildings"] == 0 and s["frames_fixed_by_buildings"] == 0  # no footprints in imagery
+    assert s["db_parcels"] == 0 and s["frames_placed_by_outlines"] == 0  # nor parcels
     assert 0 <= s["frames_anchored_then_own_classifier"] <= s["frames"]
     assert s["registered"] >= 2 and s["false_fixes_over_5m"] == 0
     fixes = gpd.read_file(demo_dir / "fixes_imagery_db.gpkg", layer="fixes")

@@ -39,7 +39,7 @@ def _field_map(values: tuple[str, ...]) -> dict[str, str]:
     "--vectors",
     type=_FILE,
     multiple=True,
-    help="GeoPackage with layers roads, water, forest, buildings (any present); repeatable.",
+    help="GeoPackage with layers roads, water, forest, buildings, parcels (any present); repeatable.",
 )
 @click.option("--roads", type=_FILE, multiple=True, help="Road lines, any OGR format; repeatable.")
 @click.option("--water", type=_FILE, multiple=True, help="Water polygons, any OGR format; repeatable.")
@@ -49,6 +49,12 @@ def _field_map(values: tuple[str, ...]) -> dict[str, str]:
     type=_FILE,
     multiple=True,
     help="Building footprint polygons, any OGR format; repeatable (OSM extracts bring their own).",
+)
+@click.option(
+    "--parcels",
+    type=_FILE,
+    multiple=True,
+    help="Land parcel (field) polygons of a parcel register or cadastre, any OGR format; repeatable.",
 )
 @click.option("--field", "fields", multiple=True, help="Column of --roads files: road_class=COLUMN.")
 @click.option("--crs", default=None, help="Projected CRS of the DB (default: UTM of the inputs' centre).")
@@ -82,6 +88,7 @@ def build(
     water: tuple[Path, ...],
     forest: tuple[Path, ...],
     buildings: tuple[Path, ...],
+    parcels: tuple[Path, ...],
     fields: tuple[str, ...],
     crs: str | None,
     epoch: str,
@@ -106,6 +113,7 @@ def build(
             water=water,
             forest=forest,
             buildings=buildings,
+            parcels=parcels,
             field_map=_field_map(fields),
             crs=crs,
             epoch=epoch,

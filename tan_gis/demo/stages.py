@@ -94,6 +94,7 @@ def registration_stage(
         ridge_db_fixed = 0  # of those, the ones fixed against the DB's own dark-ridge roads
         veg_fixed = 0  # frames fixed with their vegetation edges as evidence (imagery DBs only)
         bld_fixed = 0  # frames the lines left ambiguous and the DB's buildings decided
+        outl_fixed = 0  # frames the lines pinned one way only and the DB's outlines placed along it
         for k, r in enumerate(truth.itertuples()):
             report(progress, "register", k / len(truth), f"{name} DB: frame {k + 1}/{len(truth)}")
             x, y = to_projected(r.lat_deg, r.lon_deg, db.crs)
@@ -122,6 +123,7 @@ def registration_stage(
             ridge_db_fixed += bool(res) and res.details.get("ridge_against") == "ridge roads"
             veg_fixed += bool(res) and "vegetation_evidence" in res.details
             bld_fixed += bool(res) and "buildings" in res.modules
+            outl_fixed += bool(res) and "outlines" in res.modules
             timing = res.details.get("timing", {})
             split.append((timing.get("features_ms", np.nan), timing.get("association_ms", np.nan)))
             row = fix_row(r.file, res)
@@ -153,8 +155,10 @@ def registration_stage(
             "frames_fixed_against_db_ridge_roads": ridge_db_fixed,
             "frames_fixed_with_vegetation_evidence": veg_fixed,
             "frames_fixed_by_buildings": bld_fixed,
+            "frames_placed_by_outlines": outl_fixed,
             "db_ridge_centrelines": db.counts().get("ridge_centrelines", 0),
             "db_buildings": db.counts().get("buildings", 0),
+            "db_parcels": db.counts().get("parcels", 0),
         }
     return {"paths": paths, "summary": summary}
 

@@ -37,7 +37,7 @@ from tan_gis.imagery.raster import GeoImage
 from tan_gis.matching.lines import sample_lines
 from tan_gis.matching.result import Rigid2D
 
-__all__ = ["EdgeMap", "edge_map", "outline_contrast", "outline_samples"]
+__all__ = ["EdgeMap", "edge_map", "outline_contrast", "outline_contrasts", "outline_samples"]
 
 
 @dataclass(frozen=True)
@@ -114,3 +114,33 @@ def outline_contrast(edges: EdgeMap, outlines_xy: NDArray[np.float64], motion: R
     if n == 0:
         return float("nan"), 0
     return float(edges.magnitude[ri[keep], ci[keep]].mean()), n
+
+
+def outline_contrasts(
+    edges: EdgeMap,
+    outlines_xy: NDArray[np.float64],
+    theta_rad: NDArray[np.float64],
+    tx: NDArray[np.float64],
+    ty: NDArray[np.float64],
+    centre: tuple[float, float],
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """:func:`outline_contrast` under ``M`` motions at once: rotations ``theta_rad`` and
+    translations ``tx``, ``ty`` (each ``(M,)``, metres) about ``centre`` (prior placement → DB,
+    as :class:`~tan_gis.matching.result.Rigid2D`). Returns the ``(M,)`` contrasts (NaN where no
+    sample fell in the core) and sample counts."""
+    th = np.asarray(theta_rad, dtype=np.float64)[:, None]
+    c, s = np.cos(th), np.sin(th)
+    dx = outlines_xy[None, :, 0] - centre[0] - np.asarray(tx, dtype=np.float64)[:, None]
+    dy = outlines_xy[None, :, 1] - centre[1] - np.asarray(ty, dtype=np.float64)[:, None]
+    x, y = c * dx + s * dy + centre[0], -s * dx + c * dy + centre[1]
+    a = edges.to_pixel
+    ci = np.floor(a.a * x + a.b * y + a.c).astype(np.intp)
+    ri = np.floor(a.d * x + a.e * y + a.f).astype(np.intp)
+    rows, cols = edges.core.shape
+    inside = (ci >= 0) & (ri >= 0) & (ci < cols) & (ri < rows)
+    flat = np.where(inside, ri * cols + ci, 0)
+    keep = inside & edges.core.ravel()[flat]
+    n = keep.sum(axis=1)
+    total = np.where(keep, edges.magnitude.ravel()[flat], 0.0).sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(n > 0, total / n, np.nan), n

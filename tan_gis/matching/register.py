@@ -19,7 +19,11 @@
    or when the fine alignment moves it far or leaves large residuals.
 4. **Fine stage**: robust chamfer alignment of all the frame's line samples to the DB lines
    (:func:`~tan_gis.matching.lines.refine_lines`); its Jacobian gives the covariance. An
-   alignment constrained in one direction only (one straight road) is refused.
+   alignment constrained in one direction only (one straight road) is refused — unless the
+   DB's outlines (its buildings and land parcels), scanned along that direction against the
+   frame's image edges, stand out at one place (the outline resolver, :func:`_resolve_along`),
+   which then sets the position along it; a frame of too little line evidence for the lines
+   alone is fixed only so.
 5. The ground correction moves the prior camera position and heading into the fix.
 """
 
@@ -47,7 +51,7 @@ from tan_gis.imagery.model import work_image
 from tan_gis.imagery.onboard import rectify_frame, single_threaded
 from tan_gis.imagery.raster import GeoImage, percentile_stretch
 from tan_gis.imagery.ridge_mask import shadow_robust_road_classification
-from tan_gis.matching.edges import EdgeMap, edge_map, outline_contrast, outline_samples
+from tan_gis.matching.edges import EdgeMap, edge_map, outline_contrast, outline_contrasts, outline_samples
 from tan_gis.matching.intersections import IntersectionSet, match_intersections
 from tan_gis.matching.lines import (
     DistanceField,
@@ -65,6 +69,7 @@ from tan_gis.refdb.query import Region
 from tan_gis.refdb.schema import (
     BUILDINGS,
     INTERSECTIONS,
+    PARCELS,
     ROAD_CENTRELINES,
     SHORELINES,
     VEGETATION_EDGES,
@@ -226,6 +231,35 @@ class RegistrationParams:
         of tall buildings). 0 on the benchmark worlds, which render roofs flat on the ground: 1 m
         raised the rivals' contrast more than the right placements' (ratios 1.27–1.36 where
         they were 1.66–1.77) and resolved fewer frames.
+    outline_resolve : bool
+        The outline resolver (:func:`_resolve_along`): when the lines pin a fit across one
+        axis only (refused as constrained in one direction, sliding, or ambiguous along the
+        road), or the frame has too little line evidence for the lines alone
+        (``min_line_samples``, ``min_samples_per_radius``) but at least
+        ``outline_min_line_samples``, scan the DB's outlines (buildings and land parcels, the
+        optional ``parcels`` layer) along that axis, and take the placement where they run
+        along the frame's image edges by ``min_building_contrast`` and ``min_building_ratio``
+        over every placement more than ``outline_peak_m`` away (of the winner and of every
+        close rival). A frame of too little line evidence is fixed only so. Fixes have the
+        module ``outlines`` and ``details["outline_resolve"]``. World seeds 7, 11, 5 and 9 × 3
+        epochs (vector DB with buildings and parcels): see ``docs/registration.md``.
+    outline_scan_m : float
+        Half-length of the scan along the axis, metres (capped at the search radius).
+    outline_peak_m : float
+        Placements nearer than this to the peak (metres) are its own shoulder, not rivals;
+        also how far the lines may then move it along the axis. 5 m let a secondary peak
+        3.7 m from the truth win (seed 9, other season, #12: 3.8 m off, σ 0.5 m claimed).
+    outline_sigma_m : float
+        1-σ of the resolved position along the axis, metres (the fit's covariance there).
+    outline_theta_deg : float
+        Headings within ± this (degrees) of the fit's are scanned too: a fit along one road is
+        not sure of its heading to half a degree, which blurs outlines 150 m away.
+    outline_min_line_samples : int
+        Fewest line samples (2 m apart) for the resolver to place a frame with too little line
+        evidence for the lines alone (75: 150 m of road or shore).
+    outline_across_m : float
+        Across the axis the outlines must agree with the lines: their best placement across
+        (± 6 m) may lie at most this far (metres) from the lines' fit.
     """
 
     search_sigmas: float = 3.0
@@ -257,6 +291,13 @@ class RegistrationParams:
     building_tiebreak: bool = True
     min_building_contrast: float = 2.0
     min_building_ratio: float = 1.3
+    outline_resolve: bool = True
+    outline_scan_m: float = 60.0
+    outline_peak_m: float = 2.5
+    outline_sigma_m: float = 0.5
+    outline_theta_deg: float = 1.0
+    outline_min_line_samples: int = 75
+    outline_across_m: float = 1.5
     min_building_samples: int = 400
     building_tolerance_m: float = 0.0
 
@@ -288,6 +329,19 @@ class RegistrationParams:
             raise ValidationError(
                 f"building_tolerance_m must be a finite length >= 0 metres, got {self.building_tolerance_m!r}"
             )
+        for name in ("outline_scan_m", "outline_peak_m", "outline_sigma_m", "outline_across_m"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0.0):
+                raise ValidationError(f"{name} must be a finite length > 0 metres, got {value!r}")
+        if not (np.isfinite(self.outline_theta_deg) and self.outline_theta_deg >= 0.0):
+            raise ValidationError(
+                f"outline_theta_deg must be a finite angle >= 0 degrees, got {self.outline_theta_deg!r}"
+            )
+        if not (isinstance(self.outline_min_line_samples, int) and self.outline_min_line_samples >= 1):
+            raise ValidationError(
+                f"outline_min_line_samples must be a whole number >= 1 of line samples, "
+                f"got {self.outline_min_line_samples!r}"
+            )
         for name in ("min_inlier_fraction", "vegetation_min_inlier_fraction", "ridge_min_inlier_fraction"):
             value = getattr(self, name)
             if not (np.isfinite(value) and 0.0 <= value <= 1.0):
@@ -306,6 +360,7 @@ class _DBSide:
     vegetation: list[shapely.Geometry]
     intersections: IntersectionSet
     building_outlines: np.ndarray  # (N, 2) metres, every 0.5 m along the footprints' rings
+    parcel_outlines: np.ndarray  # (N, 2) metres, every 0.5 m along the land parcels' rings
 
 
 # Per loaded region, kept as long as the Region object lives (keyed by identity: a Region's
@@ -331,6 +386,7 @@ def _db_side(region: Region) -> _DBSide:
             _imagery_vegetation(region.layers),
             d_int,
             outline_samples(_layer_geoms(region.layers, BUILDINGS), BUILDING_STEP_M),
+            outline_samples(_layer_geoms(region.layers, PARCELS), BUILDING_STEP_M),
         )
         _DB_SIDES[region] = got
     return got
@@ -502,6 +558,133 @@ def _building_pick(
     return cands[best]
 
 
+def _resolve_along(
+    fit: LineFit,
+    rivals: list[LineFit],
+    samples: np.ndarray,
+    db_lines: list[shapely.Geometry],
+    outlines: np.ndarray,
+    edges: EdgeMap | None,
+    fields: list[DistanceField],
+    memo: list[tuple[Rigid2D, LineFit]],
+    sigma_h_m: float,
+    p: RegistrationParams,
+    record: dict[str, Any],
+) -> LineFit | None:
+    """The outline resolver (:attr:`RegistrationParams.outline_resolve`).
+
+    The lines pin the winner ``fit`` across its weak axis only (one road, a river beside it, a
+    road slid along itself onto equally good places), or rivals (``rivals``: those that make it
+    ambiguous) fit as well elsewhere. Each candidate — the winner and every rival — is scanned
+    along its own weak axis (its covariance's major axis; ± ``outline_scan_m``, capped at the
+    search radius, every metre, the heading within ± ``outline_theta_deg``) for where the DB's
+    outlines (buildings and land parcels, ``outlines`` ``(N, 2)`` metres) run along the frame's
+    image edges (:func:`~tan_gis.matching.edges.outline_contrasts`). The best placement must
+    reach ``min_building_contrast`` and ``min_building_ratio`` times every placement more than
+    ``outline_peak_m`` from it, of any candidate. It is refined on a four times finer grid, the
+    lines are refined from there (they may move it by at most ``outline_peak_m`` along the
+    axis: the along-axis position stays the outlines', the across-axis one becomes the
+    lines'), and the fit's variance along the axis becomes ``outline_sigma_m``². None when
+    nothing stands out; ``record`` gets the contrasts and why.
+    """
+    if edges is None:
+        record["reason"] = "no edge map"
+        return None
+    step = np.radians(p.outline_theta_deg / 2)
+    reach = min(p.outline_scan_m, p.search_sigmas * sigma_h_m)
+    shifts = np.arange(-reach, reach + 1e-9, 1.0)
+    ths = np.arange(-2, 3) * step
+    tt, sg = np.meshgrid(ths, shifts, indexing="ij")
+    cands: list[tuple[LineFit, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+    for f in [fit, *rivals]:
+        cov = f.covariance[1:, 1:]
+        if not np.isfinite(cov).all():
+            continue
+        u = np.linalg.eigh(cov)[1][:, 1]  # the weak axis (largest variance)
+        c = f.correction
+        g, n = outline_contrasts(
+            edges, outlines[::2], c.theta_rad + tt.ravel(), c.tx + sg.ravel() * u[0], c.ty + sg.ravel() * u[1],
+            (c.cx, c.cy),
+        )  # fmt: skip
+        g = np.where(n >= p.min_building_samples / 2, g, np.nan).reshape(tt.shape)
+        prof = np.nanmax(np.where(np.isfinite(g), g, -np.inf), axis=0)  # the best heading's
+        centre = c.apply(np.array([[c.cx, c.cy]]))[0]
+        where = centre[None, :] + shifts[:, None] * u[None, :]  # the frame centre per shift
+        cands.append((f, u, g, prof, where))
+    if not cands or not any(np.isfinite(pr).any() for *_, pr, _ in cands):
+        record["reason"] = f"too few outline samples in view (< {p.min_building_samples})"
+        return None
+    i = max(range(len(cands)), key=lambda m: float(np.max(cands[m][3])))
+    f, u, g, prof, where = cands[i]
+    k = int(np.argmax(prof))
+    other = 0.0
+    for _, _, _, pr, wh in cands:  # every placement of any candidate away from the peak
+        far = np.hypot(*(wh - where[k]).T) > p.outline_peak_m
+        if far.any():
+            other = max(other, float(np.max(pr[far])))
+    c = f.correction
+    j = int(np.nanargmax(g[:, k]))
+    fth = ths[j] + np.arange(-4, 5) * step / 4
+    fss = shifts[k] + np.arange(-6, 7) * 0.25
+    ft, fs_ = np.meshgrid(fth, fss, indexing="ij")
+    fg, fn = outline_contrasts(
+        edges,
+        outlines,
+        c.theta_rad + ft.ravel(),
+        c.tx + fs_.ravel() * u[0],
+        c.ty + fs_.ravel() * u[1],
+        (c.cx, c.cy),
+    )
+    fg = np.where(fn >= p.min_building_samples, fg, np.nan)
+    if not np.isfinite(fg).any():
+        record["reason"] = f"too few outline samples in view ({int(fn.max())} < {p.min_building_samples})"
+        return None
+    m = int(np.nanargmax(fg))
+    best, dth, s = float(fg[m]), float(ft.ravel()[m]), float(fs_.ravel()[m])
+    record.update(
+        candidate=i, candidates=len(cands), shift_m=s, dtheta_deg=float(np.degrees(dth)), contrast=best,
+        other=other, axis=[float(u[0]), float(u[1])],
+    )  # fmt: skip
+    if best < p.min_building_contrast or best < p.min_building_ratio * other:
+        record["reason"] = (
+            f"no placement stands out: contrast {best:.2f} against {other:.2f} "
+            f"({p.min_building_contrast:g} and {p.min_building_ratio:g}× needed)"
+        )
+        return None
+    start = Rigid2D(c.theta_rad + dth, c.tx + s * u[0], c.ty + s * u[1], c.cx, c.cy)
+    r = _refine(samples, db_lines, start, p.sample_step_m, fields, memo)
+    if r is None:
+        record["reason"] = "the lines do not refine at the placement"
+        return None
+    along = float(np.array([r.correction.tx - start.tx, r.correction.ty - start.ty]) @ u)
+    record["lines_along_m"] = along
+    if abs(along) > p.outline_peak_m:
+        record["reason"] = f"the lines move the placement {along:.1f} m along the axis"
+        return None
+    # the along-axis position is the outlines', the across-axis one the lines'
+    corr = Rigid2D(
+        r.correction.theta_rad, r.correction.tx - along * u[0], r.correction.ty - along * u[1], c.cx, c.cy
+    )
+    nrm = np.array([-u[1], u[0]])
+    # across the axis the lines place the frame; the outlines must agree there too (a rival on
+    # a parallel line — a river's far bank — keeps an outline peak along the axis)
+    across = np.arange(-6.0, 6.01, 0.5)
+    xg, _ = outline_contrasts(
+        edges, outlines, np.full(across.size, corr.theta_rad), corr.tx + across * nrm[0], corr.ty + across * nrm[1],
+        (c.cx, c.cy),
+    )  # fmt: skip
+    t_best = float(across[int(np.nanargmax(xg))]) if np.isfinite(xg).any() else 0.0
+    record["outlines_across_m"] = t_best
+    if abs(t_best) > p.outline_across_m:
+        record["reason"] = f"the outlines place the frame {t_best:.1f} m across the lines' fit"
+        return None
+    cf = r.covariance.copy()
+    cf[1:, 1:] = float(nrm @ cf[1:, 1:] @ nrm) * np.outer(nrm, nrm) + p.outline_sigma_m**2 * np.outer(u, u)
+    cf[0, 1:] = cf[1:, 0] = 0.0
+    record["picked"] = "winner" if i == 0 else "rival"
+    return LineFit(corr, cf, r.rms_m, r.inliers, r.n_samples, r.cost_m2)
+
+
 def _posterior_log_odds(
     fit: LineFit,
     rival: LineFit,
@@ -632,7 +815,7 @@ def register_features(
     kw: dict[str, Any] = dict(
         sigma_h_m=sigma_h_m, sigma_yaw_deg=sigma_yaw_deg, p=p, parallel=parallel,
         time_budget_s=time_budget_s, footprint=footprint, d_int=db.intersections, shared={},
-        image=image, db_outlines=db.building_outlines,
+        image=image, db_outlines=db.building_outlines, parcel_outlines=db.parcel_outlines,
     )  # fmt: skip
     out = _associate(features, region, centre, frame_lines, db_lines, **kw)
     if not isinstance(out, FailedRegistration):
@@ -728,6 +911,7 @@ def _associate(
     shared: dict[str, Any],
     image: GeoImage | None,
     db_outlines: np.ndarray,
+    parcel_outlines: np.ndarray,
 ) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
     """:func:`register_features` on the given frame and DB lines (metres, the region's CRS).
 
@@ -736,14 +920,14 @@ def _associate(
     vegetation tie-break changes only the lines: the same frame and DB intersections give the
     same polygons). ``image`` is the frame the features were extracted on and
     ``db_outlines`` the region's building outline samples (``(N, 2)`` metres), for the building
-    tie-break."""
+    tie-break, and ``parcel_outlines`` its land parcels' (the outline resolver scans both)."""
     t0 = time.perf_counter()
 
     def edges() -> EdgeMap | None:
         if "edges" not in shared:  # made once per frame, and only when a tie-break needs it
             shared["edges"] = (
                 edge_map(image, tolerance_m=p.building_tolerance_m)
-                if image is not None and len(db_outlines)
+                if image is not None and (len(db_outlines) or len(parcel_outlines))
                 else None
             )
         got: EdgeMap | None = shared["edges"]
@@ -857,7 +1041,17 @@ def _associate(
     if hypothesis is None:
         return FailedRegistration("; ".join(reasons) or "no usable features", tuple(modules), details=details)
     need = max(p.min_line_samples, int(np.ceil(p.min_samples_per_radius * radius)))
-    if len(samples) < need:
+    # too little line evidence for the lines alone; with the DB's outlines (and the frame's
+    # image) the fine stage may still run, but its fit then stands only if the outline
+    # resolver places it (an outline peak along the lines is independent evidence)
+    outlines_needed = (
+        len(samples) < need
+        and p.outline_resolve
+        and len(samples) >= p.outline_min_line_samples
+        and (len(db_outlines) or len(parcel_outlines)) > 0
+        and image is not None
+    )
+    if len(samples) < need and not outlines_needed:
         # a short stretch of road fits somewhere by chance (Vegas: 90 samples fitted 15 m off)
         return FailedRegistration(
             f"too little line evidence to verify a fix: {len(samples)} line samples in the frame "
@@ -879,6 +1073,8 @@ def _associate(
         return FailedRegistration("too few line samples to refine the fix", tuple(modules), details=details)
     fits.sort(key=lambda fm: (fm[1] > p.max_refine_shift_m, -fm[0].inliers, fm[0].cost_m2))
     buildings: dict[str, Any] = {}
+    resolved_by_outlines = False
+    outlines = np.concatenate([db_outlines, parcel_outlines]) if len(parcel_outlines) else db_outlines
     for attempt in range(2):  # a second pass when the buildings pick a rival over the winner
         fit, moved = fits[0]
         rivals = [f for f, m in fits[1:] if m <= p.max_refine_shift_m]
@@ -966,6 +1162,33 @@ def _associate(
             buildings["probes"] = record
         if p.prior_arbitration and rival is not None:  # the probes' rivals weighed too
             rival = arbitrate()
+    slide = rival is not None or spread > p.max_basin_spread_m or not sigma_h <= p.max_sigma_h_m
+    if (
+        p.outline_resolve
+        and (slide or outlines_needed)
+        and len(outlines)
+        and moved <= p.max_refine_shift_m
+        and fit.inliers >= p.min_inlier_fraction * fit.n_samples
+    ):
+        record = {}
+        resolved = _resolve_along(
+            fit, _close_rivals(fit, rivals, floor, best_cost, p), samples, db_lines, outlines, edges(),
+            fields, memo, sigma_h_m, p, record,
+        )  # fmt: skip
+        details["outline_resolve"] = record
+        if resolved is not None:
+            fit, rival, spread = resolved, None, 0.0
+            sigma_h = float(np.sqrt(np.max(np.linalg.eigvalsh(fit.covariance[1:, 1:]))))
+            refused = False
+            resolved_by_outlines = True
+    if outlines_needed and not resolved_by_outlines:
+        return FailedRegistration(
+            f"too little line evidence to verify a fix: {len(samples)} line samples in the frame "
+            f"({need} needed for a {radius:.0f} m search, {p.sample_step_m:g} m apart), and the "
+            f"DB's outlines did not place it ({details.get('outline_resolve', {}).get('reason', 'not run')})",
+            tuple(modules),
+            details=details,
+        )
     if buildings:
         details["buildings"] = buildings
     if arbitration:
@@ -1041,7 +1264,9 @@ def _associate(
             tuple(modules),
             details=details,
         )
-    if p.polish_max_m > 0:
+    if (
+        p.polish_max_m > 0 and not resolved_by_outlines
+    ):  # polished on the lines, a resolved fit would slide back
         # the accepted fit once more on distances to the DB lines themselves (no raster bias);
         # it only refines the position: every decision above was taken on the raster fit
         pol = polish_lines(
@@ -1055,6 +1280,8 @@ def _associate(
     details.pop("ambiguous_lines", None)  # resolved by the prior
     if buildings.get("decided"):
         modules.append("buildings")  # the lines were ambiguous: the buildings decided
+    if resolved_by_outlines:
+        modules.append("outlines")  # the lines slid: the map's outlines placed the frame along them
     details.update(
         modules=tuple(modules), matches=fit.inliers, residual_m=fit.rms_m, covariance=fit.covariance
     )

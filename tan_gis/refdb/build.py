@@ -33,6 +33,7 @@ from tan_gis.refdb.schema import (
     FEATURE_LAYERS,
     INTERSECTIONS,
     NO_INTERSECTION,
+    PARCELS,
     RIDGE_LAYERS,
     ROAD_CENTRELINES,
     SHORELINES,
@@ -136,12 +137,13 @@ def layers_from_vectors(
     forest: gpd.GeoDataFrame | None = None,
     coastline: gpd.GeoDataFrame | None = None,
     buildings: gpd.GeoDataFrame | None = None,
+    parcels: gpd.GeoDataFrame | None = None,
     class_column: str | None = "road_class",
     sigma_m: float = 2.0,
     confidence: float = 0.9,
     min_water_m2: float = 0.0,
 ) -> Layers:
-    """The five schema layers from map vectors, and the optional ``buildings``.
+    """The five schema layers from map vectors, and the optional ``buildings`` and ``parcels``.
 
     Parameters
     ----------
@@ -161,6 +163,9 @@ def layers_from_vectors(
     buildings : GeoDataFrame, optional
         Building footprints ((multi)polygons; ``height_m`` or ``height`` in metres where known)
         → the optional :data:`~tan_gis.refdb.schema.BUILDINGS` layer, one polygon per part.
+    parcels : GeoDataFrame, optional
+        Land parcels (field (multi)polygons of a parcel register or cadastre) → the optional
+        :data:`~tan_gis.refdb.schema.PARCELS` layer, one polygon per part.
     class_column : str or None
         Road class column of ``roads``.
     sigma_m, confidence : float
@@ -173,7 +178,7 @@ def layers_from_vectors(
     dict
         Layer name → GeoDataFrame in ``crs``, every layer of
         :data:`~tan_gis.refdb.schema.FEATURE_LAYERS` present (possibly empty), and
-        ``buildings`` when ``buildings`` has a polygon.
+        ``buildings`` and ``parcels`` when they have a polygon.
 
     Raises
     ------
@@ -191,6 +196,7 @@ def layers_from_vectors(
         ("forest", forest),
         ("coastline", coastline),
         ("buildings", buildings),
+        ("parcels", parcels),
     )
     for what, g in given:
         if g is not None and g.crs is None:
@@ -228,7 +234,27 @@ def layers_from_vectors(
         b = _building_layer(buildings, crs, common)
         if len(b):
             result[BUILDINGS] = b
+    if parcels is not None and len(parcels):
+        polys = _valid_polygons(parcels, crs)[0]
+        if len(polys):
+            result[PARCELS] = conform(
+                PARCELS,
+                gpd.GeoDataFrame(
+                    {"class": "parcel", **common}, index=range(len(polys)), geometry=polys, crs=crs
+                ),
+            )
     return result
+
+
+def _valid_polygons(gdf: gpd.GeoDataFrame, crs: Any) -> tuple[np.ndarray, np.ndarray]:
+    """One valid, non-empty polygon per part of each (multi)polygon of ``gdf`` (in ``crs``), and
+    the row of ``gdf`` each came from."""
+    geoms = np.asarray(gdf.to_crs(crs).geometry.array, dtype=object)
+    parts, index = shapely.get_parts(geoms, return_index=True)
+    # make_valid may return a collection (a bow-tie ring): its polygons
+    polys, sub = shapely.get_parts(shapely.make_valid(parts), return_index=True)
+    keep = (shapely.get_type_id(polys) == 3) & ~shapely.is_empty(polys) & (shapely.area(polys) > 0)
+    return polys[keep], index[sub][keep]
 
 
 def _building_layer(buildings: gpd.GeoDataFrame, crs: Any, common: Mapping[str, Any]) -> gpd.GeoDataFrame:
@@ -241,14 +267,9 @@ def _building_layer(buildings: gpd.GeoDataFrame, crs: Any, common: Mapping[str, 
         if col is not None
         else pd.Series(np.nan, index=buildings.index)
     )
-    geoms = np.asarray(buildings.to_crs(crs).geometry.array, dtype=object)
-    parts, index = shapely.get_parts(geoms, return_index=True)
-    polys = shapely.make_valid(parts)
-    # make_valid may return a collection (a bow-tie ring): its polygons, each with its height
-    polys, sub = shapely.get_parts(polys, return_index=True)
-    keep = (shapely.get_type_id(polys) == 3) & ~shapely.is_empty(polys) & (shapely.area(polys) > 0)
-    h = height.to_numpy(dtype=float)[index[sub]][keep]
-    gdf = gpd.GeoDataFrame({"height_m": h, "class": "building", **common}, geometry=polys[keep], crs=crs)
+    polys, rows = _valid_polygons(buildings, crs)  # each part with its footprint's height
+    h = height.to_numpy(dtype=float)[rows]
+    gdf = gpd.GeoDataFrame({"height_m": h, "class": "building", **common}, geometry=polys, crs=crs)
     return conform(BUILDINGS, gdf)
 
 
@@ -281,9 +302,9 @@ def combine(sources: Sequence[Mapping[str, gpd.GeoDataFrame]], crs: Any) -> Laye
     epoch, and a consumer selects by them.
     """
     out: Layers = {}
-    for name in (*FEATURE_LAYERS, BUILDINGS):
+    for name in (*FEATURE_LAYERS, BUILDINGS, PARCELS):
         frames = [conform(name, s[name].to_crs(crs)) for s in sources if name in s and len(s[name])]
-        if name == BUILDINGS and not frames:
+        if name in (BUILDINGS, PARCELS) and not frames:
             continue  # optional: only when a source has it
         out[name] = conform(name, pd.concat(frames, ignore_index=True)) if frames else empty_layer(name, crs)
         out[name] = out[name].set_crs(crs, allow_override=True)

@@ -546,6 +546,7 @@ def build_reference_db(
     water: Sequence[str | Path] = (),
     forest: Sequence[str | Path] = (),
     buildings: Sequence[str | Path] = (),
+    parcels: Sequence[str | Path] = (),
     field_map: Mapping[str, str] | None = None,
     crs: Any = None,
     epoch: str = "",
@@ -567,11 +568,15 @@ def build_reference_db(
         ``.osm.pbf`` / ``.osm`` extracts (roads by :data:`tan_gis.features.io.OSM_ROAD_CLASSES`,
         water, forest, coastline, buildings).
     vectors : paths
-        GeoPackages with layers ``roads``, ``water``, ``forest``, ``buildings`` (any present).
-    roads, water, forest, buildings : paths
+        GeoPackages with layers ``roads``, ``water``, ``forest``, ``buildings``, ``parcels`` (any
+        present).
+    roads, water, forest, buildings, parcels : paths
         Single OGR-readable files of one kind each. Building footprints (from any source)
         become the optional ``buildings`` layer, which the registration uses to break grid
-        ambiguities (:mod:`tan_gis.matching.edges`).
+        ambiguities (:mod:`tan_gis.matching.edges`); land parcels (field polygons of a parcel
+        register or cadastre) the optional ``parcels`` layer, whose outlines place a frame
+        along a road or river that alone cannot (the outline resolver of
+        :mod:`tan_gis.matching.register`).
     field_map : mapping, optional
         Column names of the single files (``{"road_class": "type"}``), see
         :func:`tan_gis.refdb.io.read_vector_file`.
@@ -603,18 +608,21 @@ def build_reference_db(
         raise ValidationError(f"workers must be >= 1, got {workers}")
     inputs = [("imagery", Path(p)) for p in imagery] + [("osm", Path(p)) for p in osm]
     inputs += [("vectors", Path(p)) for p in vectors]
-    singles = (("roads", roads), ("water", water), ("forest", forest), ("buildings", buildings))
+    singles = (
+        ("roads", roads), ("water", water), ("forest", forest), ("buildings", buildings), ("parcels", parcels),
+    )  # fmt: skip
     inputs += [(k, Path(p)) for k, ps in singles for p in ps]
     if not inputs:
         raise ValidationError(
-            "tan db build: no sources; give --imagery, --osm, --vectors, --roads, --water, --forest or --buildings"
+            "tan db build: no sources; give --imagery, --osm, --vectors, --roads, --water, --forest, "
+            "--buildings or --parcels"
         )
     for kind, p in inputs:
         if not p.exists():
             raise ValidationError(f"{kind} source {p} does not exist")
     report(progress, "read", 0.0, "reading vector sources")
     vec_sources: list[tuple[str, Path, dict[str, gpd.GeoDataFrame]]] = []
-    single: dict[str, list[Path]] = {"roads": [], "water": [], "forest": [], "buildings": []}
+    single: dict[str, list[Path]] = {"roads": [], "water": [], "forest": [], "buildings": [], "parcels": []}
     for i, (kind, p) in enumerate(inputs):
         if kind == "osm":
             vec_sources.append((f"osm:{p.name}", p, read_osm_sources(p)))
@@ -659,6 +667,7 @@ def build_reference_db(
                 forest=s.get("forest"),
                 coastline=s.get("coastline"),
                 buildings=s.get("buildings"),
+                parcels=s.get("parcels"),
                 confidence=1.0 if label.startswith("roads:") else 0.9,
             )
         )

@@ -112,8 +112,8 @@ def read_vector_file(
     ----------
     path : path
         The file.
-    kind : {"roads", "water", "forest", "buildings"}
-        What it holds: roads must be lines, water, forest and buildings polygons.
+    kind : {"roads", "water", "forest", "buildings", "parcels"}
+        What it holds: roads must be lines, water, forest, buildings and parcels polygons.
     layer : str, optional
         Layer of a multi-layer file (default: the first).
     field_map : mapping, optional
@@ -146,8 +146,8 @@ def read_vector_file(
 
 
 def read_vectors_gpkg(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
-    """A GeoPackage with layers ``roads``, ``water``, ``forest``, ``buildings`` (any present),
-    as the simulated world writes them (``tan_gis.sim.io.write_world``)."""
+    """A GeoPackage with layers ``roads``, ``water``, ``forest``, ``buildings``, ``parcels`` (any
+    present), as the simulated world writes them (``tan_gis.sim.io.write_world``)."""
     path = Path(path)
     if not path.exists():
         raise FileFormatError(f"vectors file {path} does not exist")
@@ -157,7 +157,7 @@ def read_vectors_gpkg(path: str | Path) -> dict[str, gpd.GeoDataFrame]:
         raise FileFormatError(f"vectors file {path}: cannot be read ({e})") from e
     found: dict[str, gpd.GeoDataFrame] = {
         k: read_vector_file(path, kind=k, layer=k)
-        for k in ("roads", "water", "forest", "buildings")
+        for k in ("roads", "water", "forest", "buildings", "parcels")
         if k in names
     }
     if not found:

@@ -27,6 +27,7 @@ __all__ = [
     "METADATA_KEYS",
     "NO_INTERSECTION",
     "OPTIONAL_LAYERS",
+    "PARCELS",
     "RIDGE_CENTRELINES",
     "RIDGE_INTERSECTIONS",
     "RIDGE_LAYERS",
@@ -93,8 +94,16 @@ RIDGE_LAYERS: dict[str, str] = {RIDGE_INTERSECTIONS: INTERSECTIONS, RIDGE_CENTRE
 #: stays 1).
 BUILDINGS = "buildings"
 
+#: Optional layer of a vector DB: land parcels (Polygon), the fields of a land-parcel register
+#: (the EU's LPIS, a cadastre) or any polygon file of field boundaries. Where a frame's DB
+#: lines all run one way (a road beside a river), the registration scans their outlines along
+#: the lines to place the frame along them (:mod:`tan_gis.matching.register`, the outline
+#: resolver). Absent from imagery DBs and from DBs built before it (:data:`SCHEMA_VERSION`
+#: stays 1).
+PARCELS = "parcels"
+
 #: Every optional spatial layer, in the order they are written and listed.
-OPTIONAL_LAYERS: tuple[str, ...] = (*RIDGE_LAYERS, BUILDINGS)
+OPTIONAL_LAYERS: tuple[str, ...] = (*RIDGE_LAYERS, BUILDINGS, PARCELS)
 
 #: ``start_intersection`` / ``end_intersection`` of a centreline that ends elsewhere (dead end,
 #: edge of the data).
@@ -181,6 +190,7 @@ COLUMNS.update(
     {r: LayerSpec(r, COLUMNS[base].geometry_type, COLUMNS[base].columns) for r, base in RIDGE_LAYERS.items()}
 )
 COLUMNS[BUILDINGS] = LayerSpec(BUILDINGS, "Polygon", (("height_m", "float64"), *_COMMON))
+COLUMNS[PARCELS] = LayerSpec(PARCELS, "Polygon", _COMMON)
 
 #: Geometry type of each spatial layer.
 GEOMETRY_TYPES: dict[str, str] = {name: spec.geometry_type for name, spec in COLUMNS.items()}

@@ -136,7 +136,8 @@ def write_world(
 ) -> dict[str, Path]:
     """Generate (or take) a world layout and write everything of it to ``out_dir``.
 
-    Files: ``vectors.gpkg`` (epoch 1: layers ``roads``, ``water``, ``forest``, ``buildings``),
+    Files: ``vectors.gpkg`` (epoch 1: layers ``roads``, ``water``, ``forest``, ``buildings``,
+    ``parcels``),
     ``vectors_epoch2.gpkg``, ``ortho_epoch1.tif`` (and ``ortho_epoch2.tif``), ``movers.gpkg``,
     ``movers_truth.csv`` and ``world.json`` (the spec and what was generated).
     """

@@ -162,6 +162,9 @@ class WorldLayout:
             "water": self.water,
             "forest": self.forest,
             "buildings": self.buildings,
+            # the fields' outlines as a land-parcel register gives them (their covers change
+            # with the season, their boundaries do not)
+            "parcels": self.fields[["field_id", "geometry"]],
         }
 
 

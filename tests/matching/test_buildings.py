@@ -126,8 +126,8 @@ def test_the_buildings_break_a_tie_between_two_road_places() -> None:
     assert np.hypot(corr.tx - TRUE.tx, corr.ty - TRUE.ty) < 0.5
     rec = details["buildings"]["rivals"]
     assert rec["picked"] in ("winner", "rival") and max(rec["contrast"]) > 2.0
-    # switched off: refused as before
-    off = replace(SMALL, building_tiebreak=False)
+    # switched off (and the outline resolver, which weighs the same outlines): refused as before
+    off = replace(SMALL, building_tiebreak=False, outline_resolve=False)
     out = register_features(frame, region, C, image=image, **{**KW, "params": off})  # type: ignore[arg-type]
     assert isinstance(out, FailedRegistration) and "ambiguous" in out.reason
 

@@ -275,6 +275,20 @@ def test_db_build_keeps_the_building_footprints(world: dict, tmp_path: Path) -> 
     assert n > 10 and layer_fields(res["ROAD_CENTRELINES"])[0] > 3
 
 
+def test_db_build_keeps_the_land_parcels(world: dict, tmp_path: Path) -> None:
+    import sqlite3
+
+    src = f"{Path(world['OUTPUT']) / 'vectors.gpkg'}|layername="
+    res = run("dbbuild", {"ROADS": [src + "roads"], "PARCELS": [src + "parcels"],
+                          "OUTPUT": str(tmp_path / "with parcels.gpkg")})  # fmt: skip
+    con = sqlite3.connect(res["OUTPUT"])
+    try:
+        (n,) = con.execute("SELECT COUNT(*) FROM parcels").fetchone()
+    finally:
+        con.close()
+    assert n > 5 and layer_fields(res["ROAD_CENTRELINES"])[0] > 3
+
+
 def test_simulate_frames_over_a_real_orthophoto(qgis_app, odd: Path) -> None:  # type: ignore[no-untyped-def]
     ortho = shared_file("orthophotos/bali_pix4d_0p35m.tif")
     lat, lon = _centre_wgs84(ortho)

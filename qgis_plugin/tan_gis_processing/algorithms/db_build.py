@@ -71,6 +71,11 @@ class DbBuild(TanAlgorithm):
             )
         )
         self.addParameter(
+            QgsProcessingParameterMultipleLayers(
+                "PARCELS", "Land parcels (field polygons)", QgsProcessing.TypeVectorPolygon, **opt_layers
+            )
+        )
+        self.addParameter(
             QgsProcessingParameterString(
                 "FIELD", "Road class column of the road layers (road_class=COLUMN)", optional=True
             )
@@ -120,12 +125,12 @@ class DbBuild(TanAlgorithm):
         args: list[str] = ["-o", run.output_file("OUTPUT")]
         for flag, name in (("--imagery", "IMAGERY"), ("--osm", "OSM"), ("--vectors", "VECTORS"),
                            ("--roads", "ROADS"), ("--water", "WATER"), ("--forest", "FOREST"),
-                           ("--buildings", "BUILDINGS")):  # fmt: skip
+                           ("--buildings", "BUILDINGS"), ("--parcels", "PARCELS")):  # fmt: skip
             for path in run.files(name):
                 args += [flag, path]
         if len(args) == 2:
             raise QgsProcessingException(
-                "give at least one input: imagery, OSM, vectors, roads, water, forest or buildings"
+                "give at least one input: imagery, OSM, vectors, roads, water, forest, buildings or parcels"
             )
         if run.string("FIELD"):
             args += ["--field", run.string("FIELD")]

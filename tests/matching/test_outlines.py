@@ -1,0 +1,179 @@
+"""The outline resolver: land parcels (and buildings) place a frame along a road that alone
+cannot."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import geopandas as gpd
+import numpy as np
+import pytest
+import shapely
+from affine import Affine
+from click.testing import CliRunner
+from rasterio.features import rasterize
+from shapely.geometry import LineString
+
+from tan_gis._errors import FileFormatError, ValidationError
+from tan_gis.imagery.raster import GeoImage
+from tan_gis.matching.edges import edge_map, outline_contrast, outline_contrasts, outline_samples
+from tan_gis.matching.register import RegistrationParams, register_features
+from tan_gis.matching.result import FailedRegistration, Rigid2D
+from tan_gis.refdb.build import layers_from_vectors
+from tan_gis.refdb.io import read_vector_file
+from tan_gis.refdb.query import Region
+from tan_gis.refdb.schema import PARCELS
+from tests.matching.test_matching import SMALL, TRUE, UTM, C, _frame_layers, _inverse
+
+GSD = 0.5
+HALF = 140.0  # the frame image covers C ± 140 m under the prior
+KW = dict(sigma_h_m=30.0, sigma_yaw_deg=3.0, params=SMALL)
+ROAD = LineString([(C[0] - 600, C[1] + 5), (C[0] + 600, C[1] - 5)])  # DB metres, nearly east
+
+
+def _parcels(seed: int, n: int = 40) -> list[shapely.Polygon]:
+    """Irregular fields (a Voronoi tiling of ``n`` seeded points) over C ± 400 m."""
+    rng = np.random.default_rng(seed)
+    pts = shapely.MultiPoint(np.column_stack([rng.uniform(-400, 400, n), rng.uniform(-400, 400, n)]) + C)
+    box = shapely.box(C[0] - 400, C[1] - 400, C[0] + 400, C[1] + 400)
+    return [c.intersection(box) for c in shapely.get_parts(shapely.voronoi_polygons(pts))]
+
+
+def _frame_image(fields_db: list[shapely.Polygon], seed: int = 0) -> GeoImage:
+    """A grey frame under the prior whose fields are ``fields_db`` (DB metres) seen through the
+    true motion, each of its own tone, on sensor noise."""
+    n = int(2 * HALF / GSD)
+    transform = Affine(GSD, 0.0, C[0] - HALF, 0.0, -GSD, C[1] + HALF)
+    rng = np.random.default_rng(seed)
+    inv = _inverse(TRUE)
+    shapes = [
+        (shapely.Polygon(inv.apply(np.asarray(p.exterior.coords))), float(t))
+        for p, t in zip(fields_db, rng.uniform(0.25, 0.75, len(fields_db)), strict=True)
+    ]
+    img = rasterize(shapes, out_shape=(n, n), transform=transform, fill=0.5, dtype="float32")
+    img = img + 0.03 * rng.standard_normal((n, n)).astype(np.float32)
+    return GeoImage(img, np.ones((n, n), bool), transform, UTM, GSD, "synthetic frame")
+
+
+def _region(parcels: list[shapely.Polygon] | None) -> Region:
+    layers = layers_from_vectors(
+        crs=UTM,
+        source="test",
+        roads=gpd.GeoDataFrame(geometry=[ROAD], crs=UTM),
+        parcels=gpd.GeoDataFrame(geometry=parcels, crs=UTM) if parcels else None,
+    )
+    return Region.from_layers(layers)
+
+
+def _frame(half_length_m: float) -> dict[str, gpd.GeoDataFrame]:
+    """The frame's features: the DB road within ``half_length_m`` of C, seen under the prior."""
+    near = ROAD.intersection(shapely.box(C[0] - half_length_m, C[1] - 50, C[0] + half_length_m, C[1] + 50))
+    return _frame_layers([LineString(_inverse(TRUE).apply(np.asarray(shapely.segmentize(near, 2.0).coords)))])
+
+
+def _error_m(corr: Rigid2D) -> float:
+    return float(np.hypot(*(corr.apply(np.array([C])) - TRUE.apply(np.array([C])))[0]))
+
+
+def test_the_batched_contrast_is_the_single_one() -> None:
+    fields = _parcels(1)
+    edges = edge_map(_frame_image(fields))
+    assert edges is not None
+    xy = outline_samples(fields)
+    th, tx, ty = np.array([TRUE.theta_rad, 0.01]), np.array([TRUE.tx, 40.0]), np.array([TRUE.ty, -3.0])
+    many, n = outline_contrasts(edges, xy, th, tx, ty, C)
+    for k in range(2):
+        one = outline_contrast(edges, xy, Rigid2D(th[k], tx[k], ty[k], *C))
+        assert many[k] == pytest.approx(one[0], rel=1e-5) and n[k] == one[1]
+    assert many[0] > 2.0 > many[1]  # the fields' edges only under the true motion
+
+
+def test_parcels_place_a_frame_along_its_one_road() -> None:
+    frame, image = _frame(220.0), _frame_image(_parcels(1))
+    out = register_features(frame, _region(None), C, image=image, **KW)  # type: ignore[arg-type]
+    assert isinstance(out, FailedRegistration), out  # one straight road: it slides along itself
+    out = register_features(frame, _region(_parcels(1)), C, image=image, **KW)  # type: ignore[arg-type]
+    assert not isinstance(out, FailedRegistration), out
+    corr, details = out
+    assert _error_m(corr) < 1.0
+    assert "outlines" in details["modules"] and details["outline_resolve"]["picked"] == "winner"
+    assert details["outline_resolve"]["contrast"] > 2.0
+    # the along-road 1-σ is the resolver's, across the road the lines'
+    sigmas = np.sqrt(np.linalg.eigvalsh(np.asarray(details["covariance"])[1:, 1:]))
+    assert sigmas.max() == pytest.approx(SMALL.outline_sigma_m, rel=1e-6) and sigmas.min() < 0.3
+    # switched off: refused as without parcels
+    off = replace(SMALL, outline_resolve=False)
+    out = register_features(frame, _region(_parcels(1)), C, image=image, **{**KW, "params": off})  # type: ignore[arg-type]
+    assert isinstance(out, FailedRegistration)
+
+
+def test_a_frame_of_too_little_road_is_fixed_only_by_the_parcels() -> None:
+    # 170 m of road: under the 150 samples the lines need alone; the parcels decide or refuse
+    frame, image = _frame(85.0), _frame_image(_parcels(1))
+    out = register_features(frame, _region(_parcels(1)), C, image=image, **KW)  # type: ignore[arg-type]
+    assert not isinstance(out, FailedRegistration), out
+    assert _error_m(out[0]) < 1.0 and "outlines" in out[1]["modules"]
+    out = register_features(frame, _region(_parcels(1)), C, **KW)  # type: ignore[arg-type]  # no image
+    assert isinstance(out, FailedRegistration) and "too little line evidence" in out.reason
+    # the frame shows other fields than the DB has: nothing stands out, refused
+    out = register_features(frame, _region(_parcels(1)), C, image=_frame_image(_parcels(7)), **KW)  # type: ignore[arg-type]
+    assert isinstance(out, FailedRegistration) and "too little line evidence" in out.reason
+    assert "did not place it" in out.reason
+
+
+def test_fields_that_repeat_along_the_road_decide_nothing() -> None:
+    # identical 40 m strips across the road: every 40 m along it the outlines fit as well
+    strips = [shapely.box(C[0] + x, C[1] - 300, C[0] + x + 40, C[1] + 300) for x in range(-400, 400, 40)]
+    frame, image = _frame(220.0), _frame_image(strips)
+    out = register_features(frame, _region(strips), C, image=image, **KW)  # type: ignore[arg-type]
+    assert isinstance(out, FailedRegistration), out
+    assert "stands out" in out.details["outline_resolve"]["reason"]
+
+
+def test_the_vector_builder_keeps_parcels_one_polygon_per_part(tmp_path: Path) -> None:
+    two = shapely.MultiPolygon([shapely.box(0, 0, 10, 10), shapely.box(20, 0, 30, 10)])
+    layers = layers_from_vectors(crs=UTM, source="lpis:x", parcels=gpd.GeoDataFrame(geometry=[two], crs=UTM))
+    p = layers[PARCELS]
+    assert len(p) == 2 and (p.geom_type == "Polygon").all() and set(p["class"]) == {"parcel"}
+    assert PARCELS not in layers_from_vectors(crs=UTM, source="x")
+    lines = tmp_path / "lines.gpkg"
+    gpd.GeoDataFrame(geometry=[ROAD], crs=UTM).to_file(lines)
+    with pytest.raises(FileFormatError, match=r"parcels file .*lines\.gpkg.*Polygon"):
+        read_vector_file(lines, kind="parcels")
+
+
+def test_tan_db_build_takes_parcels(tmp_path: Path) -> None:
+    import sqlite3
+
+    from tan_gis.cli.db import db
+
+    roads, parcels = tmp_path / "roads.gpkg", tmp_path / "fields ü.gpkg"
+    gpd.GeoDataFrame(geometry=[ROAD], crs=UTM).to_file(roads)
+    gpd.GeoDataFrame(geometry=_parcels(1), crs=UTM).to_file(parcels)
+    out = tmp_path / "db.gpkg"
+    res = CliRunner().invoke(db, ["build", "-o", str(out), "--roads", str(roads), "--parcels", str(parcels)],
+                             obj={"progress": "none"})  # fmt: skip
+    assert res.exit_code == 0, res.output
+    con = sqlite3.connect(out)
+    try:
+        (n,) = con.execute("SELECT COUNT(*) FROM parcels").fetchone()
+    finally:
+        con.close()
+    assert n == len(_parcels(1))
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("outline_scan_m", 0.0),
+        ("outline_peak_m", np.nan),
+        ("outline_sigma_m", -1.0),
+        ("outline_across_m", 0.0),
+        ("outline_theta_deg", -0.5),
+        ("outline_min_line_samples", 0),
+    ],
+)
+def test_bad_outline_parameters_are_refused(field: str, value: float) -> None:
+    with pytest.raises(ValidationError, match=field):
+        RegistrationParams(**{field: value})  # type: ignore[arg-type]
