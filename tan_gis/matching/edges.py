@@ -128,19 +128,27 @@ def outline_contrasts(
     translations ``tx``, ``ty`` (each ``(M,)``, metres) about ``centre`` (prior placement → DB,
     as :class:`~tan_gis.matching.result.Rigid2D`). Returns the ``(M,)`` contrasts (NaN where no
     sample fell in the core) and sample counts."""
-    th = np.asarray(theta_rad, dtype=np.float64)[:, None]
-    c, s = np.cos(th), np.sin(th)
-    dx = outlines_xy[None, :, 0] - centre[0] - np.asarray(tx, dtype=np.float64)[:, None]
-    dy = outlines_xy[None, :, 1] - centre[1] - np.asarray(ty, dtype=np.float64)[:, None]
-    x, y = c * dx + s * dy + centre[0], -s * dx + c * dy + centre[1]
+    # float32 on coordinates relative to the centre (metres: a few hundred), the affine maps
+    # folded into one per motion: M × N pixel lookups at a quarter of the float64 traffic
+    rel = (np.asarray(outlines_xy, dtype=np.float64) - np.asarray(centre, dtype=np.float64)).astype(
+        np.float32
+    )
+    th = np.asarray(theta_rad, dtype=np.float64)
+    cos, sin = np.cos(th).astype(np.float32)[:, None], np.sin(th).astype(np.float32)[:, None]
+    dx = rel[None, :, 0] - np.asarray(tx, dtype=np.float32)[:, None]
+    dy = rel[None, :, 1] - np.asarray(ty, dtype=np.float32)[:, None]
+    x = cos * dx + sin * dy  # prior placement, relative to the centre
+    y = cos * dy - sin * dx
     a = edges.to_pixel
-    ci = np.floor(a.a * x + a.b * y + a.c).astype(np.intp)
-    ri = np.floor(a.d * x + a.e * y + a.f).astype(np.intp)
+    c0 = np.float32(a.a * centre[0] + a.b * centre[1] + a.c)
+    r0 = np.float32(a.d * centre[0] + a.e * centre[1] + a.f)
+    ci = np.floor(np.float32(a.a) * x + np.float32(a.b) * y + c0).astype(np.intp)
+    ri = np.floor(np.float32(a.d) * x + np.float32(a.e) * y + r0).astype(np.intp)
     rows, cols = edges.core.shape
     inside = (ci >= 0) & (ri >= 0) & (ci < cols) & (ri < rows)
     flat = np.where(inside, ri * cols + ci, 0)
     keep = inside & edges.core.ravel()[flat]
     n = keep.sum(axis=1)
-    total = np.where(keep, edges.magnitude.ravel()[flat], 0.0).sum(axis=1)
+    total = np.where(keep, edges.magnitude.ravel()[flat], np.float32(0.0)).sum(axis=1, dtype=np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(n > 0, total / n, np.nan), n

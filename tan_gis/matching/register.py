@@ -36,6 +36,7 @@ from concurrent.futures import TimeoutError as FutureTimeout
 from dataclasses import dataclass, replace
 from typing import Any
 
+import cv2
 import numpy as np
 import shapely
 
@@ -558,6 +559,12 @@ def _building_pick(
     return cands[best]
 
 
+def _inverse_motion(r: Rigid2D) -> Rigid2D:
+    """The motion that undoes ``r`` (DB → prior placement), about the same centre."""
+    c, s = np.cos(-r.theta_rad), np.sin(-r.theta_rad)
+    return Rigid2D(-r.theta_rad, -(c * r.tx - s * r.ty), -(s * r.tx + c * r.ty), r.cx, r.cy)
+
+
 def _resolve_along(
     fit: LineFit,
     rivals: list[LineFit],
@@ -595,30 +602,54 @@ def _resolve_along(
     shifts = np.arange(-reach, reach + 1e-9, 1.0)
     ths = np.arange(-2, 3) * step
     tt, sg = np.meshgrid(ths, shifts, indexing="ij")
-    cands: list[tuple[LineFit, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+    # only outlines that some scanned placement can bring into the edge map's core count: those
+    # within the reach (plus the heading's sweep) of the core under each candidate's fit
+    rows, cols = edges.core.shape
+    corners = np.array([(~edges.to_pixel) @ (x, y) for x, y in ((0, 0), (cols, 0), (0, rows), (cols, rows))])
+    mid = corners.mean(axis=0)
+    half = float(np.max(np.hypot(*(corners - mid).T)))
+    px_m = float(np.hypot(edges.to_pixel.a, edges.to_pixel.d))  # pixels per metre
+    margin_m = reach + half * np.radians(p.outline_theta_deg) + 5.0
+    gap = cv2.distanceTransform((~edges.core).astype(np.uint8), cv2.DIST_L2, 3) / px_m  # metres
+    cands: list[tuple[LineFit, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
     for f in [fit, *rivals]:
         cov = f.covariance[1:, 1:]
         if not np.isfinite(cov).all():
             continue
         u = np.linalg.eigh(cov)[1][:, 1]  # the weak axis (largest variance)
         c = f.correction
+        centre = c.apply(mid[None, :])[0]  # the edge map's middle in the DB under this fit
+        near = outlines[np.hypot(outlines[:, 0] - centre[0], outlines[:, 1] - centre[1]) <= half + margin_m]
+        back = _inverse_motion(c).apply(near)  # prior placement
+        tp = edges.to_pixel
+        col = tp.a * back[:, 0] + tp.b * back[:, 1] + tp.c
+        row = tp.d * back[:, 0] + tp.e * back[:, 1] + tp.f
+        ci = np.clip(np.floor(col).astype(np.intp), 0, cols - 1)
+        ri = np.clip(np.floor(row).astype(np.intp), 0, rows - 1)
+        off = np.hypot(
+            np.maximum(np.maximum(-col, col - cols), 0), np.maximum(np.maximum(-row, row - rows), 0)
+        )
+        near = near[gap[ri, ci] + off / px_m <= margin_m]
         g, n = outline_contrasts(
-            edges, outlines[::2], c.theta_rad + tt.ravel(), c.tx + sg.ravel() * u[0], c.ty + sg.ravel() * u[1],
+            edges,
+            near[::4],
+            c.theta_rad + tt.ravel(),
+            c.tx + sg.ravel() * u[0],
+            c.ty + sg.ravel() * u[1],
             (c.cx, c.cy),
-        )  # fmt: skip
-        g = np.where(n >= p.min_building_samples / 2, g, np.nan).reshape(tt.shape)
+        )  # fmt: skip  (every 2 m of outline on the coarse grid)
+        g = np.where(n >= p.min_building_samples / 4, g, np.nan).reshape(tt.shape)
         prof = np.nanmax(np.where(np.isfinite(g), g, -np.inf), axis=0)  # the best heading's
-        centre = c.apply(np.array([[c.cx, c.cy]]))[0]
-        where = centre[None, :] + shifts[:, None] * u[None, :]  # the frame centre per shift
-        cands.append((f, u, g, prof, where))
-    if not cands or not any(np.isfinite(pr).any() for *_, pr, _ in cands):
+        where = centre[None, :] + shifts[:, None] * u[None, :]  # the map's middle per shift
+        cands.append((f, u, g, prof, where, near))
+    if not cands or not any(np.isfinite(cd[3]).any() for cd in cands):
         record["reason"] = f"too few outline samples in view (< {p.min_building_samples})"
         return None
     i = max(range(len(cands)), key=lambda m: float(np.max(cands[m][3])))
-    f, u, g, prof, where = cands[i]
+    f, u, g, prof, where, outlines = cands[i]
     k = int(np.argmax(prof))
     other = 0.0
-    for _, _, _, pr, wh in cands:  # every placement of any candidate away from the peak
+    for _, _, _, pr, wh, _ in cands:  # every placement of any candidate away from the peak
         far = np.hypot(*(wh - where[k]).T) > p.outline_peak_m
         if far.any():
             other = max(other, float(np.max(pr[far])))
