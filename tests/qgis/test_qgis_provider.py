@@ -261,32 +261,21 @@ def test_simulate_world_outputs(world: dict) -> None:
     assert world["ORTHO"].startswith(str(folder))
 
 
-def test_db_build_keeps_the_building_footprints(world: dict, tmp_path: Path) -> None:
+@pytest.mark.parametrize("param, layer, least", [("BUILDINGS", "buildings", 10), ("PARCELS", "parcels", 5)])
+def test_db_build_keeps_the_optional_map_layers(world: dict, tmp_path: Path, param: str, layer: str, least: int) -> None:
+    """Building footprints and land parcels, given as their own inputs, reach the DB's
+    optional layers of those names."""
     import sqlite3
 
     src = f"{Path(world['OUTPUT']) / 'vectors.gpkg'}|layername="
-    res = run("dbbuild", {"ROADS": [src + "roads"], "BUILDINGS": [src + "buildings"],
-                          "OUTPUT": str(tmp_path / "with buildings.gpkg")})  # fmt: skip
+    res = run("dbbuild", {"ROADS": [src + "roads"], param: [src + layer],
+                          "OUTPUT": str(tmp_path / f"with {layer}.gpkg")})  # fmt: skip
     con = sqlite3.connect(res["OUTPUT"])
     try:
-        (n,) = con.execute("SELECT COUNT(*) FROM buildings").fetchone()
+        (n,) = con.execute(f"SELECT COUNT(*) FROM {layer}").fetchone()
     finally:
         con.close()
-    assert n > 10 and layer_fields(res["ROAD_CENTRELINES"])[0] > 3
-
-
-def test_db_build_keeps_the_land_parcels(world: dict, tmp_path: Path) -> None:
-    import sqlite3
-
-    src = f"{Path(world['OUTPUT']) / 'vectors.gpkg'}|layername="
-    res = run("dbbuild", {"ROADS": [src + "roads"], "PARCELS": [src + "parcels"],
-                          "OUTPUT": str(tmp_path / "with parcels.gpkg")})  # fmt: skip
-    con = sqlite3.connect(res["OUTPUT"])
-    try:
-        (n,) = con.execute("SELECT COUNT(*) FROM parcels").fetchone()
-    finally:
-        con.close()
-    assert n > 5 and layer_fields(res["ROAD_CENTRELINES"])[0] > 3
+    assert n > least and layer_fields(res["ROAD_CENTRELINES"])[0] > 3
 
 
 def test_simulate_frames_over_a_real_orthophoto(qgis_app, odd: Path) -> None:  # type: ignore[no-untyped-def]
