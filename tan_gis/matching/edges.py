@@ -98,22 +98,11 @@ def outline_contrast(edges: EdgeMap, outlines_xy: NDArray[np.float64], motion: R
     inside the edge map's core; NaN and 0 when none did."""
     if len(outlines_xy) == 0:
         return float("nan"), 0
-    # DB → prior placement: the inverse motion, p = R⁻¹ (p' − c − t) + c
-    c, s = np.cos(motion.theta_rad), np.sin(motion.theta_rad)
-    dx = outlines_xy[:, 0] - motion.cx - motion.tx
-    dy = outlines_xy[:, 1] - motion.cy - motion.ty
-    x, y = c * dx + s * dy + motion.cx, -s * dx + c * dy + motion.cy
-    col, row = edges.to_pixel @ (x, y)
-    ci = np.floor(np.asarray(col)).astype(np.intp)
-    ri = np.floor(np.asarray(row)).astype(np.intp)
-    rows, cols = edges.core.shape
-    inside = (ci >= 0) & (ri >= 0) & (ci < cols) & (ri < rows)
-    ci, ri = ci[inside], ri[inside]
-    keep = edges.core[ri, ci]
-    n = int(np.count_nonzero(keep))
-    if n == 0:
-        return float("nan"), 0
-    return float(edges.magnitude[ri[keep], ci[keep]].mean()), n
+    g, n = outline_contrasts(
+        edges, outlines_xy, np.array([motion.theta_rad]), np.array([motion.tx]), np.array([motion.ty]),
+        (motion.cx, motion.cy),
+    )  # fmt: skip
+    return float(g[0]), int(n[0])
 
 
 def outline_contrasts(

@@ -896,7 +896,7 @@ def line_evidence(
         )  # fmt: skip
         clipped = shapely.intersection(np.asarray(db, dtype=object), m)
         dbs = sample_lines(clipped, step_m)  # (empty pieces dropped there)
-        back = _inverse(motion).apply(dbs) if len(dbs) else dbs
+        back = motion.inverse().apply(dbs) if len(dbs) else dbs
         bwd = _dist_at(fr, back, res, clip_m) if fr else np.full(len(back), clip_m)
     return LineEvidence(
         float(np.sum(fwd**2)),
@@ -907,9 +907,3 @@ def line_evidence(
         int(np.count_nonzero(bwd < inlier_m)),
         clip_m,
     )
-
-
-def _inverse(r: Rigid2D) -> Rigid2D:
-    """The motion that undoes ``r`` (same centre): ``p = R⁻¹ (p' − c − t) + c``."""
-    c, s = np.cos(-r.theta_rad), np.sin(-r.theta_rad)
-    return Rigid2D(-r.theta_rad, -(c * r.tx - s * r.ty), -(s * r.tx + c * r.ty), r.cx, r.cy)

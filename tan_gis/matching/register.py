@@ -361,7 +361,7 @@ class _DBSide:
     vegetation: list[shapely.Geometry]
     intersections: IntersectionSet
     building_outlines: np.ndarray  # (N, 2) metres, every 0.5 m along the footprints' rings
-    parcel_outlines: np.ndarray  # (N, 2) metres, every 0.5 m along the land parcels' rings
+    outlines: np.ndarray  # (N, 2) metres: the buildings' samples, then the land parcels' (resolver)
 
 
 # Per loaded region, kept as long as the Region object lives (keyed by identity: a Region's
@@ -382,12 +382,13 @@ def _db_side(region: Region) -> _DBSide:
             d_int = IntersectionSet.from_frame(db_pts, azimuth_offset_deg=conv)
         else:
             d_int = IntersectionSet(np.empty((0, 2)), ())
+        bld = outline_samples(_layer_geoms(region.layers, BUILDINGS), BUILDING_STEP_M)
         got = _DBSide(
             _line_geoms(region.layers),
             _imagery_vegetation(region.layers),
             d_int,
-            outline_samples(_layer_geoms(region.layers, BUILDINGS), BUILDING_STEP_M),
-            outline_samples(_layer_geoms(region.layers, PARCELS), BUILDING_STEP_M),
+            bld,
+            np.concatenate([bld, outline_samples(_layer_geoms(region.layers, PARCELS), BUILDING_STEP_M)]),
         )
         _DB_SIDES[region] = got
     return got
@@ -559,12 +560,6 @@ def _building_pick(
     return cands[best]
 
 
-def _inverse_motion(r: Rigid2D) -> Rigid2D:
-    """The motion that undoes ``r`` (DB → prior placement), about the same centre."""
-    c, s = np.cos(-r.theta_rad), np.sin(-r.theta_rad)
-    return Rigid2D(-r.theta_rad, -(c * r.tx - s * r.ty), -(s * r.tx + c * r.ty), r.cx, r.cy)
-
-
 def _resolve_along(
     fit: LineFit,
     rivals: list[LineFit],
@@ -620,7 +615,7 @@ def _resolve_along(
         c = f.correction
         centre = c.apply(mid[None, :])[0]  # the edge map's middle in the DB under this fit
         near = outlines[np.hypot(outlines[:, 0] - centre[0], outlines[:, 1] - centre[1]) <= half + margin_m]
-        back = _inverse_motion(c).apply(near)  # prior placement
+        back = c.inverse().apply(near)  # prior placement
         tp = edges.to_pixel
         col = tp.a * back[:, 0] + tp.b * back[:, 1] + tp.c
         row = tp.d * back[:, 0] + tp.e * back[:, 1] + tp.f
@@ -846,7 +841,7 @@ def register_features(
     kw: dict[str, Any] = dict(
         sigma_h_m=sigma_h_m, sigma_yaw_deg=sigma_yaw_deg, p=p, parallel=parallel,
         time_budget_s=time_budget_s, footprint=footprint, d_int=db.intersections, shared={},
-        image=image, db_outlines=db.building_outlines, parcel_outlines=db.parcel_outlines,
+        image=image, db_outlines=db.building_outlines, outlines=db.outlines,
     )  # fmt: skip
     out = _associate(features, region, centre, frame_lines, db_lines, **kw)
     if not isinstance(out, FailedRegistration):
@@ -942,7 +937,7 @@ def _associate(
     shared: dict[str, Any],
     image: GeoImage | None,
     db_outlines: np.ndarray,
-    parcel_outlines: np.ndarray,
+    outlines: np.ndarray,
 ) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
     """:func:`register_features` on the given frame and DB lines (metres, the region's CRS).
 
@@ -951,14 +946,14 @@ def _associate(
     vegetation tie-break changes only the lines: the same frame and DB intersections give the
     same polygons). ``image`` is the frame the features were extracted on and
     ``db_outlines`` the region's building outline samples (``(N, 2)`` metres), for the building
-    tie-break, and ``parcel_outlines`` its land parcels' (the outline resolver scans both)."""
+    tie-break, and ``outlines`` those and its land parcels' (what the outline resolver scans)."""
     t0 = time.perf_counter()
 
     def edges() -> EdgeMap | None:
         if "edges" not in shared:  # made once per frame, and only when a tie-break needs it
             shared["edges"] = (
                 edge_map(image, tolerance_m=p.building_tolerance_m)
-                if image is not None and (len(db_outlines) or len(parcel_outlines))
+                if image is not None and len(outlines)
                 else None
             )
         got: EdgeMap | None = shared["edges"]
@@ -1079,7 +1074,7 @@ def _associate(
         len(samples) < need
         and p.outline_resolve
         and len(samples) >= p.outline_min_line_samples
-        and (len(db_outlines) or len(parcel_outlines)) > 0
+        and len(outlines) > 0
         and image is not None
     )
     if len(samples) < need and not outlines_needed:
@@ -1105,7 +1100,6 @@ def _associate(
     fits.sort(key=lambda fm: (fm[1] > p.max_refine_shift_m, -fm[0].inliers, fm[0].cost_m2))
     buildings: dict[str, Any] = {}
     resolved_by_outlines = False
-    outlines = np.concatenate([db_outlines, parcel_outlines]) if len(parcel_outlines) else db_outlines
     for attempt in range(2):  # a second pass when the buildings pick a rival over the winner
         fit, moved = fits[0]
         rivals = [f for f, m in fits[1:] if m <= p.max_refine_shift_m]

@@ -41,6 +41,14 @@ class Rigid2D:
             [c * d[:, 0] - s * d[:, 1] + self.cx + self.tx, s * d[:, 0] + c * d[:, 1] + self.cy + self.ty]
         )
 
+    def inverse(self) -> Rigid2D:
+        """The motion that undoes this one, about the same centre: ``p = R⁻¹ (p' − c − t) + c``
+        (e.g. DB → prior placement for a correction prior placement → DB)."""
+        c, s = np.cos(-self.theta_rad), np.sin(-self.theta_rad)
+        return Rigid2D(
+            -self.theta_rad, -(c * self.tx - s * self.ty), -(s * self.tx + c * self.ty), self.cx, self.cy
+        )
+
     @property
     def shift_m(self) -> float:
         """Length of the translation, metres."""

@@ -52,15 +52,10 @@ def _roads() -> list[LineString]:
     ]
 
 
-def _inverse(r: Rigid2D) -> Rigid2D:
-    c, s = np.cos(-r.theta_rad), np.sin(-r.theta_rad)
-    return Rigid2D(-r.theta_rad, -(c * r.tx - s * r.ty), -(s * r.tx + c * r.ty), r.cx, r.cy)
-
-
 def _frame(db: list[LineString], rng: np.random.Generator, radius_m: float = 150.0) -> NDArray[np.float64]:
     pts = sample_lines(db, 2.0)
     pts = pts[np.hypot(*(pts - C).T) < radius_m]
-    return _inverse(TRUE).apply(pts) + rng.normal(0, 0.5, pts.shape)
+    return TRUE.inverse().apply(pts) + rng.normal(0, 0.5, pts.shape)
 
 
 # --- the plain formulations (the code before this round), as references -----------------------
@@ -267,7 +262,7 @@ def test_on_the_vegas_labelled_roads_the_fits_and_search_are_the_plain_ones(rng:
     c0 = (float(pts[:, 0].mean()), float(pts[:, 1].mean()))
     truth = Rigid2D(np.radians(1.5), 6.0, -4.0, *c0)
     assert len(pts) > 100
-    frame = _inverse(truth).apply(pts) + rng.normal(0, 0.3, pts.shape)
+    frame = truth.inverse().apply(pts) + rng.normal(0, 0.3, pts.shape)
     hyp = search_lines(frame, db, c0, radius_m=20.0, yaw_range_deg=4.0)
     assert hyp is not None
     start = hyp.correction

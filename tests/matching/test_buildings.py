@@ -21,7 +21,7 @@ from tan_gis.matching.result import FailedRegistration, Rigid2D
 from tan_gis.refdb.build import layers_from_vectors
 from tan_gis.refdb.query import Region
 from tan_gis.refdb.schema import BUILDINGS
-from tests.matching.test_matching import SMALL, TRUE, UTM, C, _frame_layers, _inverse, _two_places
+from tests.matching.test_matching import SMALL, TRUE, UTM, C, _frame_layers, _two_places
 
 GSD = 0.5
 HALF = 140.0  # the frame image covers C ± 140 m under the prior
@@ -46,7 +46,7 @@ def _frame_image(roofs_db: list[shapely.Polygon], seed: int = 0) -> GeoImage:
     transform = Affine(GSD, 0.0, C[0] - HALF, 0.0, -GSD, C[1] + HALF)
     rng = np.random.default_rng(seed)
     img = 0.45 + 0.03 * rng.standard_normal((n, n))
-    inv = _inverse(TRUE)
+    inv = TRUE.inverse()
     shapes = [
         (shapely.Polygon(inv.apply(np.asarray(p.exterior.coords))), 0.8 if k % 2 else 0.2)
         for k, p in enumerate(roofs_db)

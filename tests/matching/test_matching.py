@@ -40,12 +40,6 @@ C = (280_000.0, 6_135_000.0)
 TRUE = Rigid2D(np.radians(2.5), 27.0, -19.0, *C)  # prior footprint → DB
 
 
-def _inverse(r: Rigid2D) -> Rigid2D:
-    """The motion that undoes ``r`` (DB → prior placement), same centre."""
-    c, s = np.cos(-r.theta_rad), np.sin(-r.theta_rad)
-    return Rigid2D(-r.theta_rad, -(c * r.tx - s * r.ty), -(s * r.tx + c * r.ty), r.cx, r.cy)
-
-
 def _irregular_intersections(rng: np.random.Generator, n: int = 120) -> IntersectionSet:
     xy = np.column_stack([rng.uniform(-400, 400, n), rng.uniform(-400, 400, n)]) + C
     az = tuple(
@@ -54,16 +48,16 @@ def _irregular_intersections(rng: np.random.Generator, n: int = 120) -> Intersec
     return IntersectionSet(xy, az)
 
 
-def test_inverse_helper_undoes() -> None:
+def test_the_inverse_undoes_the_motion() -> None:
     p = np.array([[C[0] + 100, C[1] - 50]])
-    np.testing.assert_allclose(_inverse(TRUE).apply(TRUE.apply(p)), p, atol=1e-9)
+    np.testing.assert_allclose(TRUE.inverse().apply(TRUE.apply(p)), p, atol=1e-9)
 
 
 def test_intersection_polygon_recovers_the_correction(rng: np.random.Generator) -> None:
     db = _irregular_intersections(rng)
     near = np.flatnonzero(np.hypot(*(db.xy - C).T) < 200)[:7]
     assert len(near) >= 4
-    inv = _inverse(TRUE)
+    inv = TRUE.inverse()
     fxy = inv.apply(db.xy[near]) + rng.normal(0, 0.5, (len(near), 2))
     faz = [
         ((db.azimuths[k] + np.degrees(TRUE.theta_rad)) % 360)[1:]
@@ -113,7 +107,7 @@ def test_line_search_and_refinement_recover_the_correction(rng: np.random.Genera
     db = _curvy_roads()
     pts = sample_lines(db, 2.0)
     pts = pts[np.hypot(*(pts - C).T) < 150]
-    frame = _inverse(TRUE).apply(pts) + rng.normal(0, 0.5, pts.shape)
+    frame = TRUE.inverse().apply(pts) + rng.normal(0, 0.5, pts.shape)
     hyp = search_lines(frame, db, C, radius_m=100.0, yaw_range_deg=8.0)
     assert hyp is not None and hyp.distinctiveness > 1.5
     assert np.hypot(hyp.correction.tx - TRUE.tx, hyp.correction.ty - TRUE.ty) < 6.0
@@ -152,7 +146,7 @@ def _curvy_frame(db: list[LineString], radius_m: float = 150.0) -> list[LineStri
     """The DB lines within ``radius_m`` of ``C``, as the frame sees them (in its frame, ``TRUE`` undone)."""
     window = Point(C).buffer(radius_m)
     return [
-        LineString(_inverse(TRUE).apply(np.asarray(g.intersection(window).coords)))
+        LineString(TRUE.inverse().apply(np.asarray(g.intersection(window).coords)))
         for g in db
         if g.intersects(window) and g.intersection(window).geom_type == "LineString"
     ]
@@ -195,7 +189,7 @@ def test_refine_cost_is_lower_at_the_truth(rng: np.random.Generator) -> None:
     db = _curvy_roads()
     pts = sample_lines(db, 2.0)
     pts = pts[np.hypot(*(pts - C).T) < 150]
-    frame = _inverse(TRUE).apply(pts) + rng.normal(0, 0.3, pts.shape)
+    frame = TRUE.inverse().apply(pts) + rng.normal(0, 0.3, pts.shape)
     good = refine_lines(frame, db, TRUE)
     # a start 30 m off the truth along x converges elsewhere or back; either way its cost is not lower
     off = refine_lines(frame, db, Rigid2D(TRUE.theta_rad, TRUE.tx + 30.0, TRUE.ty, *C))
@@ -216,7 +210,7 @@ def _two_places(wiggle_m: float) -> tuple[list[LineString], list[LineString]]:
         xy = np.asarray(shapely.segmentize(p, 1.0).coords)
         d = wiggle_m * np.column_stack([np.sin(2 * np.pi * xy[:, 1] / 30), np.sin(2 * np.pi * xy[:, 0] / 30)])
         copy.append(LineString(xy + d + np.array([250.0, 0.0])))
-    frame = [LineString(_inverse(TRUE).apply(np.asarray(p.coords))) for p in parts]
+    frame = [LineString(TRUE.inverse().apply(np.asarray(p.coords))) for p in parts]
     return parts + copy, frame
 
 
@@ -275,7 +269,7 @@ def test_db_roads_in_view_that_the_frame_does_not_show_are_refused() -> None:
     db = _curvy_roads()
     window = Point(C).buffer(150.0)
     seen = db[:2]
-    frame = [LineString(_inverse(TRUE).apply(np.asarray(g.intersection(window).coords))) for g in seen]
+    frame = [LineString(TRUE.inverse().apply(np.asarray(g.intersection(window).coords))) for g in seen]
     fp = Point(C).buffer(160.0)
     kw = dict(sigma_h_m=40.0, sigma_yaw_deg=3.0, footprint=fp)
     out = register_features(_frame_layers(frame), _region(db), C, **kw)  # type: ignore[arg-type]
@@ -319,7 +313,7 @@ def test_coarse_to_fine_headings_find_the_full_search_s_place(rng: np.random.Gen
     pts = sample_lines(db, 2.0)
     pts = pts[np.hypot(*(pts - C).T) < 150]
     odd = Rigid2D(np.radians(3.0), 27.0, -19.0, *C)  # a heading between two coarse (even) steps
-    frame = _inverse(odd).apply(pts) + rng.normal(0, 0.3, pts.shape)
+    frame = odd.inverse().apply(pts) + rng.normal(0, 0.3, pts.shape)
     full = search_lines(frame, db, C, radius_m=100.0, yaw_range_deg=8.0, refine_yaw=False)
     fast = search_lines(frame, db, C, radius_m=100.0, yaw_range_deg=8.0)
     assert full is not None and fast is not None
@@ -366,7 +360,7 @@ def test_polish_recovers_the_correction_on_exact_distances() -> None:
     db = [LineString(np.round(np.asarray(g.coords) / 0.5) * 0.5 + 0.25) for g in _curvy_roads()]
     pts = sample_lines(db, 2.0)
     pts = pts[np.hypot(*(pts - C).T) < 150]
-    frame = _inverse(TRUE).apply(pts)
+    frame = TRUE.inverse().apply(pts)
     start = Rigid2D(TRUE.theta_rad + np.radians(0.2), TRUE.tx + 0.3, TRUE.ty - 0.25, *C)
     fit = polish_lines(frame, db, start)
     assert fit is not None
@@ -380,7 +374,7 @@ def test_polish_recovers_the_correction_on_exact_distances() -> None:
 def test_a_short_stretch_of_road_is_not_enough() -> None:
     db = _curvy_roads()
     window = Point(C).buffer(150.0)
-    full = [LineString(_inverse(TRUE).apply(np.asarray(g.intersection(window).coords))) for g in db[:2]]
+    full = [LineString(TRUE.inverse().apply(np.asarray(g.intersection(window).coords))) for g in db[:2]]
     out = register_features(_frame_layers(full), _region(db), C, sigma_h_m=40.0, sigma_yaw_deg=3.0)
     assert not isinstance(out, FailedRegistration), out
     short = [substring(g, 0.0, 80.0) for g in full]  # 2 × 80 m of road
@@ -490,7 +484,7 @@ def _with_woods(source: str) -> tuple[dict[str, gpd.GeoDataFrame], Region]:
         forest=gpd.GeoDataFrame(geometry=woods, crs=UTM),
     )
     f = _frame_layers(frame)
-    edges = [LineString(_inverse(TRUE).apply(np.asarray(w.exterior.coords))) for w in woods]
+    edges = [LineString(TRUE.inverse().apply(np.asarray(w.exterior.coords))) for w in woods]
     f["vegetation_edges"] = gpd.GeoDataFrame(geometry=edges, crs=UTM)
     return f, Region.from_layers(layers)
 
@@ -547,7 +541,7 @@ def test_a_vegetation_fit_away_from_every_road_place_is_not_taken() -> None:
         forest=gpd.GeoDataFrame(geometry=[shapely.affinity.translate(w, 30.0, 0.0) for w in woods], crs=UTM),
     )
     frame = _frame_layers(frame_roads)
-    edges = [LineString(_inverse(TRUE).apply(np.asarray(w.exterior.coords))) for w in woods]
+    edges = [LineString(TRUE.inverse().apply(np.asarray(w.exterior.coords))) for w in woods]
     frame["vegetation_edges"] = gpd.GeoDataFrame(geometry=edges, crs=UTM)
     out = register_features(
         frame, Region.from_layers(layers), C, sigma_h_m=100.0, sigma_yaw_deg=3.0, params=SMALL

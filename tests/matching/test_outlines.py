@@ -24,7 +24,7 @@ from tan_gis.refdb.build import layers_from_vectors
 from tan_gis.refdb.io import read_vector_file
 from tan_gis.refdb.query import Region
 from tan_gis.refdb.schema import PARCELS
-from tests.matching.test_matching import SMALL, TRUE, UTM, C, _frame_layers, _inverse
+from tests.matching.test_matching import SMALL, TRUE, UTM, C, _frame_layers
 
 GSD = 0.5
 HALF = 140.0  # the frame image covers C ± 140 m under the prior
@@ -46,7 +46,7 @@ def _frame_image(fields_db: list[shapely.Polygon], seed: int = 0) -> GeoImage:
     n = int(2 * HALF / GSD)
     transform = Affine(GSD, 0.0, C[0] - HALF, 0.0, -GSD, C[1] + HALF)
     rng = np.random.default_rng(seed)
-    inv = _inverse(TRUE)
+    inv = TRUE.inverse()
     shapes = [
         (shapely.Polygon(inv.apply(np.asarray(p.exterior.coords))), float(t))
         for p, t in zip(fields_db, rng.uniform(0.25, 0.75, len(fields_db)), strict=True)
@@ -69,14 +69,14 @@ def _region(parcels: list[shapely.Polygon] | None) -> Region:
 def _frame(half_length_m: float) -> dict[str, gpd.GeoDataFrame]:
     """The frame's features: the DB road within ``half_length_m`` of C, seen under the prior."""
     near = ROAD.intersection(shapely.box(C[0] - half_length_m, C[1] - 50, C[0] + half_length_m, C[1] + 50))
-    return _frame_layers([LineString(_inverse(TRUE).apply(np.asarray(shapely.segmentize(near, 2.0).coords)))])
+    return _frame_layers([LineString(TRUE.inverse().apply(np.asarray(shapely.segmentize(near, 2.0).coords)))])
 
 
 def _error_m(corr: Rigid2D) -> float:
     return float(np.hypot(*(corr.apply(np.array([C])) - TRUE.apply(np.array([C])))[0]))
 
 
-def test_the_batched_contrast_is_the_single_one() -> None:
+def test_the_batched_contrast_is_the_mean_edge_under_each_motion() -> None:
     fields = _parcels(1)
     edges = edge_map(_frame_image(fields))
     assert edges is not None
@@ -84,9 +84,17 @@ def test_the_batched_contrast_is_the_single_one() -> None:
     th, tx, ty = np.array([TRUE.theta_rad, 0.01]), np.array([TRUE.tx, 40.0]), np.array([TRUE.ty, -3.0])
     many, n = outline_contrasts(edges, xy, th, tx, ty, C)
     for k in range(2):
-        one = outline_contrast(edges, xy, Rigid2D(th[k], tx[k], ty[k], *C))
+        # the reference in float64: samples taken back to the prior placement, onto pixels
+        back = Rigid2D(th[k], tx[k], ty[k], *C).inverse().apply(xy)
+        a = edges.to_pixel
+        col, row = a.a * back[:, 0] + a.b * back[:, 1] + a.c, a.d * back[:, 0] + a.e * back[:, 1] + a.f
+        ci, ri = np.floor(col).astype(int), np.floor(row).astype(int)
+        ok = (ci >= 0) & (ri >= 0) & (ci < edges.core.shape[1]) & (ri < edges.core.shape[0])
+        ok[ok] = edges.core[ri[ok], ci[ok]]
         # float32 pixel coordinates: a sample on a pixel boundary may fall on its neighbour
-        assert many[k] == pytest.approx(one[0], rel=1e-3) and abs(n[k] - one[1]) <= 0.002 * one[1]
+        assert many[k] == pytest.approx(edges.magnitude[ri[ok], ci[ok]].mean(), rel=1e-3)
+        assert abs(n[k] - ok.sum()) <= 0.002 * ok.sum()
+        assert outline_contrast(edges, xy, Rigid2D(th[k], tx[k], ty[k], *C)) == (many[k], n[k])
     assert many[0] > 2.0 > many[1]  # the fields' edges only under the true motion
 
 

@@ -40,12 +40,6 @@ def _grid(stubs: tuple[tuple[float, float], ...] = ()) -> list[LineString]:
     )
 
 
-def _inverse(r: Rigid2D) -> Rigid2D:
-    """The motion that undoes ``r`` (DB → prior placement), same centre."""
-    c, s = np.cos(-r.theta_rad), np.sin(-r.theta_rad)
-    return Rigid2D(-r.theta_rad, -(c * r.tx - s * r.ty), -(s * r.tx + c * r.ty), r.cx, r.cy)
-
-
 def _frame(truth: Rigid2D, db: list[LineString], radius_m: float = 140.0) -> dict[str, gpd.GeoDataFrame]:
     """The ``db`` streets within ``radius_m`` of where the camera truly looks (``truth`` applied
     to ``C``), placed where the prior puts them (``truth`` undone), their vertices every 5 m
@@ -56,7 +50,7 @@ def _frame(truth: Rigid2D, db: list[LineString], radius_m: float = 140.0) -> dic
     lines = []
     for p in parts:
         xy = np.asarray(shapely.segmentize(p, 5.0).coords)
-        lines.append(LineString(_inverse(truth).apply(xy + rng.normal(0.0, 0.3, xy.shape))))
+        lines.append(LineString(truth.inverse().apply(xy + rng.normal(0.0, 0.3, xy.shape))))
     empty = gpd.GeoDataFrame({"branch_azimuths_deg": []}, geometry=[], crs=UTM)
     return {"intersections": empty, "road_centrelines": gpd.GeoDataFrame(geometry=lines, crs=UTM)}
 

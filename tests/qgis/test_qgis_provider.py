@@ -262,7 +262,9 @@ def test_simulate_world_outputs(world: dict) -> None:
 
 
 @pytest.mark.parametrize("param, layer, least", [("BUILDINGS", "buildings", 10), ("PARCELS", "parcels", 5)])
-def test_db_build_keeps_the_optional_map_layers(world: dict, tmp_path: Path, param: str, layer: str, least: int) -> None:
+def test_db_build_keeps_the_optional_map_layers(
+    world: dict, tmp_path: Path, param: str, layer: str, least: int
+) -> None:
     """Building footprints and land parcels, given as their own inputs, reach the DB's
     optional layers of those names."""
     import sqlite3
