@@ -241,15 +241,27 @@ class RegistrationParams:
         optional ``parcels`` layer) along that axis, and take the placement where they run
         along the frame's image edges by ``min_building_contrast`` and ``min_building_ratio``
         over every placement more than ``outline_peak_m`` away (of the winner and of every
-        close rival). A frame of too little line evidence is fixed only so. Fixes have the
-        module ``outlines`` and ``details["outline_resolve"]``. World seeds 7, 11, 5 and 9 × 3
+        close rival). When the region has parcels and that scan places nothing, the buildings
+        are scanned alone, as without parcels (a field's washed-out boundaries in the same scan
+        can drown the buildings' peak; ``details["outline_resolve"]["buildings_alone"]``). A
+        frame of too little line evidence is fixed only so. Fixes have the module ``outlines``
+        and ``details["outline_resolve"]``. World seeds 7, 11, 5 and 9 × 3
         epochs (vector DB with buildings and parcels): see ``docs/registration.md``.
     outline_scan_m : float
         Half-length of the scan along the axis, metres (capped at the search radius).
     outline_peak_m : float
         Placements nearer than this to the peak (metres) are its own shoulder, not rivals;
-        also how far the lines may then move it along the axis. 5 m let a secondary peak
-        3.7 m from the truth win (seed 9, other season, #12: 3.8 m off, σ 0.5 m claimed).
+        also the least of how far the lines may then move it along the axis. 5 m let a
+        secondary peak 3.7 m from the truth win (seed 9, other season, #12: 3.8 m off, σ 0.5 m
+        claimed).
+    outline_move_sigmas : float
+        How far the lines, refined from the outlines' placement, may move it along the axis,
+        in σ of their disagreement: ``outline_move_sigmas · √(σ_u² + outline_sigma_m²)`` with
+        ``σ_u`` the lines' own 1-σ along the axis (the fit's covariance), clipped to
+        ``[outline_peak_m, 2 · outline_peak_m]``. Lines that pin the axis loosely (a fit
+        refused at σ 0.9 m) may then disagree by more than the peak's shoulder without that
+        refusing the outlines (world seed 7, strong change, #0: the lines 3.3 m off along the
+        road, the outlines 0.6 m); 0 keeps ``outline_peak_m``.
     outline_sigma_m : float
         1-σ of the resolved position along the axis, metres (the fit's covariance there).
     outline_theta_deg : float
@@ -299,6 +311,7 @@ class RegistrationParams:
     outline_theta_deg: float = 1.0
     outline_min_line_samples: int = 75
     outline_across_m: float = 1.5
+    outline_move_sigmas: float = 3.0
     min_building_samples: int = 400
     building_tolerance_m: float = 0.0
 
@@ -334,6 +347,11 @@ class RegistrationParams:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0.0):
                 raise ValidationError(f"{name} must be a finite length > 0 metres, got {value!r}")
+        if not (np.isfinite(self.outline_move_sigmas) and self.outline_move_sigmas >= 0.0):
+            raise ValidationError(
+                f"outline_move_sigmas must be a finite number >= 0 of standard deviations, "
+                f"got {self.outline_move_sigmas!r}"
+            )
         if not (np.isfinite(self.outline_theta_deg) and self.outline_theta_deg >= 0.0):
             raise ValidationError(
                 f"outline_theta_deg must be a finite angle >= 0 degrees, got {self.outline_theta_deg!r}"
@@ -560,6 +578,20 @@ def _building_pick(
     return cands[best]
 
 
+def _lines_move_max_m(var_along_m2: float, p: RegistrationParams) -> float:
+    """How far (metres) the lines, refined from the outline resolver's placement, may move it
+    along the axis: ``outline_move_sigmas`` σ of the disagreement of the lines (their variance
+    along the axis ``var_along_m2``, m²) and the outlines (``outline_sigma_m``), within
+    ``[outline_peak_m, 2 · outline_peak_m]`` — the more loosely the lines pin the axis
+    themselves, the farther their own basin may lie from the outlines' placement."""
+    sigma = float(np.sqrt(max(var_along_m2, 0.0))) if np.isfinite(var_along_m2) else np.inf
+    return float(
+        np.clip(
+            p.outline_move_sigmas * np.hypot(sigma, p.outline_sigma_m), p.outline_peak_m, 2 * p.outline_peak_m
+        )
+    )
+
+
 def _resolve_along(
     fit: LineFit,
     rivals: list[LineFit],
@@ -584,9 +616,10 @@ def _resolve_along(
     image edges (:func:`~tan_gis.matching.edges.outline_contrasts`). The best placement must
     reach ``min_building_contrast`` and ``min_building_ratio`` times every placement more than
     ``outline_peak_m`` from it, of any candidate. It is refined on a four times finer grid, the
-    lines are refined from there (they may move it by at most ``outline_peak_m`` along the
-    axis: the along-axis position stays the outlines', the across-axis one becomes the
-    lines'), and the fit's variance along the axis becomes ``outline_sigma_m``². None when
+    lines are refined from there (they may move it along the axis by at most
+    ``outline_move_sigmas`` σ of their disagreement, within ``outline_peak_m`` and twice it: the
+    along-axis position stays the outlines', the across-axis one becomes the lines'), and the
+    fit's variance along the axis becomes ``outline_sigma_m``². None when
     nothing stands out; ``record`` gets the contrasts and why.
     """
     if edges is None:
@@ -684,8 +717,10 @@ def _resolve_along(
         return None
     along = float(np.array([r.correction.tx - start.tx, r.correction.ty - start.ty]) @ u)
     record["lines_along_m"] = along
-    if abs(along) > p.outline_peak_m:
-        record["reason"] = f"the lines move the placement {along:.1f} m along the axis"
+    tol = _lines_move_max_m(float(u @ f.covariance[1:, 1:] @ u), p)
+    record["lines_move_max_m"] = tol
+    if abs(along) > tol:
+        record["reason"] = f"the lines move the placement {along:.1f} m along the axis (at most {tol:.1f} m)"
         return None
     # the along-axis position is the outlines', the across-axis one the lines'
     corr = Rigid2D(
@@ -1195,12 +1230,24 @@ def _associate(
         and moved <= p.max_refine_shift_m
         and fit.inliers >= p.min_inlier_fraction * fit.n_samples
     ):
+        close = _close_rivals(fit, rivals, floor, best_cost, p)
         record = {}
         resolved = _resolve_along(
-            fit, _close_rivals(fit, rivals, floor, best_cost, p), samples, db_lines, outlines, edges(),
-            fields, memo, sigma_h_m, p, record,
-        )  # fmt: skip
+            fit, close, samples, db_lines, outlines, edges(), fields, memo, sigma_h_m, p, record
+        )
         details["outline_resolve"] = record
+        if resolved is None and 0 < len(db_outlines) < len(outlines):
+            # the buildings alone, as before the region had parcels: a field's washed-out
+            # boundaries in the same scan can drown a peak the buildings' sharp edges make
+            # (world seed 13, strong change, #4: placed 0.07 m off by the buildings alone)
+            alone: dict[str, Any] = {"buildings_alone": True}
+            resolved = _resolve_along(
+                fit, close, samples, db_lines, db_outlines, edges(), fields, memo, sigma_h_m, p, alone
+            )
+            if resolved is not None:  # the record of the scan that placed it, then the other's
+                details["outline_resolve"] = {**alone, "with_parcels": record}
+            else:
+                record["buildings_alone"] = alone
         if resolved is not None:
             fit, rival, spread = resolved, None, 0.0
             sigma_h = float(np.sqrt(np.max(np.linalg.eigvalsh(fit.covariance[1:, 1:]))))

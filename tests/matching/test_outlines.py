@@ -18,7 +18,7 @@ from shapely.geometry import LineString
 from tan_gis._errors import FileFormatError, ValidationError
 from tan_gis.imagery.raster import GeoImage
 from tan_gis.matching.edges import edge_map, outline_contrast, outline_contrasts, outline_samples
-from tan_gis.matching.register import RegistrationParams, register_features
+from tan_gis.matching.register import RegistrationParams, _lines_move_max_m, register_features
 from tan_gis.matching.result import FailedRegistration, Rigid2D
 from tan_gis.refdb.build import layers_from_vectors
 from tan_gis.refdb.io import read_vector_file
@@ -108,6 +108,8 @@ def test_parcels_place_a_frame_along_its_one_road() -> None:
     assert _error_m(corr) < 1.0
     assert "outlines" in details["modules"] and details["outline_resolve"]["picked"] == "winner"
     assert details["outline_resolve"]["contrast"] > 2.0
+    # one straight road pins nothing along itself: the lines may move the placement the most
+    assert details["outline_resolve"]["lines_move_max_m"] == pytest.approx(2 * SMALL.outline_peak_m)
     # the along-road 1-σ is the resolver's, across the road the lines'
     sigmas = np.sqrt(np.linalg.eigvalsh(np.asarray(details["covariance"])[1:, 1:]))
     assert sigmas.max() == pytest.approx(SMALL.outline_sigma_m, rel=1e-6) and sigmas.min() < 0.3
@@ -172,6 +174,49 @@ def test_tan_db_build_takes_parcels(tmp_path: Path) -> None:
     assert n == len(_parcels(1))
 
 
+def _buildings(seed: int, n: int) -> list[shapely.Polygon]:
+    """``n`` seeded 8–20 m footprints within C ± 130 m, off the road."""
+    rng = np.random.default_rng(seed)
+    out: list[shapely.Polygon] = []
+    while len(out) < n:
+        x, y, w, h = rng.uniform(-130, 130), rng.uniform(-130, 130), rng.uniform(8, 20), rng.uniform(8, 20)
+        if abs(y) >= 15:
+            out.append(shapely.box(C[0] + x, C[1] + y, C[0] + x + w, C[1] + y + h))
+    return out
+
+
+def test_parcels_do_not_drown_the_buildings_peak() -> None:
+    # the frame shows the DB's buildings, but other fields than its parcels: with the parcels
+    # in the scan nothing stands out; the buildings alone, scanned next, place the frame
+    blds = _buildings(3, 12)
+    image = _frame_image(_parcels(7) + blds)
+    layers = layers_from_vectors(
+        crs=UTM,
+        source="test",
+        roads=gpd.GeoDataFrame(geometry=[ROAD], crs=UTM),
+        buildings=gpd.GeoDataFrame({"height_m": 5.0}, index=range(len(blds)), geometry=blds, crs=UTM),
+        parcels=gpd.GeoDataFrame(geometry=_parcels(1), crs=UTM),
+    )
+    out = register_features(_frame(220.0), Region.from_layers(layers), C, image=image, **KW)  # type: ignore[arg-type]
+    assert not isinstance(out, FailedRegistration), out
+    corr, details = out
+    assert _error_m(corr) < 1.0 and "outlines" in details["modules"]
+    record = details["outline_resolve"]
+    assert record["buildings_alone"] is True and record["contrast"] > 2.0
+    assert "stands out" in record["with_parcels"]["reason"]
+    # the parcels alone (the frame's fields are not theirs) place nothing
+    out = register_features(_frame(220.0), _region(_parcels(1)), C, image=image, **KW)  # type: ignore[arg-type]
+    assert isinstance(out, FailedRegistration)
+
+
+def test_the_lines_may_move_the_placement_by_their_own_looseness() -> None:
+    p = RegistrationParams()  # 3 σ, outlines 0.5 m, within [2.5 m, 5 m]
+    assert _lines_move_max_m(0.1**2, p) == p.outline_peak_m  # lines that pin the axis: the shoulder
+    assert _lines_move_max_m(0.87**2, p) == pytest.approx(3 * np.hypot(0.87, 0.5))  # 3.0 m
+    assert _lines_move_max_m(np.inf, p) == 2 * p.outline_peak_m
+    assert _lines_move_max_m(0.87**2, replace(p, outline_move_sigmas=0.0)) == p.outline_peak_m
+
+
 @pytest.mark.parametrize(
     "field, value",
     [
@@ -181,6 +226,7 @@ def test_tan_db_build_takes_parcels(tmp_path: Path) -> None:
         ("outline_across_m", 0.0),
         ("outline_theta_deg", -0.5),
         ("outline_min_line_samples", 0),
+        ("outline_move_sigmas", -1.0),
     ],
 )
 def test_bad_outline_parameters_are_refused(field: str, value: float) -> None:
