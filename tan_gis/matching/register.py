@@ -592,6 +592,37 @@ def _lines_move_max_m(var_along_m2: float, p: RegistrationParams) -> float:
     )
 
 
+def _slide_turn(f: LineFit, fits: list[LineFit], u: np.ndarray, p: RegistrationParams) -> float:
+    """How the heading turns (radians per metre) as the fit ``f`` slides along its weak axis
+    ``u``: a road that curves one way (an arc) fits as well turned about its centre, so the
+    equally good fits along it (``fits``, the winner and its rivals) differ in heading in
+    proportion to their distance along the axis. Least squares through ``f`` over the fits that
+    lie along the axis (across it within a fifth of their distance along it, plus
+    ``outline_across_m``); 0 when none does (a straight road: its rivals share its heading)."""
+    c = f.correction
+    nrm = np.array([-u[1], u[0]])
+    d = np.array([[g.correction.tx - c.tx, g.correction.ty - c.ty] for g in fits if g is not f]).reshape(
+        -1, 2
+    )
+    if not len(d):
+        return 0.0
+    dth = np.array([g.correction.theta_rad - c.theta_rad for g in fits if g is not f])
+    along, across = d @ u, np.abs(d @ nrm)
+    keep = (np.abs(along) > p.outline_peak_m) & (across <= 0.2 * np.abs(along) + p.outline_across_m)
+    if not keep.any():
+        return 0.0
+    return float(np.sum(along[keep] * dth[keep]) / np.sum(along[keep] ** 2))
+
+
+def _slide_path(c: Rigid2D, u: np.ndarray, kappa: float, shifts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Translations ``(tx, ty)`` (metres, each ``(M,)``) of the correction ``c`` slid by
+    ``shifts`` (metres) along the axis ``u`` of a road turning ``kappa`` radians per metre: the
+    rotation about the arc's centre to second order, ``s u + (κ s² / 2) n`` with ``n`` the
+    axis turned 90° anticlockwise (a straight line when ``kappa`` is 0)."""
+    bend = 0.5 * kappa * shifts**2
+    return c.tx + shifts * u[0] - bend * u[1], c.ty + shifts * u[1] + bend * u[0]
+
+
 def _resolve_along(
     fit: LineFit,
     rivals: list[LineFit],
@@ -639,13 +670,15 @@ def _resolve_along(
     px_m = float(np.hypot(edges.to_pixel.a, edges.to_pixel.d))  # pixels per metre
     margin_m = reach + half * np.radians(p.outline_theta_deg) + 5.0
     gap = cv2.distanceTransform((~edges.core).astype(np.uint8), cv2.DIST_L2, 3) / px_m  # metres
-    cands: list[tuple[LineFit, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
-    for f in [fit, *rivals]:
+    cands: list[tuple[LineFit, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]] = []
+    every = [fit, *rivals]
+    for f in every:
         cov = f.covariance[1:, 1:]
         if not np.isfinite(cov).all():
             continue
         u = np.linalg.eigh(cov)[1][:, 1]  # the weak axis (largest variance)
         c = f.correction
+        kappa = _slide_turn(f, every, u, p)  # heading change per metre along the axis
         centre = c.apply(mid[None, :])[0]  # the edge map's middle in the DB under this fit
         near = outlines[np.hypot(outlines[:, 0] - centre[0], outlines[:, 1] - centre[1]) <= half + margin_m]
         back = c.inverse().apply(near)  # prior placement
@@ -661,37 +694,35 @@ def _resolve_along(
         g, n = outline_contrasts(
             edges,
             near[::4],
-            c.theta_rad + tt.ravel(),
-            c.tx + sg.ravel() * u[0],
-            c.ty + sg.ravel() * u[1],
+            c.theta_rad + (tt + kappa * sg).ravel(),
+            *_slide_path(c, u, kappa, sg.ravel()),
             (c.cx, c.cy),
         )  # fmt: skip  (every 2 m of outline on the coarse grid)
         g = np.where(n >= p.min_building_samples / 4, g, np.nan).reshape(tt.shape)
         prof = np.nanmax(np.where(np.isfinite(g), g, -np.inf), axis=0)  # the best heading's
         where = centre[None, :] + shifts[:, None] * u[None, :]  # the map's middle per shift
-        cands.append((f, u, g, prof, where, near))
+        cands.append((f, u, g, prof, where, near, kappa))
     if not cands or not any(np.isfinite(cd[3]).any() for cd in cands):
         record["reason"] = f"too few outline samples in view (< {p.min_building_samples})"
         return None
     i = max(range(len(cands)), key=lambda m: float(np.max(cands[m][3])))
-    f, u, g, prof, where, outlines = cands[i]
+    f, u, g, prof, where, outlines, kappa = cands[i]
     k = int(np.argmax(prof))
     other = 0.0
-    for _, _, _, pr, wh, _ in cands:  # every placement of any candidate away from the peak
+    for _, _, _, pr, wh, _, _ in cands:  # every placement of any candidate away from the peak
         far = np.hypot(*(wh - where[k]).T) > p.outline_peak_m
         if far.any():
             other = max(other, float(np.max(pr[far])))
     c = f.correction
     j = int(np.nanargmax(g[:, k]))
-    fth = ths[j] + np.arange(-4, 5) * step / 4
+    fth = ths[j] + kappa * shifts[k] + np.arange(-4, 5) * step / 4
     fss = shifts[k] + np.arange(-6, 7) * 0.25
     ft, fs_ = np.meshgrid(fth, fss, indexing="ij")
     fg, fn = outline_contrasts(
         edges,
         outlines,
         c.theta_rad + ft.ravel(),
-        c.tx + fs_.ravel() * u[0],
-        c.ty + fs_.ravel() * u[1],
+        *_slide_path(c, u, kappa, fs_.ravel()),
         (c.cx, c.cy),
     )
     fg = np.where(fn >= p.min_building_samples, fg, np.nan)
@@ -702,7 +733,7 @@ def _resolve_along(
     best, dth, s = float(fg[m]), float(ft.ravel()[m]), float(fs_.ravel()[m])
     record.update(
         candidate=i, candidates=len(cands), shift_m=s, dtheta_deg=float(np.degrees(dth)), contrast=best,
-        other=other, axis=[float(u[0]), float(u[1])],
+        other=other, axis=[float(u[0]), float(u[1])], turn_deg_per_100m=float(np.degrees(kappa) * 100),
     )  # fmt: skip
     if best < p.min_building_contrast or best < p.min_building_ratio * other:
         record["reason"] = (
@@ -710,7 +741,8 @@ def _resolve_along(
             f"({p.min_building_contrast:g} and {p.min_building_ratio:g}× needed)"
         )
         return None
-    start = Rigid2D(c.theta_rad + dth, c.tx + s * u[0], c.ty + s * u[1], c.cx, c.cy)
+    sx, sy = _slide_path(c, u, kappa, np.array([s]))
+    start = Rigid2D(c.theta_rad + dth, float(sx[0]), float(sy[0]), c.cx, c.cy)
     r = _refine(samples, db_lines, start, p.sample_step_m, fields, memo)
     if r is None:
         record["reason"] = "the lines do not refine at the placement"

@@ -17,8 +17,10 @@ from shapely.geometry import LineString
 
 from tan_gis._errors import FileFormatError, ValidationError
 from tan_gis.imagery.raster import GeoImage
+from tan_gis.matching import register
 from tan_gis.matching.edges import edge_map, outline_contrast, outline_contrasts, outline_samples
-from tan_gis.matching.register import RegistrationParams, _lines_move_max_m, register_features
+from tan_gis.matching.lines import LineFit, sample_lines
+from tan_gis.matching.register import RegistrationParams, _lines_move_max_m, _slide_turn, register_features
 from tan_gis.matching.result import FailedRegistration, Rigid2D
 from tan_gis.refdb.build import layers_from_vectors
 from tan_gis.refdb.io import read_vector_file
@@ -207,6 +209,62 @@ def test_parcels_do_not_drown_the_buildings_peak() -> None:
     # the parcels alone (the frame's fields are not theirs) place nothing
     out = register_features(_frame(220.0), _region(_parcels(1)), C, image=image, **KW)  # type: ignore[arg-type]
     assert isinstance(out, FailedRegistration)
+
+
+RADIUS = 300.0  # a road curving one way: an arc about ARC_O, through C heading east
+ARC_O = np.array([C[0], C[1] - RADIUS])
+_ARC_A = np.linspace(-0.9, 0.9, 600)  # radians from north about the centre
+ARC = LineString(ARC_O + RADIUS * np.column_stack([np.sin(_ARC_A), np.cos(_ARC_A)]))
+
+
+def _slid(s_m: float) -> Rigid2D:
+    """The true motion slid ``s_m`` metres eastwards along the arc (turned about its centre)."""
+    a = -s_m / RADIUS
+    q = TRUE.apply(np.array([C]))[0] - ARC_O
+    t = np.array([np.cos(a) * q[0] - np.sin(a) * q[1], np.sin(a) * q[0] + np.cos(a) * q[1]]) + ARC_O - C
+    return Rigid2D(TRUE.theta_rad + a, float(t[0]), float(t[1]), *C)
+
+
+def _fit_at(motion: Rigid2D) -> LineFit:
+    return LineFit(motion, np.diag([1e-4, 0.1, 1.0]), 0.1, 200, 220, 10.0)
+
+
+def test_fits_along_an_arc_turn_by_its_curvature() -> None:
+    fits = [_fit_at(_slid(s)) for s in (-20.0, 0.0, 25.0)]
+    u = np.array([1.0, 0.0])  # along the road at C
+    # the frame's centre turns about the arc's centre at its own distance from it
+    r = float(np.hypot(*(TRUE.apply(np.array([C]))[0] - ARC_O)))
+    assert _slide_turn(fits[1], fits, u, SMALL) == pytest.approx(-1 / r, rel=0.02)
+    # a straight road's rivals share the heading; a rival on a road 30 m across is not along it
+    straight = [_fit_at(Rigid2D(TRUE.theta_rad, TRUE.tx + s, TRUE.ty, *C)) for s in (-20.0, 0.0, 25.0)]
+    assert _slide_turn(straight[1], straight, u, SMALL) == 0.0
+    across = _fit_at(Rigid2D(TRUE.theta_rad + 0.05, TRUE.tx + 3.0, TRUE.ty + 30.0, *C))
+    assert _slide_turn(straight[1], [straight[1], across], u, SMALL) == 0.0
+
+
+def test_parcels_place_a_frame_along_a_curved_road(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Two fits 20 m either side of the truth along the arc, headings 3.8° apart from it: the
+    # scan must turn with the road (a straight scan at their heading sees blurred fields)
+    near = ARC.intersection(shapely.box(C[0] - 220, C[1] - 80, C[0] + 220, C[1] + 80))
+    samples = sample_lines([LineString(TRUE.inverse().apply(np.asarray(near.coords)))], 2.0)
+    fits = [register._refine(samples, [ARC], _slid(s), 2.0, [], []) for s in (20.0, -20.0)]
+    assert all(f is not None and _error_m(f.correction) > 15.0 for f in fits)
+    fields = _parcels(1)
+    edges, outlines = edge_map(_frame_image(fields)), outline_samples(fields)
+    record: dict[str, object] = {}
+    out = register._resolve_along(
+        fits[0], [fits[1]], samples, [ARC], outlines, edges, [], [], 30.0, SMALL, record
+    )
+    assert out is not None, record
+    assert _error_m(out.correction) < 0.5 and record["contrast"] > 2.0  # type: ignore[operator]
+    r = float(np.hypot(*(TRUE.apply(np.array([C]))[0] - ARC_O)))
+    # (its sign is the scan axis's, which points either way along the road)
+    assert abs(record["turn_deg_per_100m"]) == pytest.approx(np.degrees(100 / r), rel=0.1)  # type: ignore[arg-type]
+    monkeypatch.setattr(register, "_slide_turn", lambda *a: 0.0)  # scanned straight: refused
+    assert (
+        register._resolve_along(fits[0], [fits[1]], samples, [ARC], outlines, edges, [], [], 30.0, SMALL, {})
+        is None
+    )
 
 
 def test_the_lines_may_move_the_placement_by_their_own_looseness() -> None:
