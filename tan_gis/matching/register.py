@@ -131,6 +131,16 @@ class RegistrationParams:
     min_db_explained : float
         Refuse when fewer than this fraction of the DB line samples inside the moved footprint
         lie within 2 m of a frame line (the frame shows almost nothing of what the DB has there).
+    rival_explained_ratio : float
+        Refuse when a distinct rival fit with at least ``max_rival_fraction`` of the winner's
+        inliers shows this many times the winner's share of the DB lines in view (the share of
+        ``min_db_explained``; the rival's at least that too): the frame's lines fit both places,
+        but the winner's holds roads the frame does not show and the rival's holds what it
+        shows. World seed 19, same epoch, #7: a 660 m dark-ridge road fitted 167 m off (326
+        inliers, robust cost 99 m², 23 % of the DB in view) while the truth fitted 307 inliers at
+        215 m² (cost 2.2× the winner's, so no ambiguity by the lines) and showed 59 %; over world
+        seeds 5, 7, 9, 11, 13, 17, 19 and 23 × 3 epochs the right fixes' rivals reached at most
+        1.69× their winner's share. 0 switches it off.
     max_basin_spread_m : float
         Refuse when fits as good as the best (robust cost within ``min_cost_margin``) end up to
         this far from it but within ``distinct_m`` (metres): the frame's lines slide along the
@@ -241,10 +251,7 @@ class RegistrationParams:
         optional ``parcels`` layer) along that axis, and take the placement where they run
         along the frame's image edges by ``min_building_contrast`` and ``min_building_ratio``
         over every placement more than ``outline_peak_m`` away (of the winner and of every
-        close rival). When the region has parcels and that scan places nothing, the buildings
-        are scanned alone, as without parcels (a field's washed-out boundaries in the same scan
-        can drown the buildings' peak; ``details["outline_resolve"]["buildings_alone"]``). A
-        frame of too little line evidence is fixed only so. Fixes have the module ``outlines``
+        close rival). A frame of too little line evidence is fixed only so. Fixes have the module ``outlines``
         and ``details["outline_resolve"]``. World seeds 7, 11, 5 and 9 × 3
         epochs (vector DB with buildings and parcels): see ``docs/registration.md``.
     outline_scan_m : float
@@ -290,6 +297,7 @@ class RegistrationParams:
     sample_step_m: float = 2.0
     cost_floor_m2: float = 0.25
     min_db_explained: float = 0.1
+    rival_explained_ratio: float = 2.0
     max_basin_spread_m: float = 2.0
     min_line_samples: int = 150
     min_samples_per_radius: float = 1.0
@@ -347,6 +355,13 @@ class RegistrationParams:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0.0):
                 raise ValidationError(f"{name} must be a finite length > 0 metres, got {value!r}")
+        if not (
+            np.isfinite(self.rival_explained_ratio)
+            and (self.rival_explained_ratio == 0 or self.rival_explained_ratio >= 1)
+        ):
+            raise ValidationError(
+                f"rival_explained_ratio must be 0 (off) or a finite ratio >= 1, got {self.rival_explained_ratio!r}"
+            )
         if not (np.isfinite(self.outline_move_sigmas) and self.outline_move_sigmas >= 0.0):
             raise ValidationError(
                 f"outline_move_sigmas must be a finite number >= 0 of standard deviations, "
@@ -578,6 +593,51 @@ def _building_pick(
     return cands[best]
 
 
+def _rival_explains_more(
+    fit: LineFit,
+    rivals: list[LineFit],
+    explained: float,
+    samples: np.ndarray,
+    frame_lines: list[shapely.Geometry],
+    db_lines: list[shapely.Geometry],
+    view: shapely.Geometry,
+    p: RegistrationParams,
+    details: dict[str, Any],
+) -> str:
+    """Why the winner ``fit`` is refused for a rival that shows more of the DB (or ""): a rival
+    more than ``distinct_m`` away with at least ``max_rival_fraction`` of its inliers whose
+    place has ``rival_explained_ratio`` times the share of its DB lines (in the moved footprint
+    ``view``) near a frame line that the winner's place has (``explained``). The frame's lines
+    fit both; the winner's place holds roads the frame does not show, the rival's what it
+    shows. ``details["refine"]["rival_explained"]`` gets the rivals' shares."""
+    shares: list[float] = []
+    done: list[Rigid2D] = []
+    w = fit.correction
+    for f in rivals:
+        c = f.correction
+        if (
+            f.inliers < p.max_rival_fraction * fit.inliers
+            or np.hypot(c.tx - w.tx, c.ty - w.ty) <= p.distinct_m
+        ):
+            continue
+        if any(np.hypot(c.tx - o.tx, c.ty - o.ty) <= p.distinct_m for o in done):
+            continue  # one place, one measurement
+        done.append(c)
+        share = line_evidence(
+            samples, frame_lines, db_lines, c, view, step_m=p.sample_step_m
+        ).backward_fraction
+        shares.append(float(share))
+        if share >= p.min_db_explained and share >= p.rival_explained_ratio * explained:
+            details["refine"]["rival_explained"] = shares
+            return (
+                f"ambiguous: a place {np.hypot(c.tx - w.tx, c.ty - w.ty):.0f} m away fits {f.inliers} of the "
+                f"winner's {fit.inliers} line samples and shows {100 * share:.0f} % of the DB lines in its "
+                f"view, the winner's place {100 * explained:.0f} % ({p.rival_explained_ratio:g}× needed)"
+            )
+    details["refine"]["rival_explained"] = shares
+    return ""
+
+
 def _lines_move_max_m(var_along_m2: float, p: RegistrationParams) -> float:
     """How far (metres) the lines, refined from the outline resolver's placement, may move it
     along the axis: ``outline_move_sigmas`` σ of the disagreement of the lines (their variance
@@ -700,7 +760,8 @@ def _resolve_along(
         )  # fmt: skip  (every 2 m of outline on the coarse grid)
         g = np.where(n >= p.min_building_samples / 4, g, np.nan).reshape(tt.shape)
         prof = np.nanmax(np.where(np.isfinite(g), g, -np.inf), axis=0)  # the best heading's
-        where = centre[None, :] + shifts[:, None] * u[None, :]  # the map's middle per shift
+        px, py = _slide_path(c, u, kappa, shifts)  # the map's middle per shift
+        where = centre[None, :] + np.column_stack([px - c.tx, py - c.ty])
         cands.append((f, u, g, prof, where, near, kappa))
     if not cands or not any(np.isfinite(cd[3]).any() for cd in cands):
         record["reason"] = f"too few outline samples in view (< {p.min_building_samples})"
@@ -1262,24 +1323,12 @@ def _associate(
         and moved <= p.max_refine_shift_m
         and fit.inliers >= p.min_inlier_fraction * fit.n_samples
     ):
-        close = _close_rivals(fit, rivals, floor, best_cost, p)
         record = {}
         resolved = _resolve_along(
-            fit, close, samples, db_lines, outlines, edges(), fields, memo, sigma_h_m, p, record
-        )
+            fit, _close_rivals(fit, rivals, floor, best_cost, p), samples, db_lines, outlines, edges(),
+            fields, memo, sigma_h_m, p, record,
+        )  # fmt: skip
         details["outline_resolve"] = record
-        if resolved is None and 0 < len(db_outlines) < len(outlines):
-            # the buildings alone, as before the region had parcels: a field's washed-out
-            # boundaries in the same scan can drown a peak the buildings' sharp edges make
-            # (world seed 13, strong change, #4: placed 0.07 m off by the buildings alone)
-            alone: dict[str, Any] = {"buildings_alone": True}
-            resolved = _resolve_along(
-                fit, close, samples, db_lines, db_outlines, edges(), fields, memo, sigma_h_m, p, alone
-            )
-            if resolved is not None:  # the record of the scan that placed it, then the other's
-                details["outline_resolve"] = {**alone, "with_parcels": record}
-            else:
-                record["buildings_alone"] = alone
         if resolved is not None:
             fit, rival, spread = resolved, None, 0.0
             sigma_h = float(np.sqrt(np.max(np.linalg.eigvalsh(fit.covariance[1:, 1:]))))
@@ -1343,6 +1392,10 @@ def _associate(
             tuple(modules),
             details=details,
         )
+    if p.rival_explained_ratio > 0 and not refused and np.isfinite(explained):
+        why = _rival_explains_more(fit, rivals, explained, samples, frame_lines, db_lines, view, p, details)
+        if why:
+            return FailedRegistration(why, tuple(modules), details=details)
     if explained < p.min_db_explained:  # False when not measured
         return FailedRegistration(
             f"the frame shows {100 * explained:.0f} % of the DB lines in its view "

@@ -176,41 +176,6 @@ def test_tan_db_build_takes_parcels(tmp_path: Path) -> None:
     assert n == len(_parcels(1))
 
 
-def _buildings(seed: int, n: int) -> list[shapely.Polygon]:
-    """``n`` seeded 8–20 m footprints within C ± 130 m, off the road."""
-    rng = np.random.default_rng(seed)
-    out: list[shapely.Polygon] = []
-    while len(out) < n:
-        x, y, w, h = rng.uniform(-130, 130), rng.uniform(-130, 130), rng.uniform(8, 20), rng.uniform(8, 20)
-        if abs(y) >= 15:
-            out.append(shapely.box(C[0] + x, C[1] + y, C[0] + x + w, C[1] + y + h))
-    return out
-
-
-def test_parcels_do_not_drown_the_buildings_peak() -> None:
-    # the frame shows the DB's buildings, but other fields than its parcels: with the parcels
-    # in the scan nothing stands out; the buildings alone, scanned next, place the frame
-    blds = _buildings(3, 12)
-    image = _frame_image(_parcels(7) + blds)
-    layers = layers_from_vectors(
-        crs=UTM,
-        source="test",
-        roads=gpd.GeoDataFrame(geometry=[ROAD], crs=UTM),
-        buildings=gpd.GeoDataFrame({"height_m": 5.0}, index=range(len(blds)), geometry=blds, crs=UTM),
-        parcels=gpd.GeoDataFrame(geometry=_parcels(1), crs=UTM),
-    )
-    out = register_features(_frame(220.0), Region.from_layers(layers), C, image=image, **KW)  # type: ignore[arg-type]
-    assert not isinstance(out, FailedRegistration), out
-    corr, details = out
-    assert _error_m(corr) < 1.0 and "outlines" in details["modules"]
-    record = details["outline_resolve"]
-    assert record["buildings_alone"] is True and record["contrast"] > 2.0
-    assert "stands out" in record["with_parcels"]["reason"]
-    # the parcels alone (the frame's fields are not theirs) place nothing
-    out = register_features(_frame(220.0), _region(_parcels(1)), C, image=image, **KW)  # type: ignore[arg-type]
-    assert isinstance(out, FailedRegistration)
-
-
 RADIUS = 300.0  # a road curving one way: an arc about ARC_O, through C heading east
 ARC_O = np.array([C[0], C[1] - RADIUS])
 _ARC_A = np.linspace(-0.9, 0.9, 600)  # radians from north about the centre
