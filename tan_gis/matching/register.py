@@ -15,7 +15,8 @@
    into the frame's image edges, and against an imagery DB the vegetation edges may then break
    the tie), when equally good fits scatter
    along one basin (a road slid along itself), when the frame shows almost none of the DB
-   lines in its view, when the line evidence does not support it,
+   lines in its view or a rival place shows twice the winner's share of them, when the line
+   evidence does not support it,
    or when the fine alignment moves it far or leaves large residuals.
 4. **Fine stage**: robust chamfer alignment of all the frame's line samples to the DB lines
    (:func:`~tan_gis.matching.lines.refine_lines`); its Jacobian gives the covariance. An
@@ -251,8 +252,8 @@ class RegistrationParams:
         optional ``parcels`` layer) along that axis, and take the placement where they run
         along the frame's image edges by ``min_building_contrast`` and ``min_building_ratio``
         over every placement more than ``outline_peak_m`` away (of the winner and of every
-        close rival). A frame of too little line evidence is fixed only so. Fixes have the module ``outlines``
-        and ``details["outline_resolve"]``. World seeds 7, 11, 5 and 9 × 3
+        close rival). A frame of too little line evidence is fixed only so. Fixes have the
+        module ``outlines`` and ``details["outline_resolve"]``. World seeds 7, 11, 5 and 9 × 3
         epochs (vector DB with buildings and parcels): see ``docs/registration.md``.
     outline_scan_m : float
         Half-length of the scan along the axis, metres (capped at the search radius).
