@@ -214,6 +214,13 @@ class RegistrationParams:
         road is not all in the DB fitted 74–77 %: at 0.75, seeds 7, 11, 5 and 9 × 3 epochs ×
         vector and imagery DB (360 frames) gained 8 strong-change fixes (errors 0.6–1.2 m), no
         false fix, the largest strong-change error 1.8 m.
+    ridge_min_samples_per_radius : float
+        ``min_samples_per_radius`` of a fix from the dark-ridge road evidence: its few noisy
+        lines fit a wrong stretch of road by chance more often, the wider the search. World seeds
+        5, 7, 9, 11, 13, 17, 19 and 23 × 3 epochs × vector and imagery DB (720 frames): at 1.0 two
+        false fixes against the imagery DB under the strong change (seed 19 #1: 218 samples for
+        a 212 m search, 97 m off; seed 13 #14: 5.8 m off); at 1.2 neither, for five right
+        strong-change fixes refused (1.1–1.2 samples per metre; ``docs/registration.md``).
     building_tiebreak : bool
         When the lines are refused as ambiguous and the region has a ``buildings`` layer (a
         vector DB from OSM or a cadastre), take the DB's building outlines into the frame at
@@ -310,6 +317,7 @@ class RegistrationParams:
     vegetation_evidence: bool = True
     vegetation_min_inlier_fraction: float = 0.8
     ridge_min_inlier_fraction: float = 0.75
+    ridge_min_samples_per_radius: float = 1.2
     building_tiebreak: bool = True
     min_building_contrast: float = 2.0
     min_building_ratio: float = 1.3
@@ -376,6 +384,11 @@ class RegistrationParams:
             raise ValidationError(
                 f"outline_min_line_samples must be a whole number >= 1 of line samples, "
                 f"got {self.outline_min_line_samples!r}"
+            )
+        if not (np.isfinite(self.ridge_min_samples_per_radius) and self.ridge_min_samples_per_radius >= 0.0):
+            raise ValidationError(
+                f"ridge_min_samples_per_radius must be a finite number >= 0 of samples per metre, "
+                f"got {self.ridge_min_samples_per_radius!r}"
             )
         for name in ("min_inlier_fraction", "vegetation_min_inlier_fraction", "ridge_min_inlier_fraction"):
             value = getattr(self, name)
@@ -1677,7 +1690,11 @@ def register_frame(
         t_b, c_b = time.perf_counter(), time.process_time()
         feat_s, feat_c = feat_s + (t_b - t_a), feat_c + (c_b - c_a)
         p = params or RegistrationParams()
-        strict = replace(p, min_inlier_fraction=max(p.min_inlier_fraction, p.ridge_min_inlier_fraction))
+        strict = replace(
+            p,
+            min_inlier_fraction=max(p.min_inlier_fraction, p.ridge_min_inlier_fraction),
+            min_samples_per_radius=max(p.min_samples_per_radius, p.ridge_min_samples_per_radius),
+        )
 
         # against the DB's roads first; then, for an imagery DB, against its own dark-ridge
         # roads (the same tone-only chain on the DB imagery), which hold the roads its colour

@@ -133,6 +133,8 @@ def test_the_prior_arbitration_is_opt_in_at_100_to_1() -> None:
         {"min_inlier_fraction": 1.5},
         {"vegetation_min_inlier_fraction": -0.1},
         {"ridge_min_inlier_fraction": float("nan")},
+        {"ridge_min_samples_per_radius": -1.0},
+        {"ridge_min_samples_per_radius": float("inf")},
     ],
 )
 def test_prior_parameters_are_validated(kw: dict[str, float]) -> None:

@@ -121,6 +121,12 @@ def test_the_ridge_fix_must_fit_more_tightly(monkeypatch: pytest.MonkeyPatch) ->
     monkeypatch.setattr(reg, "register_features", capture)
     res = reg.register_frame(frame, CAM, prior, region, sigma_h_m=20.0, height_m=0.0)
     assert res and [p is None or p.min_inlier_fraction for p in params] == [True, 0.75]
+    # and with one more line sample per metre of search radius than the colour pass needs
+    assert params[1].min_samples_per_radius == 1.2
+    # asking the ridge pass for more samples per metre of search than the frame has: refused
+    many = reg.RegistrationParams(ridge_min_samples_per_radius=100.0)
+    short = reg.register_frame(frame, CAM, prior, region, sigma_h_m=20.0, height_m=0.0, params=many)
+    assert not short and "too little line evidence" in short.reason.split("from the dark-ridge road: ")[-1]
     strict = reg.RegistrationParams(ridge_min_inlier_fraction=1.0)
     refused = reg.register_frame(frame, CAM, prior, region, sigma_h_m=20.0, height_m=0.0, params=strict)
     assert not refused and "; from the dark-ridge road: " in refused.reason
