@@ -846,6 +846,15 @@ def _resolve_along(
     if abs(t_best) > p.outline_across_m:
         record["reason"] = f"the outlines place the frame {t_best:.1f} m across the lines' fit"
         return None
+    # at the fix itself (the lines' heading and place across the axis) the outlines must still
+    # run along the image edges as the scan claimed
+    at_fix = float(xg[int(np.argmin(np.abs(across)))])
+    record["contrast_at_fix"] = at_fix
+    if not at_fix >= p.min_building_contrast:
+        record["reason"] = (
+            f"at the refined fix the outlines' contrast is {at_fix:.2f} ({p.min_building_contrast:g} needed)"
+        )
+        return None
     cf = r.covariance.copy()
     cf[1:, 1:] = float(nrm @ cf[1:, 1:] @ nrm) * np.outer(nrm, nrm) + p.outline_sigma_m**2 * np.outer(u, u)
     cf[0, 1:] = cf[1:, 0] = 0.0

@@ -110,6 +110,8 @@ def test_parcels_place_a_frame_along_its_one_road() -> None:
     assert _error_m(corr) < 1.0
     assert "outlines" in details["modules"] and details["outline_resolve"]["picked"] == "winner"
     assert details["outline_resolve"]["contrast"] > 2.0
+    # at the fix itself the outlines still stand out as the scan said
+    assert details["outline_resolve"]["contrast_at_fix"] >= SMALL.min_building_contrast
     # one straight road pins nothing along itself: the lines may move the placement the most
     assert details["outline_resolve"]["lines_move_max_m"] == pytest.approx(2 * SMALL.outline_peak_m)
     # the along-road 1-σ is the resolver's, across the road the lines'
