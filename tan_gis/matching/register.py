@@ -356,10 +356,15 @@ class RegistrationParams:
             raise ValidationError(
                 f"min_building_samples must be a whole number >= 1 of outline samples, got {self.min_building_samples!r}"
             )
-        if not (np.isfinite(self.building_tolerance_m) and self.building_tolerance_m >= 0.0):
-            raise ValidationError(
-                f"building_tolerance_m must be a finite length >= 0 metres, got {self.building_tolerance_m!r}"
-            )
+        for name, what in (
+            ("building_tolerance_m", "length >= 0 metres"),
+            ("outline_move_sigmas", "number >= 0 of standard deviations"),
+            ("outline_theta_deg", "angle >= 0 degrees"),
+            ("ridge_min_samples_per_radius", "number >= 0 of samples per metre"),
+        ):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ValidationError(f"{name} must be a finite {what}, got {value!r}")
         for name in ("outline_scan_m", "outline_peak_m", "outline_sigma_m", "outline_across_m"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0.0):
@@ -371,24 +376,10 @@ class RegistrationParams:
             raise ValidationError(
                 f"rival_explained_ratio must be 0 (off) or a finite ratio >= 1, got {self.rival_explained_ratio!r}"
             )
-        if not (np.isfinite(self.outline_move_sigmas) and self.outline_move_sigmas >= 0.0):
-            raise ValidationError(
-                f"outline_move_sigmas must be a finite number >= 0 of standard deviations, "
-                f"got {self.outline_move_sigmas!r}"
-            )
-        if not (np.isfinite(self.outline_theta_deg) and self.outline_theta_deg >= 0.0):
-            raise ValidationError(
-                f"outline_theta_deg must be a finite angle >= 0 degrees, got {self.outline_theta_deg!r}"
-            )
         if not (isinstance(self.outline_min_line_samples, int) and self.outline_min_line_samples >= 1):
             raise ValidationError(
                 f"outline_min_line_samples must be a whole number >= 1 of line samples, "
                 f"got {self.outline_min_line_samples!r}"
-            )
-        if not (np.isfinite(self.ridge_min_samples_per_radius) and self.ridge_min_samples_per_radius >= 0.0):
-            raise ValidationError(
-                f"ridge_min_samples_per_radius must be a finite number >= 0 of samples per metre, "
-                f"got {self.ridge_min_samples_per_radius!r}"
             )
         for name in ("min_inlier_fraction", "vegetation_min_inlier_fraction", "ridge_min_inlier_fraction"):
             value = getattr(self, name)
