@@ -622,7 +622,7 @@ def build_reference_db(
             raise ValidationError(f"{kind} source {p} does not exist")
     report(progress, "read", 0.0, "reading vector sources")
     vec_sources: list[tuple[str, Path, dict[str, gpd.GeoDataFrame]]] = []
-    single: dict[str, list[Path]] = {"roads": [], "water": [], "forest": [], "buildings": [], "parcels": []}
+    single: dict[str, list[Path]] = {kind: [] for kind, _ in singles}
     for i, (kind, p) in enumerate(inputs):
         if kind == "osm":
             vec_sources.append((f"osm:{p.name}", p, read_osm_sources(p)))

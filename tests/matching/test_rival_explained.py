@@ -62,7 +62,10 @@ def test_without_the_extra_roads_the_better_fit_stands() -> None:
     # the same two copies, no other road: both places show all they hold, nothing to refuse for
     frame, db, view = _case()
     got = register_features(frame, _region(db[:2]), C, footprint=view, **KW)  # type: ignore[arg-type]
-    assert not isinstance(got, FailedRegistration) or "of the DB lines in its view" not in got.reason
+    assert not isinstance(got, FailedRegistration), got
+    refine = got[1]["refine"]
+    # the rival was measured, and shows no more than the winner (all of its DB lines, as both)
+    assert refine["rival_explained"] and max(refine["rival_explained"]) < 2 * refine["db_in_view_explained"]
 
 
 @pytest.mark.parametrize("value", [0.5, -1.0, np.nan, np.inf])
