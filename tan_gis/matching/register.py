@@ -109,6 +109,14 @@ class RegistrationParams:
         worlds and the Vegas tile claim 0.1–0.67 m).
     min_inlier_fraction : float
         Fraction of the frame's line samples within 2 m of a DB line after the fine stage.
+    backed_inlier_fraction : float
+        A fix with fewer inliers than this fraction of its samples (but ``min_inlier_fraction``
+        at least) must be backed from the DB's side: the frame must show ``backed_db_explained``
+        of the DB lines in its view. 0 (the default, and the colour pass's) switches the band
+        off; the dark-ridge pass sets it (``ridge_backed_min_inlier_fraction``).
+    backed_db_explained : float
+        The share of the DB lines in view (``min_db_explained``'s measure) that backs a fix of
+        the ``backed_inlier_fraction`` band.
     max_rival_fraction : float
         Refuse when another hypothesis (more than ``distinct_m`` away) fits this fraction of the
         best's inlier samples after the fine stage ...
@@ -214,6 +222,16 @@ class RegistrationParams:
         road is not all in the DB fitted 74–77 %: at 0.75, seeds 7, 11, 5 and 9 × 3 epochs ×
         vector and imagery DB (360 frames) gained 8 strong-change fixes (errors 0.6–1.2 m), no
         false fix, the largest strong-change error 1.8 m.
+    ridge_backed_min_inlier_fraction : float
+        A dark-ridge fix with fewer than ``ridge_min_inlier_fraction`` of its samples on DB lines
+        but at least this fraction is taken when the frame shows ``backed_db_explained`` (half)
+        of the DB lines in its view: the frame's ridge road holds dark bars that are not roads
+        (hedges, shadowed field edges), but the roads the DB has there are there. World seeds
+        5, 7, 9, 11, 13, 17, 19 and 23 × 3 epochs × vector and imagery DB (720 frames) with the
+        ridge inlier test at 0.60: the fits of 0.60–0.75 that passed every other check were six
+        right ones (0.70–0.74 inliers, 0.53–0.92 of the DB in view shown, 0.3–0.7 m off) and one
+        100 m off (seed 13 strong change #4, imagery DB: a street-grid block over, 0.73 inliers,
+        0.28 shown). ``ridge_min_inlier_fraction`` (or more) switches the band off.
     ridge_min_samples_per_radius : float
         ``min_samples_per_radius`` of a fix from the dark-ridge road evidence: its few noisy
         lines fit a wrong stretch of road by chance more often, the wider the search. World seeds
@@ -297,6 +315,8 @@ class RegistrationParams:
     max_refine_shift_m: float = 8.0
     max_sigma_h_m: float = 0.8
     min_inlier_fraction: float = 0.3
+    backed_inlier_fraction: float = 0.0
+    backed_db_explained: float = 0.5
     max_rival_fraction: float = 0.9
     min_rival_cost_ratio: float = 1.5
     min_cost_margin: float = 1.15
@@ -317,6 +337,7 @@ class RegistrationParams:
     vegetation_evidence: bool = True
     vegetation_min_inlier_fraction: float = 0.8
     ridge_min_inlier_fraction: float = 0.75
+    ridge_backed_min_inlier_fraction: float = 0.65
     ridge_min_samples_per_radius: float = 1.2
     building_tiebreak: bool = True
     min_building_contrast: float = 2.0
@@ -381,7 +402,14 @@ class RegistrationParams:
                 f"outline_min_line_samples must be a whole number >= 1 of line samples, "
                 f"got {self.outline_min_line_samples!r}"
             )
-        for name in ("min_inlier_fraction", "vegetation_min_inlier_fraction", "ridge_min_inlier_fraction"):
+        for name in (
+            "min_inlier_fraction",
+            "backed_inlier_fraction",
+            "backed_db_explained",
+            "vegetation_min_inlier_fraction",
+            "ridge_min_inlier_fraction",
+            "ridge_backed_min_inlier_fraction",
+        ):
             value = getattr(self, name)
             if not (np.isfinite(value) and 0.0 <= value <= 1.0):
                 raise ValidationError(
@@ -1429,6 +1457,14 @@ def _associate(
             tuple(modules),
             details=details,
         )
+    if fit.inliers < p.backed_inlier_fraction * fit.n_samples and not explained >= p.backed_db_explained:
+        return FailedRegistration(
+            f"only {fit.inliers} of {fit.n_samples} line samples fit the DB after alignment "
+            f"({p.backed_inlier_fraction:.0%} needed, or {p.min_inlier_fraction:.0%} where the frame "
+            f"shows {p.backed_db_explained:.0%} of the DB lines in its view: {100 * explained:.0f} %)",
+            tuple(modules),
+            details=details,
+        )
     if not sigma_h <= p.max_sigma_h_m:
         return FailedRegistration(
             f"the alignment is constrained in one direction only (σ {sigma_h:.1f} m > {p.max_sigma_h_m} m)",
@@ -1536,7 +1572,9 @@ def register_frame(
         frame once more with the road taken from its tone — dark bars of road width, of the
         tone with the cloud shadows divided out and where the colour is neutral, and water
         where it is blue (:func:`~tan_gis.imagery.ridge_mask.shadow_robust_road_classification`;
-        a grey frame's dark bars of its plain tone) — and associate those lines and shores, under the stricter ``params.ridge_min_inlier_fraction``, with the DB's roads
+        a grey frame's dark bars of its plain tone) — and associate those lines and shores, under the stricter ``params.ridge_min_inlier_fraction``
+        (or ``ridge_backed_min_inlier_fraction`` where the frame shows half of the DB lines in its
+        view), with the DB's roads
         and, when they give no fix and the DB has them (an imagery DB,
         :attr:`~tan_gis.refdb.query.Region.ridge`), with the DB's own dark-ridge roads. This is
         for frames whose colours changed (season, low sun, cloud shadows), and for roads the
@@ -1690,9 +1728,12 @@ def register_frame(
         t_b, c_b = time.perf_counter(), time.process_time()
         feat_s, feat_c = feat_s + (t_b - t_a), feat_c + (c_b - c_a)
         p = params or RegistrationParams()
+        full = max(p.min_inlier_fraction, p.ridge_min_inlier_fraction)
         strict = replace(
             p,
-            min_inlier_fraction=max(p.min_inlier_fraction, p.ridge_min_inlier_fraction),
+            # at least ridge_backed_min_inlier_fraction, and below `full` backed by the DB's side
+            min_inlier_fraction=min(full, max(p.min_inlier_fraction, p.ridge_backed_min_inlier_fraction)),
+            backed_inlier_fraction=full,
             min_samples_per_radius=max(p.min_samples_per_radius, p.ridge_min_samples_per_radius),
         )
 

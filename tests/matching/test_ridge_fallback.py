@@ -106,7 +106,8 @@ def test_a_frame_whose_colours_show_no_road_is_fixed_from_its_dark_ridges(
 
 
 def test_the_ridge_fix_must_fit_more_tightly(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The second association runs with ``ridge_min_inlier_fraction``; at 1.0 (every sample
+    """The second association runs with ``ridge_min_inlier_fraction`` (or, backed by half of the
+    DB lines in view, ``ridge_backed_min_inlier_fraction``); with both at 1.0 (every sample
     within 2 m of a DB line) the same frame is refused, and the reason says both paths'."""
     frame, prior, _ = _frame_and_prior()
     region = _region(_curvy_roads())
@@ -120,14 +121,22 @@ def test_the_ridge_fix_must_fit_more_tightly(monkeypatch: pytest.MonkeyPatch) ->
 
     monkeypatch.setattr(reg, "register_features", capture)
     res = reg.register_frame(frame, CAM, prior, region, sigma_h_m=20.0, height_m=0.0)
-    assert res and [p is None or p.min_inlier_fraction for p in params] == [True, 0.75]
+    assert res and [p is None or p.min_inlier_fraction for p in params] == [True, 0.65]
+    assert params[1].backed_inlier_fraction == 0.75 and params[1].backed_db_explained == 0.5
     # and with one more line sample per metre of search radius than the colour pass needs
     assert params[1].min_samples_per_radius == 1.2
     # asking the ridge pass for more samples per metre of search than the frame has: refused
     many = reg.RegistrationParams(ridge_min_samples_per_radius=100.0)
     short = reg.register_frame(frame, CAM, prior, region, sigma_h_m=20.0, height_m=0.0, params=many)
     assert not short and "too little line evidence" in short.reason.split("from the dark-ridge road: ")[-1]
-    strict = reg.RegistrationParams(ridge_min_inlier_fraction=1.0)
+    strict = reg.RegistrationParams(ridge_min_inlier_fraction=1.0, ridge_backed_min_inlier_fraction=1.0)
     refused = reg.register_frame(frame, CAM, prior, region, sigma_h_m=20.0, height_m=0.0, params=strict)
     assert not refused and "; from the dark-ridge road: " in refused.reason
     assert refused.modules[-1] == "ridge" and "ridge" in refused.details
+    # every sample asked for, but 65 % taken where the frame shows half of the DB lines in view:
+    # this frame's road is all in the DB, so the fix stands
+    backed = reg.RegistrationParams(ridge_min_inlier_fraction=1.0)
+    got = reg.register_frame(frame, CAM, prior, region, sigma_h_m=20.0, height_m=0.0, params=backed)
+    assert got, got.reason
+    assert got.details["refine"]["inliers"] < got.details["refine"]["samples"]  # under 1.0: the band took it
+    assert got.details["refine"]["db_in_view_explained"] >= 0.5

@@ -1,0 +1,99 @@
+"""A fix whose frame lines fit the DB only in part (dark bars that are not roads) is taken when
+the frame shows what the DB has in view, and refused when it does not
+(``RegistrationParams.backed_inlier_fraction``, the dark-ridge pass's
+``ridge_backed_min_inlier_fraction``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import LineString
+
+from tan_gis._errors import ValidationError
+from tan_gis.matching.register import RegistrationParams, register_features
+from tan_gis.matching.result import FailedRegistration
+from tests.matching.test_matching import TRUE, C, _frame_layers, _region
+
+#: the band as the dark-ridge pass sets it: 75 % of the samples on DB lines, or 65 % backed
+BAND = RegistrationParams(min_inlier_fraction=0.65, backed_inlier_fraction=0.75)
+KW = dict(sigma_h_m=30.0, sigma_yaw_deg=3.0)
+
+
+def _roads() -> list[LineString]:
+    """Two crossing roads with a bend (DB metres about C): they pin both axes and the heading."""
+    x = np.arange(-150.0, 150.1, 2.0)
+    bent = LineString(np.column_stack([C[0] + x, C[1] + 10.0 * np.sin(x / 35.0)]))
+    cross = LineString([(C[0] + 20.0, C[1] - 110.0), (C[0] + 35.0, C[1] + 110.0)])
+    return [bent, cross]
+
+
+def _case(extra_db: bool) -> tuple[dict, list[LineString], shapely.Geometry]:
+    """The frame shows the two roads, placed by the prior, plus 336 m of dark bars that are on
+    no DB line (the frame: ~70 % of its samples on DB lines). With ``extra_db`` the DB holds
+    twelve more roads in view that the frame does not show (it shows under half of the DB there)."""
+    roads = _roads()
+    bars = [
+        LineString([(C[0] + x0, C[1] + y), (C[0] + x0 + 42.0, C[1] + y)])
+        for x0 in (-140.0, -80.0)
+        for y in (50.0, 70.0, 90.0, 110.0)
+    ]  # short east-west bars in the north-west, 20 m apart: far from every DB line
+    frame = _frame_layers([LineString(TRUE.inverse().apply(np.asarray(g.coords))) for g in roads + bars])
+    db = list(roads)
+    if extra_db:
+        db += [
+            LineString([(C[0] + 60.0 + k * 15.0, C[1] - 110.0), (C[0] + 60.0 + k * 15.0, C[1] - 25.0)])
+            for k in range(6)
+        ] + [
+            LineString([(C[0] - 140.0 + k * 20.0, C[1] - 105.0), (C[0] - 140.0 + k * 20.0, C[1] - 30.0)])
+            for k in range(6)
+        ]  # streets in the south the frame does not show
+    view = TRUE.inverse().apply(np.array([[C[0] - 150.0, C[1] - 115.0], [C[0] + 150.0, C[1] + 115.0]]))
+    return frame, db, shapely.box(*view.min(axis=0), *view.max(axis=0))
+
+
+def _error_m(out: tuple) -> float:
+    moved = out[0].apply(np.array([C])) - TRUE.apply(np.array([C]))
+    return float(np.hypot(*moved[0]))
+
+
+def test_a_partial_fit_backed_by_the_db_side_is_taken() -> None:
+    frame, db, view = _case(extra_db=False)
+    got = register_features(frame, _region(db), C, footprint=view, params=BAND, **KW)  # type: ignore[arg-type]
+    assert not isinstance(got, FailedRegistration), got
+    refine = got[1]["refine"]
+    assert 0.65 <= refine["inliers"] / refine["samples"] < 0.75  # inside the band
+    assert refine["db_in_view_explained"] >= 0.5
+    assert _error_m(got) < 0.5
+
+
+def test_a_partial_fit_the_db_side_does_not_back_is_refused() -> None:
+    frame, db, view = _case(extra_db=True)
+    out = register_features(frame, _region(db), C, footprint=view, params=BAND, **KW)  # type: ignore[arg-type]
+    assert isinstance(out, FailedRegistration), out
+    assert "75% needed, or 65% where the frame shows 50% of the DB lines in its view" in out.reason
+    refine = out.details["refine"]
+    assert 0.65 <= refine["inliers"] / refine["samples"] < 0.75
+    assert refine["db_in_view_explained"] < 0.5
+    # without the band (65 % flat) the same fit is taken: the band, not another check, refused it
+    flat = RegistrationParams(min_inlier_fraction=0.65)
+    got = register_features(frame, _region(db), C, footprint=view, params=flat, **KW)  # type: ignore[arg-type]
+    assert not isinstance(got, FailedRegistration), got
+    assert _error_m(got) < 0.5
+
+
+def test_the_band_is_off_by_default_in_the_colour_pass() -> None:
+    # the defaults: 30 % of the samples on DB lines, no backing asked for
+    assert RegistrationParams().backed_inlier_fraction == 0.0
+    frame, db, view = _case(extra_db=True)
+    got = register_features(frame, _region(db), C, footprint=view, **KW)  # type: ignore[arg-type]
+    assert not isinstance(got, FailedRegistration), got
+
+
+@pytest.mark.parametrize(
+    "name", ["backed_inlier_fraction", "backed_db_explained", "ridge_backed_min_inlier_fraction"]
+)
+@pytest.mark.parametrize("value", [-0.1, 1.5, np.nan])
+def test_bad_band_fractions_are_refused(name: str, value: float) -> None:
+    with pytest.raises(ValidationError, match=name):
+        RegistrationParams(**{name: value})  # type: ignore[arg-type]
