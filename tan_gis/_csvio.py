@@ -51,10 +51,14 @@ def read_table(
         for k, line in enumerate(text.splitlines(), 1)
         if not (comment and line.lstrip().startswith(comment))
     ]
-    lines = [[c.strip() for c in r] for r in csv.reader(line for _, line in numbered)]
+    # each line parsed on its own: a quote left open is that line's problem (one csv.reader over
+    # the whole text would read on into the next lines, and the rows would no longer be the lines)
+    lines: list[list[str] | None] = [_fields(line) for _, line in numbered]
+    if lines and lines[0] is None:
+        raise FileFormatError(f"{what} file {path}: line {numbered[0][0]} (the header) has an unclosed quote")
     if not lines:
         raise FileFormatError(f"{what} file {path} is empty; expected a header {','.join(columns)}")
-    header = [h.strip() for h in lines[0]]
+    header = [h.strip() for h in lines[0] or []]
     missing = [c for c in columns if c not in header]
     if missing:
         raise FileFormatError(f"{what} file {path}: column(s) {missing} missing from the header {header}")
@@ -62,6 +66,9 @@ def read_table(
     rows: list[CsvRow] = []
     problems: list[str] = []
     for (lineno, _), row in zip(numbered[1:], lines[1:], strict=True):
+        if row is None:
+            problems.append(f"line {lineno}: a quote is not closed (or text follows a closing quote)")
+            continue
         if not row or all(not c.strip() for c in row):
             continue
         if len(row) < len(header):
@@ -81,6 +88,14 @@ def read_table(
         else:
             rows.append((lineno, {c: row[i].strip() for c, i in idx.items()}, values))
     return rows, problems
+
+
+def _fields(line: str) -> list[str] | None:
+    """The stripped fields of one CSV line, or None when its quoting is broken."""
+    try:
+        return [c.strip() for c in next(csv.reader([line], strict=True), [])]
+    except csv.Error:
+        return None
 
 
 def raise_problems(path: str | Path, what: str, problems: list[str], *, n_rows: int) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sqlite3
 from pathlib import Path
 
 import cv2
@@ -164,6 +165,52 @@ def test_register_bad_input(scene: dict[str, object], tmp_path: Path) -> None:
         str(tmp / "prior0.json"),
     )
     assert code == 1 and "not.gpkg" in out
+
+
+@pytest.mark.parametrize(
+    ("option", "value"),
+    [("--sigma-h-m", "inf"), ("--sigma-h-m", "nan"), ("--sigma-yaw-deg", "inf"), ("--ground-alt-m", "nan")],
+)
+def test_register_non_finite_numbers_are_refused(scene: dict[str, object], option: str, value: str) -> None:
+    tmp = scene["tmp"]
+    assert isinstance(tmp, Path)
+    base = ["register", "--db", str(tmp / "ref.gpkg"), "--camera", str(tmp / "cam.json")]
+    args = [*base, str(tmp / "f0.jpg"), "--prior", str(tmp / "prior0.json"), option, value]
+    if option != "--ground-alt-m":
+        args += ["--ground-alt-m", "0"]
+    code, out = run(*args)
+    assert code == 1 and option in out and "finite" in out and "Traceback" not in out
+
+
+def test_register_a_frame_of_another_size_than_the_camera_is_an_error(
+    scene: dict[str, object], tmp_path: Path
+) -> None:
+    # a wrong camera model is bad input (exit 1), not a frame that found no fix (exit 0)
+    tmp = scene["tmp"]
+    assert isinstance(tmp, Path)
+    half = tmp_path / "half.jpg"
+    cv2.imwrite(str(half), cv2.resize(cv2.imread(str(tmp / "f0.jpg")), (320, 240)))
+    code, out = run(*_base(tmp), str(half), "--prior", str(tmp / "prior0.json"))
+    assert code == 1 and "320 × 240 px" in out and "wrong camera model" in out
+
+
+def test_register_a_db_with_unreadable_branch_azimuths_is_an_error(
+    scene: dict[str, object], tmp_path: Path
+) -> None:
+    tmp = scene["tmp"]
+    assert isinstance(tmp, Path)
+    bad = tmp_path / "bad.gpkg"
+    bad.write_bytes((tmp / "ref.gpkg").read_bytes())
+    with sqlite3.connect(bad) as con:
+        # the GeoPackage's R-tree triggers name these; an update of an attribute never calls them
+        for name in ("ST_IsEmpty", "ST_MinX", "ST_MaxX", "ST_MinY", "ST_MaxY"):
+            con.create_function(name, 1, lambda g: 0)
+        fid = con.execute("SELECT min(fid) FROM intersections").fetchone()[0]
+        con.execute("UPDATE intersections SET branch_azimuths_deg = 'north' WHERE fid = ?", (fid,))
+    args = ["register", "--db", str(bad), "--camera", str(tmp / "cam.json"), "--ground-alt-m", "0"]
+    code, out = run(*args, str(tmp / "f0.jpg"), "--prior", str(tmp / "prior0.json"), "--sigma-h-m", "500")
+    assert code == 1 and "Traceback" not in out
+    assert f"layer intersections, fid {fid}: branch_azimuths_deg = 'north'" in out and "JSON list" in out
 
 
 def test_register_anchor_option_reaches_the_registration(

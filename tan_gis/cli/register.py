@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import click
@@ -97,8 +98,11 @@ def register(
         raise click.UsageError("a single FRAME needs --prior pose.json")
     if (ground_alt_m is None) == (dem_path is None):
         raise ValidationError("give exactly one of --ground-alt-m and --dem")
-    if not (sigma_h_m > 0 and sigma_yaw_deg > 0):
-        raise ValidationError(f"prior sigmas must be > 0, got {sigma_h_m} m and {sigma_yaw_deg}°")
+    for option, value in (("--sigma-h-m", sigma_h_m), ("--sigma-yaw-deg", sigma_yaw_deg)):
+        if not (math.isfinite(value) and value > 0):
+            raise ValidationError(f"{option} (the prior's 1-σ) must be a finite number > 0, got {value}")
+    if ground_alt_m is not None and not math.isfinite(ground_alt_m):
+        raise ValidationError(f"--ground-alt-m must be a finite height in metres, got {ground_alt_m}")
     db = ReferenceDB.open(db_path)
     cam = read_camera(camera_path)
     dem = read_dem(dem_path) if dem_path else None

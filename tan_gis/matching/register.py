@@ -30,6 +30,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 import weakref
 from concurrent.futures import ThreadPoolExecutor
@@ -41,7 +42,7 @@ import cv2
 import numpy as np
 import shapely
 
-from tan_gis._errors import ValidationError
+from tan_gis._errors import CameraModelError, ValidationError
 from tan_gis.camera.ground import CameraModel
 from tan_gis.camera.ground import footprint as ground_footprint
 from tan_gis.features.extract import FeatureSet, extract_features
@@ -1495,6 +1496,14 @@ def _associate(
     return fit.correction, details
 
 
+def _is_finite(value: Any) -> bool:
+    """Whether ``value`` is a finite real number (a Python or numpy scalar)."""
+    try:
+        return math.isfinite(float(value))
+    except (TypeError, ValueError):
+        return False
+
+
 def register_frame(
     frame: GeoImage,
     camera: CameraModel,
@@ -1602,10 +1611,26 @@ def register_frame(
     Raises
     ------
     ValidationError
-        When ``work_gsd_m`` is not a positive number, or ``anchor`` is not one of its values.
+        When ``sigma_h_m`` or ``sigma_yaw_deg`` is not a finite number > 0, ``height_m`` is not
+        finite, ``work_gsd_m`` is not a positive number, or ``anchor`` is not one of its values.
+    CameraModelError
+        When the frame is not of the camera's size.
     """
     t0 = time.perf_counter()
     c0 = time.process_time()
+    for name, value, what in (
+        ("sigma_h_m", sigma_h_m, "the prior's horizontal 1-σ, metres"),
+        ("sigma_yaw_deg", sigma_yaw_deg, "the prior's heading 1-σ, degrees"),
+    ):
+        if not (_is_finite(value) and value > 0):
+            raise ValidationError(
+                f"register_frame: {name} ({what}) must be a finite number > 0, got {value!r}"
+            )
+    if height_m is not None and not _is_finite(height_m):
+        raise ValidationError(
+            f"register_frame: height_m (the flat ground's ellipsoidal height) must be a finite number of "
+            f"metres, got {height_m!r}"
+        )
     if work_gsd_m is not None and not (np.isfinite(work_gsd_m) and work_gsd_m > 0):
         raise ValidationError(
             f"register_frame: work_gsd_m must be a positive number of metres per pixel (or None for "
@@ -1622,6 +1647,8 @@ def register_frame(
         report(progress, "register", 0.0, "rectifying the frame")
         try:
             rect = rectify_frame(frame, camera, prior, height_m=height_m, dem=dem, crs=region.crs)
+        except CameraModelError:
+            raise  # a frame of another size than the camera's: bad input, not "no fix"
         except ValueError as e:
             return FailedRegistration(f"the frame cannot be put on the ground with the prior: {e}")
         report(progress, "register", 0.2, "extracting features")

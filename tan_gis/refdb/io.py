@@ -32,6 +32,7 @@ from tan_gis.refdb.schema import (
     CLASSIFIER_MODELS,
     FEATURE_LAYERS,
     GEOMETRY_TYPES,
+    INTERSECTIONS,
     METADATA,
     OPTIONAL_LAYERS,
     RIDGE_LAYERS,
@@ -449,9 +450,11 @@ class ReferenceDB:
         layers = {}
         for n in self.layer_names():
             gdf = pyogrio.read_dataframe(
-                self.path, layer=n, bbox=tuple(area.bounds) if area is not None else None
+                self.path, layer=n, bbox=tuple(area.bounds) if area is not None else None, fid_as_index=True
             )
             gdf = gdf.rename_geometry("geometry") if gdf.geometry.name != "geometry" else gdf
+            if n == INTERSECTIONS:
+                _check_intersections(gdf, self.path)
             if area is not None and len(gdf):
                 gdf = gdf[gdf.geometry.intersects(area)]
             layers[n] = gdf.reset_index(drop=True) if len(gdf) else empty_layer(n, self.crs)
@@ -472,3 +475,28 @@ class ReferenceDB:
             names the DB and the tile).
         """
         return _tile_models(self.path, read_models_file(self.path), None)
+
+
+def _check_intersections(gdf: pd.DataFrame, path: Path) -> None:
+    """Refuse an ``intersections`` layer (indexed by fid) whose branch attributes the association
+    cannot read: ``n_branches`` not a whole number >= 1, ``branch_azimuths_deg`` not a JSON list
+    of finite degrees of that length. The message names the DB, the fid and the value."""
+    for fid, n, az in zip(gdf.index, gdf["n_branches"], gdf["branch_azimuths_deg"], strict=True):
+        where = f"reference DB {path}: layer {INTERSECTIONS}, fid {fid}"
+        if not (isinstance(n, (int, np.integer, float)) and np.isfinite(n) and n == int(n) and n >= 1):
+            raise ReferenceDBError(f"{where}: n_branches = {n!r}; expected a whole number >= 1")
+        try:
+            values = json.loads(az) if isinstance(az, str) else None
+        except json.JSONDecodeError:
+            values = None
+        if not (
+            isinstance(values, list)
+            and len(values) == int(n)
+            and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in values
+            )
+        ):
+            raise ReferenceDBError(
+                f"{where}: branch_azimuths_deg = {az!r}; expected a JSON list of {int(n)} finite "
+                "azimuths in degrees (n_branches)"
+            )
