@@ -8,6 +8,8 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from tan_gis._errors import TanGisError
+
 __all__ = ["atomic_path", "atomic_write_text"]
 
 
@@ -19,20 +21,27 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
     ``target`` is left as it was (previous content, or absent).
     """
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(
-        prefix=f".{target.stem}.", suffix=f".tmp{target.suffix}", dir=target.parent
-    )
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp_name = tempfile.mkstemp(
+            prefix=f".{target.stem}.", suffix=f".tmp{target.suffix}", dir=target.parent
+        )
+    except OSError as e:  # named by the path asked for, not by the temporary one
+        raise OSError(f"cannot write {target}: {e.strerror or e}") from e
     os.close(fd)
     tmp = Path(tmp_name)
     tmp.unlink()  # let the writer create it (GDAL refuses to overwrite some formats)
     try:
         yield tmp
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as e:
         for leftover in (tmp, *tmp.parent.glob(tmp.name + "-*")):  # SQLite -journal/-wal too
             with contextlib.suppress(FileNotFoundError):
                 leftover.unlink()
+        if isinstance(e, OSError) and not isinstance(e, TanGisError) and str(tmp) in str(e):
+            # a writer's own error (GDAL's, the OS's) names the temporary file: name the target
+            why = e.strerror if e.strerror and e.filename else str(e).replace(str(tmp), str(target))
+            raise OSError(f"cannot write {target}: {why}") from e
         raise
 
 

@@ -92,3 +92,27 @@ def test_registration_fixes_need_a_real_db(flight_dir: Path, tmp_path: Path) -> 
         navigate, ["--flight", str(flight_dir), "--fixes", "registration", "-o", str(tmp_path / "t.gpkg")]
     )
     assert r.exit_code == 2 and "--db" in r.output
+
+
+@pytest.mark.parametrize(
+    ("truth", "message"),
+    [
+        ("", "not a readable CSV table of frames"),
+        ('time_s,file\n0.0,"a.png\n1.0,b.png,extra,more\n', "not a readable CSV table of frames"),
+        ("time_s,file\n0.0,a.png\nabc,b.png\n", "time_s must be a finite number of seconds (line 3: 'abc')"),
+        ("time_s,file\n0.0,a.png\nnan,b.png\n", "time_s must be a finite number of seconds (line 3:"),
+        ("time_s,file\n1.0,a.png\n0.5,b.png\n", "frame times must increase; line 3 has 0.5 s after 1.0 s"),
+    ],
+)
+def test_a_bad_frames_table_is_named(flight_dir: Path, tmp_path: Path, truth: str, message: str) -> None:
+    from tan_gis._errors import FileFormatError
+    from tan_gis.navigation.io import read_flight
+
+    bad = tmp_path / "flight"
+    bad.mkdir()
+    for name in ("flight.json", "imu.csv"):
+        (bad / name).write_bytes((flight_dir / name).read_bytes())
+    (bad / "truth.csv").write_text(truth)
+    with pytest.raises(FileFormatError) as e:
+        read_flight(bad)
+    assert "truth.csv" in str(e.value) and message in str(e.value)

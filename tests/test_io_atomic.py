@@ -41,3 +41,23 @@ def test_bad_layers(tmp_path: Path) -> None:
     with pytest.raises(ValidationError, match="no layers"):
         write_layers(tmp_path / "x.gpkg", {})
     assert not (tmp_path / "x.gpkg").exists()
+
+
+def test_a_failed_write_names_the_target_not_the_temporary_file(tmp_path: Path) -> None:
+    from tan_gis._atomic import atomic_path
+
+    blocked = tmp_path / "file"
+    blocked.write_text("x")
+    # the target's folder is a file: the temporary file cannot be made beside the target
+    with (
+        pytest.raises(OSError, match=r"cannot write .*file/out\.tif: ") as e,
+        atomic_path(blocked / "out.tif"),
+    ):
+        pass
+    assert ".tmp" not in str(e.value)
+    # a writer's own error that names the temporary file is told with the target's name
+    target = tmp_path / "out.txt"
+    with pytest.raises(OSError, match="cannot write") as e, atomic_path(target) as tmp:
+        raise OSError(f"disk full while writing {tmp}")
+    assert str(e.value) == f"cannot write {target}: disk full while writing {target}"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]

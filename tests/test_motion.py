@@ -87,3 +87,13 @@ def test_cli_json(tmp_path) -> None:  # type: ignore[no-untyped-def]
     cv2.imwrite(str(flat), np.full((480, 640), 80, np.uint8))
     r = CliRunner().invoke(motion, [str(flat), str(flat), *args[2:], "--alt-agl-m", "100", "--json"])
     assert r.exit_code == 1 and json.loads(r.output)["ok"] is False
+
+
+@pytest.mark.parametrize("value", [-1, 5])
+def test_a_bad_downscale_is_refused(value: int) -> None:
+    from tan_gis._errors import ValidationError
+
+    cam = PinholeCamera(64, 48, 60.0, 60.0, 31.5, 23.5, name="tiny")
+    img = np.zeros((48, 64, 3), np.uint8)
+    with pytest.raises(ValidationError, match=r"max_side_px \(--max-side-px\) must be 0 \(full size\)"):
+        frame_motion(img, img, cam, 100.0, max_side_px=value)

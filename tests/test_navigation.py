@@ -205,3 +205,16 @@ def test_fix_validation() -> None:
     with pytest.raises(ValidationError, match="outside the IMU span"):
         t = fly_waypoints(_square(0.004), imu_rate_hz=20.0)
         navigate(ideal_imu(t), NavState.from_truth(t), [FlightFrame(0, 1e6)], t.frame)
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [(float("nan"), "finite"), (0.0, "finite"), (-1.0, "finite"), (0.001, "shorter than one IMU sample")],
+)
+def test_write_flight_refuses_a_bad_frame_interval(tmp_path, value: float, message: str) -> None:  # type: ignore[no-untyped-def]
+    from tan_gis._errors import ValidationError
+    from tan_gis.navigation.io import write_flight
+
+    with pytest.raises(ValidationError, match=r"frame_interval_s \(--frame-interval-s\)") as e:
+        write_flight(tmp_path / "f", [], frame_interval_s=value)
+    assert message in str(e.value) and not (tmp_path / "f").exists()

@@ -391,3 +391,43 @@ def test_a_junction_kept_by_two_tiles_on_both_sides_of_their_seam_is_kept_once()
 def test_merge_tiles_refuses_impossible_distances(kwargs: dict[str, float]) -> None:
     with pytest.raises(ValidationError, match=next(iter(kwargs))):
         merge_tiles([], [], UTM33, **kwargs)
+
+
+def test_build_refuses_a_bad_crs_before_reading_anything(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import tan_gis.refdb.build_io as bio
+
+    src = tmp_path / "roads.geojson"
+    _grid_roads(4).to_crs(4326).to_file(src, driver="GeoJSON")
+
+    def no_reading(*a: object, **k: object) -> None:
+        raise AssertionError("an input was read before the CRS was checked")
+
+    monkeypatch.setattr(bio, "read_vector_file", no_reading)
+    with pytest.raises(CRSError, match=r"--crs\) 'junk' is not a coordinate reference system"):
+        build_reference_db(tmp_path / "x.gpkg", roads=[src], crs="junk")
+    with pytest.raises(CRSError, match="expected a projected"):
+        build_reference_db(tmp_path / "x.gpkg", roads=[src], crs="EPSG:4326")
+    assert not (tmp_path / "x.gpkg").exists()
+
+
+def test_build_refuses_inputs_too_far_apart_for_one_utm_zone(tmp_path: Path) -> None:
+    # roads at 15° E and at 45° E: the UTM zone of their centre (30° E) was taken before
+    a, b = tmp_path / "a.geojson", tmp_path / "b.geojson"
+    _grid_roads(3).to_crs(4326).to_file(a, driver="GeoJSON")
+    far = _grid_roads(3).set_crs(None, allow_override=True).set_crs("EPSG:32638", allow_override=True)
+    far.to_crs(4326).to_file(b, driver="GeoJSON")
+    with pytest.raises(ValidationError, match=r"span .* of longitude .* give --crs"):
+        build_reference_db(tmp_path / "x.gpkg", roads=[a, b])
+    assert not (tmp_path / "x.gpkg").exists()
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), -1.0])
+def test_imagery_params_refuse_non_finite_tiling(value: float) -> None:
+    from tan_gis.refdb.build_io import ImageryParams
+
+    with pytest.raises(ValidationError, match=r"overlap_m \(--overlap-m\)"):
+        ImageryParams(overlap_m=value)
+    with pytest.raises(ValidationError, match=r"tile_size_m \(--tile-size-m\)"):
+        ImageryParams(tile_size_m=value if value != -1.0 else 0.0)

@@ -296,6 +296,39 @@ def border_pixels(width: int, height: int, per_edge: int) -> Array:
     return np.vstack([top, right, bottom, left])
 
 
+#: The least height (metres) of a camera above the ground for a footprint: nearer, the image
+#: covers (next to) nothing.
+MIN_HEIGHT_ABOVE_GROUND_M = 1.0
+
+
+def _check_above_ground(camera: CameraModel, pose: Pose, height_m: float | None, dem: DEM | None) -> None:
+    """Refuse, with a message saying which, a ground that is not a number, a DEM without a
+    height under the pose, and a camera (``pose.alt_m``) not above the ground."""
+    name = camera.name or camera.model_name
+    if dem is not None:
+        g = float(np.asarray(dem.sample_geodetic(pose.lat_deg, pose.lon_deg)))
+        if not np.isfinite(g):
+            raise ValidationError(
+                f"camera {name!r}: the DEM {dem.name or ''} has no height under the pose "
+                f"({pose.lat_deg:.6f}, {pose.lon_deg:.6f}); give a DEM that covers the flight"
+            )
+        what = "the DEM's ground"
+    elif height_m is not None:
+        g = float(height_m)
+        if not np.isfinite(g):
+            raise ValidationError(
+                f"camera {name!r}: the ground height must be a finite number of metres, got {height_m}"
+            )
+        what = "the ground"
+    else:
+        return
+    if not pose.alt_m - g >= MIN_HEIGHT_ABOVE_GROUND_M:
+        raise ValidationError(
+            f"camera {name!r} at {pose.alt_m:g} m is not above {what} at {g:g} m (by "
+            f"{MIN_HEIGHT_ABOVE_GROUND_M:g} m or more): check the pose's altitude and the ground height"
+        )
+
+
 def footprint(
     camera: CameraModel,
     pose: Pose,
@@ -310,10 +343,13 @@ def footprint(
     Raises
     ------
     ValidationError
-        When part of the border does not reach the ground (the camera sees the horizon, or
-        looks off the DEM): the footprint would be unbounded.
+        When the ground height is not finite, the DEM has no height under the pose, the camera
+        is not above the ground (by :data:`MIN_HEIGHT_ABOVE_GROUND_M`), or part of the border
+        does not reach the ground (the camera sees the horizon, or looks off the DEM): the
+        footprint would be empty or unbounded.
     """
     per_edge = settings.footprint_points_per_edge if per_edge is None else per_edge
+    _check_above_ground(camera, pose, height_m, dem)
     px = border_pixels(camera.width, camera.height, per_edge)
     g = pixel_to_ground(camera, pose, px, height_m=height_m, dem=dem)
     missing = int(np.count_nonzero(~np.isfinite(g[:, 0])))

@@ -115,9 +115,9 @@ def extract(
         fs = extract_features(
             img, classification=classification, source=source, epoch=epoch, seed=seed, progress=progress
         )
-    write_layers(output, {name: fs.layers[name] for name in LAYERS})
-    if mask_path:
+    if mask_path:  # the debug raster first: should it fail, the features' GeoPackage is untouched
         write_mask(fs.road_mask, fs.image, mask_path)
+    write_layers(output, {name: fs.layers[name] for name in LAYERS})
     counts = ", ".join(f"{len(fs.layers[n])} {n}" for n in LAYERS)
     what = "road mask" if kind == "mask" else "rectified frame" if onboard else f"{fs.context.kind} scene"
     click.echo(

@@ -39,16 +39,18 @@ def _open(path: Path, what: str) -> rasterio.io.DatasetReader:
         raise RasterError(f"{what} {path}: cannot be read as a raster ({e})") from e
 
 
-def read_dem(path: str | Path, *, band: int = 1, geoid_offset_m: float = 0.0) -> DEM:
+def read_dem(path: str | Path, *, band: int | None = None, geoid_offset_m: float = 0.0) -> DEM:
     """Read a DEM raster (any GDAL format and CRS) into memory.
 
-    Nodata cells (the band's nodata value, or its mask) become NaN.
+    Nodata cells (the band's nodata value, or its mask) become NaN. A DEM has one band of
+    heights; from a raster of several, ``band`` (1-based) picks one — without it such a raster
+    (an RGB image given as a DEM) is refused rather than read as heights.
 
     Raises
     ------
     RasterError
-        When the file cannot be opened, has no CRS or geotransform, lacks ``band``, or is all
-        nodata; the message names the file.
+        When the file cannot be opened, has no CRS or geotransform, lacks ``band``, has several
+        bands and no ``band`` was given, or is all nodata; the message names the file.
     """
     path = Path(path)
     src = _open(path, "DEM")
@@ -58,6 +60,13 @@ def read_dem(path: str | Path, *, band: int = 1, geoid_offset_m: float = 0.0) ->
                 raise RasterError(f"DEM {path}: the raster has no CRS; expected a georeferenced DEM")
             if src.transform.is_identity:
                 raise RasterError(f"DEM {path}: the raster has no geotransform")
+            if band is None:
+                if src.count != 1:
+                    raise RasterError(
+                        f"DEM {path}: the raster has {src.count} bands ({', '.join(src.dtypes)}); a DEM "
+                        "has one band of heights (an image given as a DEM?)"
+                    )
+                band = 1
             if not 1 <= band <= src.count:
                 raise RasterError(f"DEM {path}: band {band} requested, the raster has {src.count}")
             data = src.read(band, masked=True).astype(float)
@@ -103,8 +112,15 @@ class FileRasterSource:
     """A raster file opened through rasterio, read by window (see :class:`~tan_gis.imagery.source.RasterSource`).
 
     uint16/float bands are scaled to uint8 by the 2nd–98th percentiles of an overview read, so
-    11-bit imagery in uint16 renders correctly. The alpha band, nodata and the dataset mask
-    give the validity; only the first three colour bands are returned.
+    11-bit imagery in uint16 renders correctly. The alpha band, nodata, the dataset mask and
+    non-finite values give the validity; only the first three colour bands are returned (of two,
+    the first: grey, as :func:`read_image`).
+
+    Raises
+    ------
+    RasterError
+        Unreadable, corrupt or truncated data, no CRS or geotransform, or no valid value in the
+        overview read; the message names the file.
     """
 
     def __init__(self, path: str | Path) -> None:
@@ -120,17 +136,25 @@ class FileRasterSource:
         self.transform = ds.transform
         self.width, self.height = ds.width, ds.height
         colour = [i + 1 for i, c in enumerate(ds.colorinterp) if c.name != "alpha"][:3]
-        self._bands = colour or [1]
+        self._bands = (colour[:1] if len(colour) == 2 else colour) or [1]
         self.count = len(self._bands)
         self._scale: tuple[np.ndarray, np.ndarray] | None = None
         if ds.dtypes[self._bands[0] - 1] != "uint8":
-            small = ds.read(
-                self._bands,
-                out_shape=(len(self._bands), min(ds.height, 512), min(ds.width, 512)),
-                masked=True,
-            )
-            lo = np.array([np.percentile(b.compressed(), 2) for b in small], dtype=float)
-            hi = np.array([np.percentile(b.compressed(), 98) for b in small], dtype=float)
+            try:
+                small = ds.read(
+                    self._bands,
+                    out_shape=(len(self._bands), min(ds.height, 512), min(ds.width, 512)),
+                    masked=True,
+                )
+            except RasterioIOError as e:
+                ds.close()
+                raise RasterError(f"raster {path}: corrupt or truncated data ({e})") from e
+            values = [b.compressed()[np.isfinite(b.compressed())] for b in small]
+            if min(v.size for v in values) == 0:
+                ds.close()
+                raise RasterError(f"raster {path}: no valid (finite, not nodata) value in a band")
+            lo = np.array([np.percentile(v, 2) for v in values], dtype=float)
+            hi = np.array([np.percentile(v, 98) for v in values], dtype=float)
             self._scale = (lo, np.maximum(hi - lo, 1e-9))
 
     def read(
@@ -140,10 +164,16 @@ class FileRasterSource:
         from rasterio.windows import Window
 
         win = Window(col0, row0, width, height)
-        data = self._ds.read(
-            self._bands, window=win, out_shape=(self.count, *out_shape), resampling=Resampling.average
-        )
-        mask = self._ds.read_masks(1, window=win, out_shape=out_shape, resampling=Resampling.nearest) > 0
+        try:
+            data = self._ds.read(
+                self._bands, window=win, out_shape=(self.count, *out_shape), resampling=Resampling.average
+            )
+            mask = self._ds.read_masks(1, window=win, out_shape=out_shape, resampling=Resampling.nearest) > 0
+        except RasterioIOError as e:
+            raise RasterError(f"raster {self.name}: corrupt or truncated data ({e})") from e
+        if data.dtype.kind == "f":
+            mask &= np.isfinite(data).all(axis=0)
+            data = np.where(np.isfinite(data), data, 0.0)
         if self._scale is not None:
             lo, span = self._scale
             data = np.clip(

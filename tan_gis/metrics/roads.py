@@ -52,8 +52,10 @@ def score_roads(
 
     ``pred`` is reprojected to ``truth``'s CRS when they differ.
     """
-    if buffer_m <= 0:
-        raise ValidationError(f"buffer_m must be > 0, got {buffer_m}")
+    if not (np.isfinite(buffer_m) and buffer_m > 0):
+        raise ValidationError(
+            f"buffer_m (the buffer around the lines, --buffer-m) must be a finite distance > 0 metres, got {buffer_m}"
+        )
     if pred.crs is not None and truth.crs is not None and not pred.crs.equals(truth.crs):
         pred = pred.to_crs(truth.crs)
     P, T = _lines(pred, "predicted"), _lines(truth, "reference")

@@ -205,6 +205,17 @@ def write_flight(
     """
     from tan_gis.sim.io import write_frames
 
+    for name, value in (
+        ("frame_interval_s (--frame-interval-s)", frame_interval_s),
+        ("imu_rate_hz", imu_rate_hz),
+    ):
+        if not (math.isfinite(value) and value > 0):
+            raise ValidationError(f"{name} must be a finite number > 0, got {value}")
+    if frame_interval_s * imu_rate_hz < 1:
+        raise ValidationError(
+            f"frame_interval_s (--frame-interval-s) = {frame_interval_s} s is shorter than one IMU sample "
+            f"(1/{imu_rate_hz:g} s)"
+        )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     model = imu_model or ImuErrorModel()
@@ -309,19 +320,51 @@ def read_flight(directory: str | Path) -> Flight:
             raise FileFormatError(f"{meta_path}: the flight camera must be a pinhole model for optical flow")
         cam = c
     imu = read_imu_csv(d / "imu.csv")
+    truth_path = d / "truth.csv"
     try:
-        truth_df = pd.read_csv(d / "truth.csv")
+        truth_df = pd.read_csv(truth_path)
     except FileNotFoundError:
         raise FileFormatError(f"flight folder {d} has no truth.csv (frame times)") from None
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as e:
+        raise FileFormatError(
+            f"{truth_path}: not a readable CSV table of frames ({e})".replace("\n", " ")
+        ) from e
     if "time_s" not in truth_df.columns or truth_df.empty:
-        raise FileFormatError(f"{d / 'truth.csv'}: needs a time_s column and at least one frame")
+        raise FileFormatError(f"{truth_path}: needs a time_s column and at least one frame")
+    times = pd.to_numeric(truth_df["time_s"], errors="coerce").to_numpy(dtype=float)
+    bad = np.flatnonzero(~np.isfinite(times))
+    if bad.size:
+        shown = ", ".join(f"line {k + 2}: {truth_df['time_s'].iloc[k]!r}" for k in bad[:5])
+        raise FileFormatError(f"{truth_path}: time_s must be a finite number of seconds ({shown})")
+    if np.any(np.diff(times) <= 0):
+        k = int(np.flatnonzero(np.diff(times) <= 0)[0]) + 1
+        raise FileFormatError(
+            f"{truth_path}: frame times must increase; line {k + 2} has {times[k]} s after {times[k - 1]} s"
+        )
     files = truth_df["file"].tolist() if "file" in truth_df.columns else [None] * len(truth_df)
     frames = [
         FlightFrame(i, float(t), (d / f) if isinstance(f, str) else None)
-        for i, (t, f) in enumerate(zip(truth_df.time_s, files, strict=True))
+        for i, (t, f) in enumerate(zip(times, files, strict=True))
     ]
     truth = None
     if meta.get("simulated") and {"vn_m_s", "lat_deg"} <= set(truth_df.columns):
+        cols = [
+            "lat_deg",
+            "lon_deg",
+            "alt_m",
+            "roll_deg",
+            "pitch_deg",
+            "yaw_deg",
+            "vn_m_s",
+            "ve_m_s",
+            "vd_m_s",
+        ]
+        try:
+            truth_df = truth_df.astype({c: float for c in cols})
+        except (KeyError, ValueError) as e:
+            raise FileFormatError(
+                f"{truth_path}: the true trajectory's columns {cols} must be numbers ({e})"
+            ) from e
         pos = frame.from_geodetic(
             truth_df.lat_deg.to_numpy(), truth_df.lon_deg.to_numpy(), truth_df.alt_m.to_numpy()
         )
@@ -331,7 +374,7 @@ def read_flight(directory: str | Path) -> Flight:
             np.radians(truth_df.roll_deg.to_numpy()),
         )
         vel = truth_df[["vn_m_s", "ve_m_s", "vd_m_s"]].to_numpy(dtype=float)
-        truth = TruthTrajectory(frame, truth_df.time_s.to_numpy(dtype=float), pos, vel, R)
+        truth = TruthTrajectory(frame, times, pos, vel, R)
     return Flight(d, frame, imu, frames, initial, model, cam, truth)
 
 
@@ -437,7 +480,7 @@ def navigate_flight(
     if needs_truth and truth is None:
         raise ValidationError(
             f"{flight_dir} has no truth, so simulated {', '.join(needs_truth)} cannot be made; "
-            "pass real sources (registration fixes are not wired yet)"
+            "pass real sources (--fixes registration with --db, --flow frames, --no-baro)"
         )
     fix_src: FixSource | None
     if fixes == "simulated":

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from tan_gis._errors import CRSError, ValidationError
+from tan_gis.frames.crs import as_crs
 from tan_gis.refdb.schema import (
     BUILDINGS,
     COLUMNS,
@@ -185,9 +186,7 @@ def layers_from_vectors(
     CRSError
         ``crs`` is not projected, or an input has no CRS.
     """
-    from pyproj import CRS
-
-    crs = CRS.from_user_input(crs)
+    crs = as_crs(crs, name="reference DB CRS")
     if not crs.is_projected:
         raise CRSError(f"reference DB CRS: expected a projected (metric) CRS, got {crs.name}")
     given = (

@@ -32,8 +32,8 @@ from pyproj import CRS
 
 from tan_gis import __version__
 from tan_gis._atomic import atomic_path
-from tan_gis._errors import RasterError, ValidationError
-from tan_gis.frames.crs import transformer, utm_crs_for_bounds
+from tan_gis._errors import CRSError, RasterError, ValidationError
+from tan_gis.frames.crs import as_crs, transformer, utm_crs_for_bounds
 from tan_gis.imagery.model import MODEL_FORMAT
 from tan_gis.progress import ProgressCallback, report
 from tan_gis.refdb.build import (
@@ -116,6 +116,14 @@ class ImageryParams:
     ridge_layers: bool = True
 
     def __post_init__(self) -> None:
+        if not (np.isfinite(self.tile_size_m) and self.tile_size_m > 0):
+            raise ValidationError(
+                f"ImageryParams.tile_size_m (--tile-size-m) must be a finite length > 0 metres, got {self.tile_size_m}"
+            )
+        if not (np.isfinite(self.overlap_m) and self.overlap_m >= 0):
+            raise ValidationError(
+                f"ImageryParams.overlap_m (--overlap-m) must be a finite length >= 0 metres, got {self.overlap_m}"
+            )
         if self.classifier not in ("mosaic", "tile"):
             raise ValidationError(
                 f"ImageryParams.classifier: expected 'mosaic' or 'tile', got {self.classifier!r}"
@@ -147,10 +155,15 @@ def _open_imagery(path: str | Path) -> Any:
 @contextmanager
 def _metric_grid(path: str) -> Iterator[Any]:
     """The raster opened as a metric grid: itself, or a WarpedVRT of it in UTM (square
-    pixels); both are closed on exit."""
+    pixels); both are closed on exit. A read that fails on corrupt or truncated data inside
+    the block is reported by the file's name."""
+    from rasterio.errors import RasterioIOError
+
     ds, grid = _open_metric_grid(path)
     try:
         yield grid
+    except RasterioIOError as e:
+        raise RasterError(f"imagery {path}: corrupt or truncated data ({e})") from e
     finally:
         if grid is not ds:
             grid.close()
@@ -516,6 +529,11 @@ def _tile_key(t: Tile, checksum: str, params: ImageryParams, epoch: str) -> str:
 
 
 # ------------------------------------------------------------------------------------ build
+#: Widest span of longitude (degrees) whose DB gets the UTM zone of its centre by default: ±6°
+#: from a zone's central meridian the scale error reaches ~0.5 % at the equator.
+MAX_AUTO_UTM_SPAN_DEG = 12.0
+
+
 def _wgs84_bounds(
     paths: Sequence[Path], frames: Sequence[gpd.GeoDataFrame]
 ) -> tuple[float, float, float, float]:
@@ -606,6 +624,12 @@ def build_reference_db(
     params = params or ImageryParams()
     if workers < 1:
         raise ValidationError(f"workers must be >= 1, got {workers}")
+    if crs is not None:  # checked before any input is read
+        crs = as_crs(crs, name="the reference DB's CRS (--crs)")
+        if not crs.is_projected:
+            raise CRSError(
+                f"the reference DB's CRS (--crs): expected a projected (metric) CRS, got {crs.name}"
+            )
     inputs = [("imagery", Path(p)) for p in imagery] + [("osm", Path(p)) for p in osm]
     inputs += [("vectors", Path(p)) for p in vectors]
     singles = (
@@ -635,12 +659,17 @@ def build_reference_db(
         report(progress, "read", (i + 1) / len(inputs), f"read {p.name}")
     t_read = time.perf_counter() - t0
     if crs is None:
-        crs = utm_crs_for_bounds(
-            *_wgs84_bounds(
-                [p for k, p in inputs if k == "imagery"], [g for _, _, s in vec_sources for g in s.values()]
-            )
+        west, south, east, north = _wgs84_bounds(
+            [p for k, p in inputs if k == "imagery"], [g for _, _, s in vec_sources for g in s.values()]
         )
-    crs = CRS.from_user_input(crs)
+        if east - west > MAX_AUTO_UTM_SPAN_DEG:
+            raise ValidationError(
+                f"tan db build: the inputs span {west:.2f}..{east:.2f}° of longitude ({east - west:.1f}°); "
+                f"the UTM zone of their centre would distort distances at their edges (more than "
+                f"{MAX_AUTO_UTM_SPAN_DEG:g}°): give --crs, a projected CRS for the whole area, or build "
+                "one DB per region"
+            )
+        crs = utm_crs_for_bounds(west, south, east, north)
     parts: list[Layers] = []
     records: list[dict[str, Any]] = []
     sums = {p: file_checksum(p) for _, p in inputs}

@@ -118,9 +118,14 @@ def _colour(img: Image, gains: tuple[float, ...], seed: int) -> Image:
     return np.clip(img.astype(np.float32) * np.asarray(gains[:3], dtype=np.float32), 0, 255).astype(np.uint8)
 
 
+#: Largest blur sigma (pixels): beyond it a frame holds no detail, and the filter's cost grows
+#: with the sigma.
+_MAX_BLUR_PX = 100.0
+
+
 def _blur(img: Image, sigma: float, seed: int) -> Image:
-    if sigma < 0:
-        raise ValidationError(f"effect blur={sigma}: expected a sigma ≥ 0 pixels")
+    if not 0 <= sigma <= _MAX_BLUR_PX:
+        raise ValidationError(f"effect blur={sigma}: expected a sigma in 0..{_MAX_BLUR_PX:g} pixels")
     if sigma == 0:
         return img
     out = np.asarray(cv2.GaussianBlur(img, (0, 0), sigma), dtype=np.uint8)
@@ -183,7 +188,16 @@ def parse_effects(spec: str | Mapping[str, Any] | None) -> dict[str, Any]:
             raise ValidationError(f"effect {key}={raw!r}: not a valid value") from None
         if key == "colour" and len(items[key]) != 3:
             raise ValidationError(f"effect colour={raw!r}: expected three gains r:g:b")
+        values = items[key] if key == "colour" else (items[key],) if key != "season" else ()
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
+            raise ValidationError(f"effect {key}={raw!r}: expected finite numbers")
+        if key in _NON_NEGATIVE and min(values) < 0:
+            raise ValidationError(f"effect {key}={raw!r}: expected a value >= 0")
     return items
+
+
+#: Effects whose values (gains, a noise sigma) cannot be negative.
+_NON_NEGATIVE = ("contrast", "brightness", "colour", "noise")
 
 
 def apply_effects(image: Image, spec: str | Mapping[str, Any] | None, *, seed: int = 0) -> Image:

@@ -270,7 +270,8 @@ def read_detections(path: str | Path, rig: CameraRig, n_frames: int) -> pd.DataF
     """Read a detections CSV ``frame,camera,col,row,time`` (time in seconds); bad rows reported together."""
     path = Path(path)
     try:
-        df = pd.read_csv(path)
+        # as text: the cells as written go into the messages, and are parsed below
+        df = pd.read_csv(path, dtype=str, keep_default_na=False)
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
         raise FileFormatError(f"detections {path}: not a readable CSV ({e})") from e
     missing = [c for c in DETECTION_COLUMNS if c not in df.columns]
@@ -280,26 +281,51 @@ def read_detections(path: str | Path, rig: CameraRig, n_frames: int) -> pd.DataF
         )
     names = [c.name for c in rig.cameras]
     problems = []
-    for c in ("frame", "col", "row", "time"):
-        bad = pd.to_numeric(df[c], errors="coerce").isna()
+    num = {
+        c: pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float)
+        for c in ("frame", "col", "row", "time")
+    }
+    for c, v in num.items():
         problems += [
-            f"line {i + 2}: {c} {df[c].iloc[i]!r} is not a number" for i in np.nonzero(bad.to_numpy())[0][:20]
+            f"line {i + 2}: {c} {df[c].iloc[i]!r} is "
+            + ("not finite" if np.isinf(v[i]) or df[c].iloc[i].strip().lower() == "nan" else "not a number")
+            for i in np.flatnonzero(~np.isfinite(v))[:20]
         ]
+    frac = np.isfinite(num["frame"]) & (num["frame"] != np.round(num["frame"]))
+    problems += [
+        f"line {i + 2}: frame {df['frame'].iloc[i]!r} is not a whole number"
+        for i in np.flatnonzero(frac)[:20]
+    ]
     cams = df["camera"].astype(str)
     bad_cam = ~cams.isin(names)
     problems += [
         f"line {i + 2}: camera {cams.iloc[i]!r} is not in the rig {names}"
         for i in np.nonzero(bad_cam.to_numpy())[0][:20]
     ]
+    if not problems:  # pixels on the camera's image: (0, 0) the centre of the top-left pixel
+        size = np.array([(c.width, c.height) for c in rig.cameras], dtype=float)[
+            cams.map(names.index).to_numpy()
+        ]
+        off = ~(
+            (num["col"] >= -0.5)
+            & (num["col"] <= size[:, 0] - 0.5)
+            & (num["row"] >= -0.5)
+            & (num["row"] <= size[:, 1] - 0.5)
+        )
+        problems += [
+            f"line {i + 2}: pixel (col {num['col'][i]:g}, row {num['row'][i]:g}) is off camera "
+            f"{cams.iloc[i]!r}'s {size[i, 0]:.0f} × {size[i, 1]:.0f} px image"
+            for i in np.flatnonzero(off)[:20]
+        ]
     if problems:
         raise FileFormatError(f"detections {path}: " + "; ".join(problems))
     out = pd.DataFrame(
         {
-            "frame": df["frame"].astype(int),
+            "frame": num["frame"].astype(int),
             "camera_index": cams.map(names.index).astype(int),
-            "col": df["col"].astype(float),
-            "row": df["row"].astype(float),
-            "time_s": df["time"].astype(float),
+            "col": num["col"],
+            "row": num["row"],
+            "time_s": num["time"],
         }
     )
     if (out.frame < 0).any() or (out.frame >= n_frames).any():

@@ -176,6 +176,15 @@ def test_read_dem_errors(tmp_path) -> None:  # type: ignore[no-untyped-def]
         dst.write(np.full((1, 4, 4), -9999, dtype="float32"))
     with pytest.raises(RasterError, match="every cell is nodata"):
         read_dem(allnd)
+    rgb = tmp_path / "rgb.tif"  # an image given as a DEM: refused, not read as heights
+    with rasterio.open(
+        rgb, "w", driver="GTiff", width=4, height=4, count=3, dtype="uint8", crs="EPSG:32633",
+        transform=Affine(1, 0, 0, 0, -1, 0),
+    ) as dst:  # fmt: skip
+        dst.write(np.full((3, 4, 4), 200, dtype="uint8"))
+    with pytest.raises(RasterError, match=r"rgb\.tif: the raster has 3 bands .* a DEM has one band"):
+        read_dem(rgb)
+    assert read_dem(rgb, band=2).sample(np.array([1.5]), np.array([-1.5]))[0] == 200.0  # asked for
 
 
 def test_cahvor_ground_projection_matches_pinhole(rng: np.random.Generator) -> None:
@@ -190,7 +199,7 @@ def test_camera_below_the_ground_plane_has_no_hit() -> None:
     pose = Pose(41.65, -83.53, 100.0)
     g = pixel_to_ground(DJI, pose, [[1199.5, 899.5]], height_m=200.0)
     assert np.isnan(g).all()  # not the far side of the Earth
-    with pytest.raises(ValidationError, match="do not reach the ground"):
+    with pytest.raises(ValidationError, match="at 100 m is not above the ground at 200 m"):
         footprint(DJI, pose, height_m=200.0)
 
 
@@ -245,3 +254,21 @@ def test_toledo_dji_frame_footprint_from_exif() -> None:
     c = corners_ned(cam, pose, 190.0)
     assert np.linalg.norm(c[1] - c[0]) == pytest.approx(205.1, rel=2e-3)
     assert np.linalg.norm(c[3] - c[0]) == pytest.approx(153.8, rel=2e-3)
+
+
+def test_footprint_refuses_a_camera_not_above_the_ground() -> None:
+    # at the ground the footprint was a zero-area polygon; below it, or with a NaN ground, the
+    # message blamed the horizon
+    with pytest.raises(ValidationError, match=r"at 310 m is not above the ground at 310 m"):
+        footprint(DJI, TOLEDO, height_m=TOLEDO.alt_m)
+    with pytest.raises(ValidationError, match="is not above the ground at 400 m"):
+        footprint(DJI, TOLEDO, height_m=400.0)
+    with pytest.raises(ValidationError, match="ground height must be a finite number"):
+        footprint(DJI, TOLEDO, height_m=float("nan"))
+    assert footprint(DJI, TOLEDO, height_m=190.0).area > 0
+
+
+def test_footprint_refuses_a_dem_that_does_not_cover_the_pose() -> None:
+    dem = read_dem(shared_file("dem/co_elevation_roi.tif"))  # Colorado; the pose is in Ohio
+    with pytest.raises(ValidationError, match="has no height under the pose"):
+        footprint(DJI, TOLEDO, dem=dem)

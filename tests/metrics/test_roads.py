@@ -37,7 +37,8 @@ def test_apls_penalises_a_gap() -> None:
 def test_bad_inputs() -> None:
     with pytest.raises(CRSError, match="geographic"):
         score_roads(lines([(0, 0), (1, 1)], crs="EPSG:4326"), lines([(0, 0), (1, 1)], crs="EPSG:4326"))
-    with pytest.raises(ValidationError, match="buffer_m"):
-        score_roads(lines([(0, 0), (1, 1)]), lines([(0, 0), (1, 1)]), buffer_m=0)
+    for bad in (0.0, -1.0, float("nan"), float("inf")):  # nan scored 0 and inf 1 before
+        with pytest.raises(ValidationError, match=r"buffer_m .* finite distance > 0"):
+            score_roads(lines([(0, 0), (1, 1)]), lines([(0, 0), (1, 1)]), buffer_m=bad)
     with pytest.raises(ValidationError, match="no line length"):
         score_roads(lines([(0, 0), (1, 1)]), gpd.GeoDataFrame(geometry=[], crs="EPSG:32633"))

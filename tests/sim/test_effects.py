@@ -65,3 +65,25 @@ def test_simple_effects(image: np.ndarray) -> None:
     assert ((cloudy > 235).all(axis=2)).mean() > 0.1
     assert apply_effects(image, "colour=1.0:1.0:0.5")[..., 2].mean() < 0.6 * image[..., 2].mean()
     assert apply_effects(image, "").shape == image.shape
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("noise=nan", "expected finite numbers"),
+        ("gamma=inf", "expected finite numbers"),
+        ("colour=1:nan:1", "expected finite numbers"),
+        ("noise=-2", "expected a value >= 0"),
+        ("brightness=-0.5", "expected a value >= 0"),
+    ],
+)
+def test_non_finite_or_negative_values_are_refused(spec: str, message: str) -> None:
+    # NaN passed every range test before (comparisons with NaN are false): black frames
+    with pytest.raises(ValidationError, match=message):
+        parse_effects(spec)
+
+
+def test_a_blur_past_any_detail_is_refused() -> None:
+    # a 1e9 px sigma ran for minutes before
+    with pytest.raises(ValidationError, match=r"blur=1000000000\.0: expected a sigma in 0\.\.100 pixels"):
+        apply_effects(np.zeros((8, 8, 3), np.uint8), "blur=1e9")
