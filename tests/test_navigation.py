@@ -218,3 +218,15 @@ def test_write_flight_refuses_a_bad_frame_interval(tmp_path, value: float, messa
     with pytest.raises(ValidationError, match=r"frame_interval_s \(--frame-interval-s\)") as e:
         write_flight(tmp_path / "f", [], frame_interval_s=value)
     assert message in str(e.value) and not (tmp_path / "f").exists()
+
+
+def test_simulated_fix_options_are_named_in_their_errors() -> None:
+    from tan_gis._errors import ValidationError
+    from tan_gis.navigation.sources import SimulatedFixSource
+
+    with pytest.raises(ValidationError, match=r"availability \(--fix-availability\) must be a fraction"):
+        SimulatedFixSource(None, availability=float("nan"))  # type: ignore[arg-type]
+    with pytest.raises(ValidationError, match=r"outlier_fraction \(--false-fixes\)"):
+        SimulatedFixSource(None, outlier_fraction=1.5)  # type: ignore[arg-type]
+    with pytest.raises(ValidationError, match=r"sigma_m .*--fix-sigma-m\) must be a finite number"):
+        SimulatedFixSource(None, sigma_m=float("inf"))  # type: ignore[arg-type]

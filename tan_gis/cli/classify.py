@@ -50,7 +50,7 @@ def train(
     from tan_gis.imagery.supervised import SupervisedRoadClassifier, save_model
 
     imgs = [read_plain_image(p, gsd_m=gsd_m) if gsd_m else read_image(p) for p in images]
-    mks = [read_mask(m, img.shape) for m, img in zip(masks, imgs, strict=True)]
+    mks = [read_mask(m, img.shape, image_path=p) for m, img, p in zip(masks, imgs, images, strict=True)]
     clf = SupervisedRoadClassifier(seed=seed).fit(imgs, mks)
     save_model(clf, output)
     click.echo(f"trained on {len(imgs)} image(s), features {', '.join(clf.feature_names_)}; wrote {output}")

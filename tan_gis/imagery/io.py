@@ -387,11 +387,20 @@ def read_plain_image(path: str | Path, *, gsd_m: float) -> GeoImage:
     return GeoImage(stretched, valid, Affine(gsd_m, 0, 0, 0, -gsd_m, 0), None, gsd_m, name=str(path))
 
 
-def read_mask(path: str | Path, shape: tuple[int, int] | None = None) -> np.ndarray:
-    """Read a road mask (any raster or image; non-zero = road) as bool, checking its shape."""
+def read_mask(
+    path: str | Path, shape: tuple[int, int] | None = None, *, image_path: str | Path | None = None
+) -> np.ndarray:
+    """Read a road mask (any raster or image; non-zero = road) as bool, checking its shape.
+
+    With ``image_path`` (the image the mask labels), a georeferenced mask of a georeferenced
+    image must lie on the image's grid: the same CRS and geotransform (a mask of another place
+    of the same size would otherwise train on the wrong pixels).
+    """
     import cv2
 
     path = Path(path)
+    if image_path is not None:
+        _check_same_grid(Path(image_path), path)
     m = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
     if m is None:
         src = _open(path, "mask")
@@ -403,6 +412,34 @@ def read_mask(path: str | Path, shape: tuple[int, int] | None = None) -> np.ndar
             f"mask {path} is {mask.shape[1]} × {mask.shape[0]} px, the image is {shape[1]} × {shape[0]}"
         )
     return mask
+
+
+def _check_same_grid(image_path: Path, mask_path: Path) -> None:
+    """Refuse a georeferenced mask whose CRS or geotransform is not its georeferenced image's."""
+    import warnings
+
+    import rasterio
+    from rasterio.errors import NotGeoreferencedWarning
+
+    grids = []
+    for p in (image_path, mask_path):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", NotGeoreferencedWarning)
+                with rasterio.open(p) as ds:
+                    grids.append(
+                        None if ds.crs is None or ds.transform.is_identity else (ds.crs, ds.transform)
+                    )
+        except RasterioIOError:
+            return  # a plain image (PNG/JPEG read by OpenCV): nothing to compare
+    (a, b) = grids
+    if a is None or b is None:
+        return
+    if a[0] != b[0] or not a[1].almost_equals(b[1], precision=1e-6 * max(abs(a[1].a), 1e-9)):
+        raise RasterError(
+            f"mask {mask_path} ({b[0].to_string()}, origin {b[1].c:.2f}, {b[1].f:.2f}, pixel {b[1].a:g}) is not on "
+            f"the grid of image {image_path} ({a[0].to_string()}, origin {a[1].c:.2f}, {a[1].f:.2f}, pixel {a[1].a:g})"
+        )
 
 
 def write_raster_window(src_path: str | Path, dst_path: str | Path, *, size_m: float) -> Path:

@@ -205,6 +205,10 @@ def write_flight(
     """
     from tan_gis.sim.io import write_frames
 
+    if not math.isfinite(ground_alt_m):
+        raise ValidationError(
+            f"ground_alt_m (--ground-alt-m) must be a finite height in metres, got {ground_alt_m}"
+        )
     for name, value in (
         ("frame_interval_s (--frame-interval-s)", frame_interval_s),
         ("imu_rate_hz", imu_rate_hz),

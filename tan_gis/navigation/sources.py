@@ -226,12 +226,16 @@ class SimulatedFixSource:
     outlier_times_s: list[float] = field(default_factory=list)
 
     def __post_init__(self) -> None:
-        if not self.sigma_m > 0:
-            raise ValidationError(f"sigma_m must be > 0, got {self.sigma_m}")
-        if not 0.0 <= self.availability <= 1.0 or not 0.0 <= self.outlier_fraction <= 1.0:
+        if not (np.isfinite(self.sigma_m) and self.sigma_m > 0):
             raise ValidationError(
-                f"availability and outlier_fraction must be in [0, 1], got {self.availability}, {self.outlier_fraction}"
+                f"sigma_m (the simulated fix's 1-σ, --fix-sigma-m) must be a finite number > 0 metres, got {self.sigma_m}"
             )
+        for name, option, value in (
+            ("availability", "--fix-availability", self.availability),
+            ("outlier_fraction", "--false-fixes", self.outlier_fraction),
+        ):
+            if not 0.0 <= value <= 1.0:  # NaN fails too
+                raise ValidationError(f"{name} ({option}) must be a fraction in [0, 1], got {value}")
         lo, hi = self.outlier_range_m
         if not 0 <= lo <= hi:
             raise ValidationError(

@@ -52,3 +52,19 @@ def test_a_truncated_raster_is_named(tmp_path: Path) -> None:
     with pytest.raises(RasterError, match=r"cut\.tif"):
         with open_raster(cut) as src:
             src.read(0, 0, 256, 256, (256, 256))
+
+
+def test_a_mask_of_another_place_is_refused(tmp_path: Path) -> None:
+    from tan_gis.imagery.io import read_mask
+
+    img = _write(tmp_path / "img.tif", np.full((3, 16, 16), 90, np.uint8))
+    here = _write(tmp_path / "here.tif", np.full((1, 16, 16), 255, np.uint8))
+    assert read_mask(here, (16, 16), image_path=img).all()
+    elsewhere = tmp_path / "elsewhere.tif"  # the same size, 1 km east: the pixel size alone agreed
+    with rasterio.open(
+        elsewhere, "w", driver="GTiff", width=16, height=16, count=1, dtype="uint8", crs="EPSG:32633",
+        transform=Affine(1.0, 0.0, 501_000.0, 0.0, -1.0, 6_000_000.0),
+    ) as dst:  # fmt: skip
+        dst.write(np.full((1, 16, 16), 255, np.uint8))
+    with pytest.raises(RasterError, match=r"elsewhere\.tif .* is not on the grid of image .*img\.tif"):
+        read_mask(elsewhere, (16, 16), image_path=img)
