@@ -38,9 +38,13 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
         for leftover in (tmp, *tmp.parent.glob(tmp.name + "-*")):  # SQLite -journal/-wal too
             with contextlib.suppress(FileNotFoundError):
                 leftover.unlink()
-        if isinstance(e, OSError) and not isinstance(e, TanGisError) and str(tmp) in str(e):
-            # a writer's own error (GDAL's, the OS's) names the temporary file: name the target
-            why = e.strerror if e.strerror and e.filename else str(e).replace(str(tmp), str(target))
+        if isinstance(e, Exception) and not isinstance(e, TanGisError) and str(tmp) in str(e):
+            # a writer's own error (the OS's, GDAL's through pyogrio or rasterio, whatever its
+            # type) names the temporary file: one OSError that names the target
+            if isinstance(e, OSError) and e.strerror and e.filename:
+                why = e.strerror
+            else:
+                why = str(e).replace(str(tmp), str(target))
             raise OSError(f"cannot write {target}: {why}") from e
         raise
 

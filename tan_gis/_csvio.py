@@ -67,7 +67,7 @@ def read_table(
     problems: list[str] = []
     for (lineno, _), row in zip(numbered[1:], lines[1:], strict=True):
         if row is None:
-            problems.append(f"line {lineno}: a quote is not closed (or text follows a closing quote)")
+            problems.append(f"line {lineno}: a quote is not closed")
             continue
         if not row or all(not c.strip() for c in row):
             continue
@@ -91,11 +91,15 @@ def read_table(
 
 
 def _fields(line: str) -> list[str] | None:
-    """The stripped fields of one CSV line, or None when its quoting is broken."""
+    """The stripped fields of one CSV line, or None when a quote is left open (the lenient
+    reader would take the rest of the line into that field; other quirks, such as a space
+    after a closing quote, read as they always did)."""
     try:
-        return [c.strip() for c in next(csv.reader([line], strict=True), [])]
-    except csv.Error:
-        return None
+        next(csv.reader([line], strict=True), [])
+    except csv.Error as e:
+        if "unexpected end of data" in str(e):
+            return None
+    return [c.strip() for c in next(csv.reader([line]), [])]
 
 
 def raise_problems(path: str | Path, what: str, problems: list[str], *, n_rows: int) -> None:

@@ -102,6 +102,7 @@ def test_registration_fixes_need_a_real_db(flight_dir: Path, tmp_path: Path) -> 
         ("time_s,file\n0.0,a.png\nabc,b.png\n", "time_s must be a finite number of seconds (line 3: 'abc')"),
         ("time_s,file\n0.0,a.png\nnan,b.png\n", "time_s must be a finite number of seconds (line 3:"),
         ("time_s,file\n1.0,a.png\n0.5,b.png\n", "frame times must increase; line 3 has 0.5 s after 1.0 s"),
+        ("time_s,file\n0.0,a.png\n\n1.0,b.png\nabc,c.png\n", "(line 5: 'abc')"),  # blank lines counted
     ],
 )
 def test_a_bad_frames_table_is_named(flight_dir: Path, tmp_path: Path, truth: str, message: str) -> None:

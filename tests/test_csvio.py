@@ -52,13 +52,11 @@ def test_an_unclosed_quote_is_its_lines_problem(tmp_path: Path) -> None:
     # one csv.reader over the whole text would read the open quote on into the next lines (and
     # the rows would no longer match the lines): each line is parsed on its own
     p = tmp_path / "t.csv"
-    p.write_text('name,x\na,1\n"b,2\nc,3\n"d"x,4\n')
+    p.write_text('name,x\na,1\n"b,2\nc,3\n"d" ,4\n')
     rows, problems = read_table(p, "test", ("name", "x"), ("x",))
-    assert [r[0] for r in rows] == [2, 4]
-    assert problems == [
-        "line 3: a quote is not closed (or text follows a closing quote)",
-        "line 5: a quote is not closed (or text follows a closing quote)",
-    ]
+    # a space after a closing quote reads as before (the lenient reader's "d" plus the space)
+    assert [(r[0], r[1]["name"]) for r in rows] == [(2, "a"), (4, "c"), (5, "d")]
+    assert problems == ["line 3: a quote is not closed"]
     p.write_text('"name,x\na,1\n')
     with pytest.raises(FileFormatError, match=r"line 1 \(the header\) has an unclosed quote"):
         read_table(p, "test", ("name", "x"), ("x",))

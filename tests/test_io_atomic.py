@@ -61,3 +61,7 @@ def test_a_failed_write_names_the_target_not_the_temporary_file(tmp_path: Path) 
         raise OSError(f"disk full while writing {tmp}")
     assert str(e.value) == f"cannot write {target}: disk full while writing {target}"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+    # any writer's error type (pyogrio's DataSourceError is a RuntimeError) becomes that OSError
+    with pytest.raises(OSError, match="cannot write") as e, atomic_path(target) as tmp:
+        raise RuntimeError(f"failed to create {tmp}")
+    assert str(e.value) == f"cannot write {target}: failed to create {target}"

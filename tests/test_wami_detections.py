@@ -39,3 +39,9 @@ def test_bad_detections_are_named(tmp_path: Path, body: str, message: str) -> No
     with pytest.raises(FileFormatError) as e:
         _read(tmp_path, body)
     assert message in str(e.value) and "det.csv" in str(e.value)
+
+
+def test_line_numbers_count_blank_lines(tmp_path: Path) -> None:
+    # pandas skips blank lines: the messages must still name the file's own line
+    with pytest.raises(FileFormatError, match=r"line 4: col 'x' is not a number"):
+        _read(tmp_path, f"0,{CAM},10,20,0\n\n0,{CAM},x,20,0\n\n")

@@ -302,17 +302,17 @@ MIN_HEIGHT_ABOVE_GROUND_M = 1.0
 
 
 def _check_above_ground(camera: CameraModel, pose: Pose, height_m: float | None, dem: DEM | None) -> None:
-    """Refuse, with a message saying which, a ground that is not a number, a DEM without a
-    height under the pose, and a camera (``pose.alt_m``) not above the ground."""
+    """Refuse, with a message saying which, a ground height that is not a number and a camera
+    (``pose.alt_m``) not above the ground (a DEM's under the pose, or its lowest where it has
+    no height there)."""
     name = camera.name or camera.model_name
     if dem is not None:
+        # the terrain under the pose, or (a void there: a lake's nodata) the DEM's lowest: the
+        # rays need no height at nadir, and whether they reach the ground is the border's test
         g = float(np.asarray(dem.sample_geodetic(pose.lat_deg, pose.lon_deg)))
-        if not np.isfinite(g):
-            raise ValidationError(
-                f"camera {name!r}: the DEM {dem.name or ''} has no height under the pose "
-                f"({pose.lat_deg:.6f}, {pose.lon_deg:.6f}); give a DEM that covers the flight"
-            )
         what = "the DEM's ground"
+        if not np.isfinite(g):
+            g, what = dem.height_range_m[0], "the DEM's lowest ground"
     elif height_m is not None:
         g = float(height_m)
         if not np.isfinite(g):
@@ -343,8 +343,8 @@ def footprint(
     Raises
     ------
     ValidationError
-        When the ground height is not finite, the DEM has no height under the pose, the camera
-        is not above the ground (by :data:`MIN_HEIGHT_ABOVE_GROUND_M`), or part of the border
+        When the ground height is not finite, the camera is not above the ground (by
+        :data:`MIN_HEIGHT_ABOVE_GROUND_M`), or part of the border
         does not reach the ground (the camera sees the horizon, or looks off the DEM): the
         footprint would be empty or unbounded.
     """
@@ -354,9 +354,14 @@ def footprint(
     g = pixel_to_ground(camera, pose, px, height_m=height_m, dem=dem)
     missing = int(np.count_nonzero(~np.isfinite(g[:, 0])))
     if missing:
+        off = ""
+        if dem is not None and not np.isfinite(np.asarray(dem.sample_geodetic(pose.lat_deg, pose.lon_deg))):
+            off = (
+                f"; the DEM {dem.name} has no height under the pose ({pose.lat_deg:.6f}, {pose.lon_deg:.6f})"
+            )
         raise ValidationError(
             f"camera {camera.name or camera.model_name!r}: {missing} of {len(px)} border rays do not "
-            "reach the ground (horizon in view, or off the DEM); the footprint is unbounded"
+            f"reach the ground (horizon in view, or off the DEM); the footprint is unbounded{off}"
         )
     crs = metric_crs_for(pose.lat_deg, pose.lon_deg) if crs is None else crs
     x, y = to_projected(g[:, 0], g[:, 1], crs)

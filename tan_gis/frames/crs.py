@@ -75,9 +75,10 @@ def utm_zone(lat_deg: float, lon_deg: float) -> int:
     >>> utm_zone(78.2, 15.6)  # Longyearbyen, Svalbard
     33
     """
-    if not (np.isfinite(lat_deg) and np.isfinite(lon_deg)) or abs(lat_deg) > 84 or abs(lon_deg) > 180:
+    if not (np.isfinite(lat_deg) and np.isfinite(lon_deg)) or abs(lat_deg) > 84 or abs(lon_deg) > 360:
+        # longitudes wrap, as a Pose's do (within ±360°)
         raise ValidationError(
-            "UTM needs latitude in [-84, 84] and longitude in [-180, 180] degrees, "
+            "UTM needs latitude in [-84, 84] and longitude in [-360, 360] degrees, "
             f"got ({lat_deg}, {lon_deg})"
         )
     lon = ((lon_deg + 180.0) % 360.0) - 180.0

@@ -42,9 +42,10 @@ def _open(path: Path, what: str) -> rasterio.io.DatasetReader:
 def read_dem(path: str | Path, *, band: int | None = None, geoid_offset_m: float = 0.0) -> DEM:
     """Read a DEM raster (any GDAL format and CRS) into memory.
 
-    Nodata cells (the band's nodata value, or its mask) become NaN. A DEM has one band of
-    heights; from a raster of several, ``band`` (1-based) picks one — without it such a raster
-    (an RGB image given as a DEM) is refused rather than read as heights.
+    Nodata cells (the band's nodata value, or its mask: an alpha band too) become NaN. A DEM has
+    one band of heights (and perhaps an alpha band); from a raster of several, ``band`` (1-based)
+    picks one — without it such a raster (an RGB image given as a DEM) is refused rather than
+    read as heights.
 
     Raises
     ------
@@ -60,13 +61,14 @@ def read_dem(path: str | Path, *, band: int | None = None, geoid_offset_m: float
                 raise RasterError(f"DEM {path}: the raster has no CRS; expected a georeferenced DEM")
             if src.transform.is_identity:
                 raise RasterError(f"DEM {path}: the raster has no geotransform")
-            if band is None:
-                if src.count != 1:
+            if band is None:  # the one band that is not an alpha (mask) band
+                height_bands = [i + 1 for i, c in enumerate(src.colorinterp) if c.name != "alpha"]
+                if len(height_bands) != 1:
                     raise RasterError(
-                        f"DEM {path}: the raster has {src.count} bands ({', '.join(src.dtypes)}); a DEM "
-                        "has one band of heights (an image given as a DEM?)"
+                        f"DEM {path}: the raster has {len(height_bands)} bands besides any alpha "
+                        f"({', '.join(src.dtypes)}); a DEM has one band of heights (an image given as a DEM?)"
                     )
-                band = 1
+                band = height_bands[0]
             if not 1 <= band <= src.count:
                 raise RasterError(f"DEM {path}: band {band} requested, the raster has {src.count}")
             data = src.read(band, masked=True).astype(float)

@@ -1418,6 +1418,7 @@ def _associate(
         "rival_inliers": rival.inliers if rival is not None else 0,
         "rival_cost_m2": rival.cost_m2 if rival is not None else float("nan"),
         "db_in_view_explained": explained,
+        "db_in_view_samples": n_db,
         "probes": len(rivals) - n_hyp_rivals,
         "basin_spread_m": spread,
     }
@@ -1458,17 +1459,21 @@ def _associate(
             tuple(modules),
             details=details,
         )
-    if fit.inliers < p.backed_inlier_fraction * fit.n_samples and not explained >= p.backed_db_explained:
-        return FailedRegistration(
-            f"only {fit.inliers} of {fit.n_samples} line samples fit the DB after alignment "
-            f"({p.backed_inlier_fraction:.0%} needed, or {p.min_inlier_fraction:.0%} where the frame "
-            f"shows {p.backed_db_explained:.0%} of the DB lines in its view: {100 * explained:.0f} %)",
-            tuple(modules),
-            details=details,
-        )
     if not sigma_h <= p.max_sigma_h_m:
         return FailedRegistration(
             f"the alignment is constrained in one direction only (σ {sigma_h:.1f} m > {p.max_sigma_h_m} m)",
+            tuple(modules),
+            details=details,
+        )
+    if fit.inliers < p.backed_inlier_fraction * fit.n_samples and not (
+        n_db >= p.min_line_samples // 2 and explained >= p.backed_db_explained
+    ):
+        # the band's backing needs DB lines in view to be shown (with none, the share is 1)
+        return FailedRegistration(
+            f"only {fit.inliers} of {fit.n_samples} line samples fit the DB after alignment "
+            f"({p.backed_inlier_fraction:.0%} needed, or {p.min_inlier_fraction:.0%} where the frame "
+            f"shows {p.backed_db_explained:.0%} of at least {p.min_line_samples // 2} DB line samples in its "
+            f"view: {100 * explained:.0f} % of {n_db})",
             tuple(modules),
             details=details,
         )

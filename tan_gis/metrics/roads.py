@@ -62,6 +62,14 @@ def score_roads(
     lp, lt = P.length, T.length
     if lt == 0:
         raise ValidationError("the reference has no line length to score against")
+    if lp > 0 and shapely.box(*P.bounds).distance(shapely.box(*T.bounds)) > max(100.0, 10.0 * buffer_m):
+        # extents 100 m apart: a score of 0 would read as a bad extraction; these are two
+        # places (or CRSs)
+        raise ValidationError(
+            f"the predicted lines (bounds {tuple(round(v) for v in P.bounds)}) and the reference "
+            f"(bounds {tuple(round(v) for v in T.bounds)}) do not overlap, in {truth.crs.name if truth.crs else 'no CRS'}: "
+            "lines of different places, or a wrong CRS?"
+        )
     corr = _within_fraction(P, T, buffer_m) if lp > 0 else 0.0
     comp = _within_fraction(T, P, buffer_m) if lp > 0 else 0.0
     denom = comp + corr - comp * corr

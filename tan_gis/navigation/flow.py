@@ -145,7 +145,11 @@ def frame_motion(
     """
     if not (math.isfinite(alt_agl_m) and alt_agl_m > 0):
         raise ValidationError(f"alt_agl_m must be a finite height > 0, got {alt_agl_m}")
-    if not (isinstance(max_side_px, int) and (max_side_px == 0 or max_side_px >= 32)):
+    if not (
+        isinstance(max_side_px, (int, np.integer))
+        and not isinstance(max_side_px, bool)
+        and (max_side_px == 0 or max_side_px >= 32)
+    ):
         raise ValidationError(
             f"max_side_px (--max-side-px) must be 0 (full size) or a whole number >= 32 of pixels, got {max_side_px!r}"
         )

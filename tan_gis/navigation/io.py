@@ -326,24 +326,28 @@ def read_flight(directory: str | Path) -> Flight:
     imu = read_imu_csv(d / "imu.csv")
     truth_path = d / "truth.csv"
     try:
-        truth_df = pd.read_csv(truth_path)
+        truth_df = pd.read_csv(truth_path, skip_blank_lines=False)
     except FileNotFoundError:
         raise FileFormatError(f"flight folder {d} has no truth.csv (frame times)") from None
     except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as e:
         raise FileFormatError(
             f"{truth_path}: not a readable CSV table of frames ({e})".replace("\n", " ")
         ) from e
+    truth_df = truth_df.dropna(how="all")  # blank lines: the index stays the line number − 2
     if "time_s" not in truth_df.columns or truth_df.empty:
         raise FileFormatError(f"{truth_path}: needs a time_s column and at least one frame")
     times = pd.to_numeric(truth_df["time_s"], errors="coerce").to_numpy(dtype=float)
     bad = np.flatnonzero(~np.isfinite(times))
     if bad.size:
-        shown = ", ".join(f"line {k + 2}: {truth_df['time_s'].iloc[k]!r}" for k in bad[:5])
+        shown = ", ".join(
+            f"line {truth_df.index[k] + 2}: {str(truth_df['time_s'].iloc[k])!r}" for k in bad[:5]
+        )
         raise FileFormatError(f"{truth_path}: time_s must be a finite number of seconds ({shown})")
     if np.any(np.diff(times) <= 0):
         k = int(np.flatnonzero(np.diff(times) <= 0)[0]) + 1
         raise FileFormatError(
-            f"{truth_path}: frame times must increase; line {k + 2} has {times[k]} s after {times[k - 1]} s"
+            f"{truth_path}: frame times must increase; line {truth_df.index[k] + 2} has {times[k]} s "
+            f"after {times[k - 1]} s"
         )
     files = truth_df["file"].tolist() if "file" in truth_df.columns else [None] * len(truth_df)
     frames = [

@@ -453,10 +453,10 @@ class ReferenceDB:
                 self.path, layer=n, bbox=tuple(area.bounds) if area is not None else None, fid_as_index=True
             )
             gdf = gdf.rename_geometry("geometry") if gdf.geometry.name != "geometry" else gdf
-            if n == INTERSECTIONS:
-                _check_intersections(gdf, self.path)
             if area is not None and len(gdf):
                 gdf = gdf[gdf.geometry.intersects(area)]
+            if RIDGE_LAYERS.get(n, n) == INTERSECTIONS:
+                _check_intersections(gdf, self.path, n)
             layers[n] = gdf.reset_index(drop=True) if len(gdf) else empty_layer(n, self.crs)
         models = _tile_models(self.path, read_models_file(self.path), area)
         if area is None:
@@ -477,26 +477,47 @@ class ReferenceDB:
         return _tile_models(self.path, read_models_file(self.path), None)
 
 
-def _check_intersections(gdf: pd.DataFrame, path: Path) -> None:
-    """Refuse an ``intersections`` layer (indexed by fid) whose branch attributes the association
+def _check_intersections(gdf: pd.DataFrame, path: Path, layer: str) -> None:
+    """Refuse an intersections layer (indexed by fid) whose branch attributes the association
     cannot read: ``n_branches`` not a whole number >= 1, ``branch_azimuths_deg`` not a JSON list
-    of finite degrees of that length. The message names the DB, the fid and the value."""
-    for fid, n, az in zip(gdf.index, gdf["n_branches"], gdf["branch_azimuths_deg"], strict=True):
-        where = f"reference DB {path}: layer {INTERSECTIONS}, fid {fid}"
-        if not (isinstance(n, (int, np.integer, float)) and np.isfinite(n) and n == int(n) and n >= 1):
-            raise ReferenceDBError(f"{where}: n_branches = {n!r}; expected a whole number >= 1")
+    of finite degrees of that length. The message names the DB, the layer, the fid and the
+    value. (A layer without those columns is left to :class:`~tan_gis.refdb.query.Region`,
+    which names the missing column.)"""
+    if not len(gdf) or not {"n_branches", "branch_azimuths_deg"} <= set(gdf.columns):
+        return
+    n = pd.to_numeric(gdf["n_branches"], errors="coerce").to_numpy(dtype=float)
+    az = gdf["branch_azimuths_deg"].to_numpy(dtype=object)
+    ok = np.isfinite(n) & (n >= 1) & (n == np.round(n))
+    ok &= np.array([isinstance(a, str) for a in az])
+    lists: list[Any] = []
+    if ok.all():
+        try:  # one parse of the whole column (a Python loop of json.loads costs ~2× the read)
+            lists = json.loads("[" + ",".join(az) + "]")
+        except json.JSONDecodeError:
+            lists = []
+    if len(lists) == len(az):
+        lengths = np.array([len(v) if isinstance(v, list) else -1 for v in lists])
+        flat = [x for v in lists if isinstance(v, list) for x in v]
+        numbers = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in flat)
+        if numbers and (lengths == n).all() and np.isfinite(np.asarray(flat, dtype=float)).all():
+            return
+    for fid, k, a in zip(gdf.index, gdf["n_branches"], az, strict=True):  # name the first bad row
+        where = f"reference DB {path}: layer {layer}, fid {fid}"
+        kf = pd.to_numeric(pd.Series([k]), errors="coerce").iloc[0]
+        if not (np.isfinite(kf) and kf >= 1 and kf == round(kf)):
+            raise ReferenceDBError(f"{where}: n_branches = {k!r}; expected a whole number >= 1")
         try:
-            values = json.loads(az) if isinstance(az, str) else None
+            values = json.loads(a) if isinstance(a, str) else None
         except json.JSONDecodeError:
             values = None
         if not (
             isinstance(values, list)
-            and len(values) == int(n)
+            and len(values) == int(kf)
             and all(
                 isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in values
             )
         ):
             raise ReferenceDBError(
-                f"{where}: branch_azimuths_deg = {az!r}; expected a JSON list of {int(n)} finite "
+                f"{where}: branch_azimuths_deg = {a!r}; expected a JSON list of {int(kf)} finite "
                 "azimuths in degrees (n_branches)"
             )

@@ -7,6 +7,7 @@ order of :data:`EFFECTS`. All randomness comes from the ``seed`` argument.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -189,7 +190,9 @@ def parse_effects(spec: str | Mapping[str, Any] | None) -> dict[str, Any]:
         if key == "colour" and len(items[key]) != 3:
             raise ValidationError(f"effect colour={raw!r}: expected three gains r:g:b")
         values = items[key] if key == "colour" else (items[key],) if key != "season" else ()
-        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
+        if not all(
+            isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) for v in values
+        ):
             raise ValidationError(f"effect {key}={raw!r}: expected finite numbers")
         if key in _NON_NEGATIVE and min(values) < 0:
             raise ValidationError(f"effect {key}={raw!r}: expected a value >= 0")

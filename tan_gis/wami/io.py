@@ -271,7 +271,7 @@ def read_detections(path: str | Path, rig: CameraRig, n_frames: int) -> pd.DataF
     path = Path(path)
     try:
         # as text: the cells as written go into the messages, and are parsed below
-        df = pd.read_csv(path, dtype=str, keep_default_na=False)
+        df = pd.read_csv(path, dtype=str, keep_default_na=False, skip_blank_lines=False)
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
         raise FileFormatError(f"detections {path}: not a readable CSV ({e})") from e
     missing = [c for c in DETECTION_COLUMNS if c not in df.columns]
@@ -279,6 +279,9 @@ def read_detections(path: str | Path, rig: CameraRig, n_frames: int) -> pd.DataF
         raise FileFormatError(
             f"detections {path}: columns {missing} missing; expected {list(DETECTION_COLUMNS)}"
         )
+    # blank lines kept as rows above, dropped here: the index stays the line number − 2
+    df = df[(df[list(DETECTION_COLUMNS)] != "").any(axis=1)]
+    line = df.index.to_numpy() + 2  # the file's line numbers (header = 1)
     names = [c.name for c in rig.cameras]
     problems = []
     num = {
@@ -287,19 +290,19 @@ def read_detections(path: str | Path, rig: CameraRig, n_frames: int) -> pd.DataF
     }
     for c, v in num.items():
         problems += [
-            f"line {i + 2}: {c} {df[c].iloc[i]!r} is "
+            f"line {line[i]}: {c} {df[c].iloc[i]!r} is "
             + ("not finite" if np.isinf(v[i]) or df[c].iloc[i].strip().lower() == "nan" else "not a number")
             for i in np.flatnonzero(~np.isfinite(v))[:20]
         ]
     frac = np.isfinite(num["frame"]) & (num["frame"] != np.round(num["frame"]))
     problems += [
-        f"line {i + 2}: frame {df['frame'].iloc[i]!r} is not a whole number"
+        f"line {line[i]}: frame {df['frame'].iloc[i]!r} is not a whole number"
         for i in np.flatnonzero(frac)[:20]
     ]
     cams = df["camera"].astype(str)
     bad_cam = ~cams.isin(names)
     problems += [
-        f"line {i + 2}: camera {cams.iloc[i]!r} is not in the rig {names}"
+        f"line {line[i]}: camera {cams.iloc[i]!r} is not in the rig {names}"
         for i in np.nonzero(bad_cam.to_numpy())[0][:20]
     ]
     if not problems:  # pixels on the camera's image: (0, 0) the centre of the top-left pixel
@@ -313,7 +316,7 @@ def read_detections(path: str | Path, rig: CameraRig, n_frames: int) -> pd.DataF
             & (num["row"] <= size[:, 1] - 0.5)
         )
         problems += [
-            f"line {i + 2}: pixel (col {num['col'][i]:g}, row {num['row'][i]:g}) is off camera "
+            f"line {line[i]}: pixel (col {num['col'][i]:g}, row {num['row'][i]:g}) is off camera "
             f"{cams.iloc[i]!r}'s {size[i, 0]:.0f} × {size[i, 1]:.0f} px image"
             for i in np.flatnonzero(off)[:20]
         ]

@@ -6,6 +6,7 @@ import rasterio
 from affine import Affine
 from hypothesis import given
 from hypothesis import strategies as st
+from rasterio.enums import ColorInterp
 
 from tan_gis._errors import RasterError, ValidationError
 from tan_gis.camera import (
@@ -185,6 +186,15 @@ def test_read_dem_errors(tmp_path) -> None:  # type: ignore[no-untyped-def]
     with pytest.raises(RasterError, match=r"rgb\.tif: the raster has 3 bands .* a DEM has one band"):
         read_dem(rgb)
     assert read_dem(rgb, band=2).sample(np.array([1.5]), np.array([-1.5]))[0] == 200.0  # asked for
+    alpha = tmp_path / "alpha.tif"  # heights and an alpha band (gdalwarp -dstalpha): a DEM
+    with rasterio.open(
+        alpha, "w", driver="GTiff", width=4, height=4, count=2, dtype="float32", crs="EPSG:32633",
+        transform=Affine(1, 0, 0, 0, -1, 0), ALPHA="YES",
+    ) as dst:  # fmt: skip
+        dst.write(np.stack([np.full((4, 4), 55.0, np.float32), np.full((4, 4), 255.0, np.float32)]))
+    with rasterio.open(alpha) as src:
+        assert src.colorinterp[1] == ColorInterp.alpha
+    assert read_dem(alpha).height_range_m == (55.0, 55.0)
 
 
 def test_cahvor_ground_projection_matches_pinhole(rng: np.random.Generator) -> None:
@@ -269,6 +279,23 @@ def test_footprint_refuses_a_camera_not_above_the_ground() -> None:
 
 
 def test_footprint_refuses_a_dem_that_does_not_cover_the_pose() -> None:
-    dem = read_dem(shared_file("dem/co_elevation_roi.tif"))  # Colorado; the pose is in Ohio
-    with pytest.raises(ValidationError, match="has no height under the pose"):
+    dem = read_dem(shared_file("dem/co_elevation_roi.tif"))  # Colorado (2543–3946 m); the pose is in Ohio
+    with pytest.raises(ValidationError, match=r"at 310 m is not above the DEM's lowest ground at 25\d\d"):
         footprint(DJI, TOLEDO, dem=dem)
+    high = Pose(TOLEDO.lat_deg, TOLEDO.lon_deg, 5000.0)
+    with pytest.raises(
+        ValidationError, match=r"do not reach the ground .*; the DEM .* has no height under the pose"
+    ):
+        footprint(DJI, high, dem=dem)
+
+
+def test_footprint_over_a_void_in_the_dem_under_the_pose() -> None:
+    # a lake's nodata right under a nadir camera: the rays need no height at nadir
+    h = np.full((200, 200), 100.0)
+    h[95:105, 95:105] = np.nan
+    dem = DEM(h, Affine(1.0, 0.0, 500_000.0 - 100.0, 0.0, -1.0, 4_600_000.0 + 100.0), "EPSG:32617", 0.0)
+    from tan_gis.frames.crs import from_projected
+
+    lat, lon = from_projected(500_000.0, 4_600_000.0, "EPSG:32617")
+    cam = PinholeCamera(64, 48, 100.0, 100.0, 31.5, 23.5, name="small")
+    assert footprint(cam, Pose(float(lat), float(lon), 200.0), dem=dem).area > 0

@@ -17,6 +17,7 @@ from tan_gis.frames import as_crs, from_projected, to_projected, utm_crs_for, ut
         (78.22, 15.65, 32633),  # Longyearbyen: Svalbard exception
         (0.0, -180.0, 32601),
         (0.0, 179.99, 32660),
+        (41.6, 276.4, 32617),  # Toledo's longitude wrapped, as a Pose allows (within ±360°)
     ],
 )
 def test_utm_zone(lat: float, lon: float, epsg: int) -> None:

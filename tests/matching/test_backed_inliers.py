@@ -63,7 +63,7 @@ def test_a_partial_fit_backed_by_the_db_side_is_taken() -> None:
     assert not isinstance(got, FailedRegistration), got
     refine = got[1]["refine"]
     assert 0.65 <= refine["inliers"] / refine["samples"] < 0.75  # inside the band
-    assert refine["db_in_view_explained"] >= 0.5
+    assert refine["db_in_view_explained"] >= 0.5 and refine["db_in_view_samples"] >= 75
     assert _error_m(got) < 0.5
 
 
@@ -71,7 +71,10 @@ def test_a_partial_fit_the_db_side_does_not_back_is_refused() -> None:
     frame, db, view = _case(extra_db=True)
     out = register_features(frame, _region(db), C, footprint=view, params=BAND, **KW)  # type: ignore[arg-type]
     assert isinstance(out, FailedRegistration), out
-    assert "75% needed, or 65% where the frame shows 50% of the DB lines in its view" in out.reason
+    assert (
+        "75% needed, or 65% where the frame shows 50% of at least 75 DB line samples in its view"
+        in out.reason
+    )
     refine = out.details["refine"]
     assert 0.65 <= refine["inliers"] / refine["samples"] < 0.75
     assert refine["db_in_view_explained"] < 0.5
@@ -82,8 +85,18 @@ def test_a_partial_fit_the_db_side_does_not_back_is_refused() -> None:
     assert _error_m(got) < 0.5
 
 
-def test_the_band_is_off_by_default_in_the_colour_pass() -> None:
-    # the defaults: 30 % of the samples on DB lines, no backing asked for
+def test_a_view_with_too_few_db_lines_backs_nothing() -> None:
+    # a 16 m footprint holds next to no DB line: its share shown (1 when there are none) is no
+    # backing, and the same partial fit is refused
+    frame, db, _ = _case(extra_db=False)
+    tiny = shapely.box(C[0] - 8.0, C[1] - 8.0, C[0] + 8.0, C[1] + 8.0)
+    out = register_features(frame, _region(db), C, footprint=tiny, params=BAND, **KW)  # type: ignore[arg-type]
+    assert isinstance(out, FailedRegistration), out
+    assert out.details["refine"]["db_in_view_samples"] < 75 and "at least 75 DB line samples" in out.reason
+
+
+def test_the_band_is_off_with_the_default_params() -> None:
+    # the defaults (the colour pass's): 30 % of the samples on DB lines, no backing asked for
     assert RegistrationParams().backed_inlier_fraction == 0.0
     frame, db, view = _case(extra_db=True)
     got = register_features(frame, _region(db), C, footprint=view, **KW)  # type: ignore[arg-type]

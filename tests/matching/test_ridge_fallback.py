@@ -138,5 +138,6 @@ def test_the_ridge_fix_must_fit_more_tightly(monkeypatch: pytest.MonkeyPatch) ->
     backed = reg.RegistrationParams(ridge_min_inlier_fraction=1.0)
     got = reg.register_frame(frame, CAM, prior, region, sigma_h_m=20.0, height_m=0.0, params=backed)
     assert got, got.reason
-    assert got.details["refine"]["inliers"] < got.details["refine"]["samples"]  # under 1.0: the band took it
-    assert got.details["refine"]["db_in_view_explained"] >= 0.5
+    refine = got.details["refine"]
+    assert 0.65 * refine["samples"] <= refine["inliers"] < refine["samples"]  # under 1.0: the band took it
+    assert refine["db_in_view_explained"] >= 0.5 and "ridge" in got.modules

@@ -40,5 +40,7 @@ def test_bad_inputs() -> None:
     for bad in (0.0, -1.0, float("nan"), float("inf")):  # nan scored 0 and inf 1 before
         with pytest.raises(ValidationError, match=r"buffer_m .* finite distance > 0"):
             score_roads(lines([(0, 0), (1, 1)]), lines([(0, 0), (1, 1)]), buffer_m=bad)
+    with pytest.raises(ValidationError, match="do not overlap"):  # it scored 0 before
+        score_roads(lines([(5000, 5000), (5100, 5000)]), lines([(0, 0), (100, 0)]))
     with pytest.raises(ValidationError, match="no line length"):
         score_roads(lines([(0, 0), (1, 1)]), gpd.GeoDataFrame(geometry=[], crs="EPSG:32633"))

@@ -87,3 +87,7 @@ def test_a_blur_past_any_detail_is_refused() -> None:
     # a 1e9 px sigma ran for minutes before
     with pytest.raises(ValidationError, match=r"blur=1000000000\.0: expected a sigma in 0\.\.100 pixels"):
         apply_effects(np.zeros((8, 8, 3), np.uint8), "blur=1e9")
+
+
+def test_numpy_numbers_are_numbers() -> None:
+    assert parse_effects({"gamma": np.float32(1.5), "blur": np.int64(2)}) == {"gamma": 1.5, "blur": 2}
