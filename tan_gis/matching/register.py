@@ -113,7 +113,7 @@ class RegistrationParams:
     backed_inlier_fraction : float
         A fix with fewer inliers than this fraction of its samples (but ``min_inlier_fraction``
         at least) must be backed from the DB's side: the frame must show ``backed_db_explained``
-        of the DB lines in its view. 0 (the default, and the colour pass's) switches the band
+        of the DB lines in its view, and the view hold ``min_line_samples // 2`` DB samples. 0 (the default, and the colour pass's) switches the band
         off; the dark-ridge pass sets it (``ridge_backed_min_inlier_fraction``).
     backed_db_explained : float
         The share of the DB lines in view (``min_db_explained``'s measure) that backs a fix of
@@ -226,7 +226,7 @@ class RegistrationParams:
     ridge_backed_min_inlier_fraction : float
         A dark-ridge fix with fewer than ``ridge_min_inlier_fraction`` of its samples on DB lines
         but at least this fraction is taken when the frame shows ``backed_db_explained`` (half)
-        of the DB lines in its view: the frame's ridge road holds dark bars that are not roads
+        of the DB lines in its view, of at least ``min_line_samples // 2`` DB samples: the frame's ridge road holds dark bars that are not roads
         (hedges, shadowed field edges), but the roads the DB has there are there. World seeds
         5, 7, 9, 11, 13, 17, 19 and 23 × 3 epochs × vector and imagery DB (720 frames) with the
         ridge inlier test at 0.60: the fits of 0.60–0.75 that passed every other check were six
