@@ -230,3 +230,22 @@ def test_simulated_fix_options_are_named_in_their_errors() -> None:
         SimulatedFixSource(None, outlier_fraction=1.5)  # type: ignore[arg-type]
     with pytest.raises(ValidationError, match=r"sigma_m .*--fix-sigma-m\) must be a finite number"):
         SimulatedFixSource(None, sigma_m=float("inf"))  # type: ignore[arg-type]
+
+
+def test_a_missing_or_corrupt_frame_is_a_named_flow_failure(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    # it was "frame image missing or unreadable", and OpenCV's own warning for a missing file
+    import cv2
+
+    from tan_gis.camera import PinholeCamera
+    from tan_gis.navigation.io import FrameFlowSource
+    from tan_gis.navigation.sources import FlightFrame
+
+    good = tmp_path / "a.png"
+    cv2.imwrite(str(good), np.zeros((48, 64), np.uint8))
+    bad = tmp_path / "b.png"
+    bad.write_bytes(b"not a png")
+    src = FrameFlowSource(PinholeCamera(64, 48, 60.0, 60.0, 31.5, 23.5, name="tiny"))
+    out = src.displacement(FlightFrame(0, 0.0, good), FlightFrame(1, 1.0, tmp_path / "gone.png"), None, None)  # type: ignore[arg-type]
+    assert not out and "gone.png does not exist" in out.reason  # type: ignore[union-attr]
+    out = src.displacement(FlightFrame(0, 0.0, good), FlightFrame(1, 1.0, bad), None, None)  # type: ignore[arg-type]
+    assert not out and "b.png is not a readable image" in out.reason  # type: ignore[union-attr]

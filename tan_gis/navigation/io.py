@@ -403,15 +403,18 @@ class FrameFlowSource:
     def __post_init__(self) -> None:
         self._cache: dict[Path, NDArray[np.uint8]] = {}
 
-    def _image(self, frame: FlightFrame) -> NDArray[np.uint8] | None:
+    def _image(self, frame: FlightFrame) -> NDArray[np.uint8] | str:
+        """The frame's grey image, or why there is none (the file named)."""
         import cv2
 
         if frame.path is None:
-            return None
+            return f"frame {frame.index} has no image file"
         if frame.path not in self._cache:
+            if not frame.path.is_file():  # (OpenCV would only print a warning)
+                return f"frame image {frame.path} does not exist"
             img = cv2.imread(str(frame.path), cv2.IMREAD_GRAYSCALE)
             if img is None:
-                return None
+                return f"frame image {frame.path} is not a readable image"
             # Keep the last two frames only: consecutive pairs share one.
             self._cache = {k: v for k, v in list(self._cache.items())[-1:]}
             self._cache[frame.path] = np.asarray(img, dtype=np.uint8)
@@ -427,8 +430,8 @@ class FrameFlowSource:
     ) -> Displacement | Failure:
         """Displacement from A to B (North, East metres), or why not."""
         a, b = self._image(frame_a), self._image(frame_b)
-        if a is None or b is None:
-            return Failure("frame image missing or unreadable")
+        if isinstance(a, str) or isinstance(b, str):
+            return Failure(a if isinstance(a, str) else str(b))
         m = frame_motion(a, b, self.camera, prior_a.height_agl_m, max_side_px=self.max_side_px)
         if not m:
             return Failure(f"optical flow: {m.reason}")  # type: ignore[union-attr]
