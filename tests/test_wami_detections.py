@@ -45,3 +45,16 @@ def test_line_numbers_count_blank_lines(tmp_path: Path) -> None:
     # pandas skips blank lines: the messages must still name the file's own line
     with pytest.raises(FileFormatError, match=r"line 4: col 'x' is not a number"):
         _read(tmp_path, f"0,{CAM},10,20,0\n\n0,{CAM},x,20,0\n\n")
+
+
+def test_auto_calibration_counts_the_frame_sets_it_had(monkeypatch: pytest.MonkeyPatch) -> None:
+    # three frame sets and the default four asked for: "all 3", not "the first 4"
+    import pandas as pd
+
+    from tan_gis._errors import ValidationError
+    from tan_gis.wami import pipeline
+
+    monkeypatch.setattr(pipeline, "_correspondences", lambda *a, **k: [])
+    frames = pd.DataFrame({"frame": [0, 0, 1, 2]})
+    with pytest.raises(ValidationError, match="only 0 DB intersections found in all 3 frame sets"):
+        pipeline.auto_calibrate(frames, None, RIG, [], None)  # type: ignore[arg-type]

@@ -210,11 +210,13 @@ def auto_calibrate(
     p = MatchParams() if params is None else params
     corr = RigCorrection.zero(rig) if initial is None else initial
     passes: list[dict[str, Any]] = []
-    first = frames[frames.frame.isin(sorted(frames.frame.unique())[:first_frames])]
+    sets = sorted(frames.frame.unique())[:first_frames]
+    first = frames[frames.frame.isin(sets)]
     obs1 = _correspondences(first, read, rig, corr, poses, feats, p, progress, "wami_match_coarse")
     if len(obs1) < 6:
+        which = f"the first {len(sets)}" if len(sets) == first_frames else f"all {len(sets)}"
         raise ValidationError(
-            f"automatic calibration: only {len(obs1)} DB intersections found in the first {first_frames} frame sets; "
+            f"automatic calibration: only {len(obs1)} DB intersections found in {which} frame sets; "
             "is the DB of this area?"
         )
     sol = solve_rig(rig, poses, obs1, initial=initial)
