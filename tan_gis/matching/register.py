@@ -1364,7 +1364,9 @@ def _associate(
         and (slide or outlines_needed)
         and len(outlines)
         and moved <= p.max_refine_shift_m
-        and fit.inliers >= p.min_inlier_fraction * fit.n_samples
+        # the outlines resolve a fit of full evidence only (not one of the backed band: the
+        # resolver's scan is the association's dearest step, and placed none of the band)
+        and fit.inliers >= max(p.min_inlier_fraction, p.backed_inlier_fraction) * fit.n_samples
     ):
         record = {}
         resolved = _resolve_along(

@@ -110,3 +110,45 @@ def test_the_band_is_off_with_the_default_params() -> None:
 def test_bad_band_fractions_are_refused(name: str, value: float) -> None:
     with pytest.raises(ValidationError, match=name):
         RegistrationParams(**{name: value})  # type: ignore[arg-type]
+
+
+def test_the_outline_resolver_is_not_run_for_a_fit_of_the_band(monkeypatch: pytest.MonkeyPatch) -> None:
+    # the resolver's scan is the association's dearest step: a fit of the backed band does not
+    # get it (it placed none of the band on the eight world seeds; 48 → 221 ms on a frame)
+    import geopandas as gpd
+    from affine import Affine
+
+    from tan_gis.imagery.raster import GeoImage
+    from tan_gis.matching import register as reg
+    from tan_gis.refdb import Region, layers_from_vectors
+    from tests.matching.test_matching import UTM
+
+    frame, db, view = _case(extra_db=False)
+    houses = gpd.GeoDataFrame(
+        geometry=[
+            shapely.box(C[0] + x, C[1] + 30.0, C[0] + x + 12.0, C[1] + 42.0) for x in range(-120, 121, 30)
+        ],
+        crs=UTM,
+    )
+    region = Region.from_layers(
+        layers_from_vectors(
+            crs=UTM, source="test", roads=gpd.GeoDataFrame(geometry=db, crs=UTM), buildings=houses
+        )
+    )
+    # the frame's image (the resolver measures the outlines' contrast on it): blank will do,
+    # only whether the resolver is asked matters here
+    image = GeoImage(
+        np.zeros((400, 400, 1), np.float32), np.ones((400, 400), bool),
+        Affine(1.0, 0.0, C[0] - 200.0, 0.0, -1.0, C[1] + 200.0), UTM, 1.0, "blank",
+    )  # fmt: skip
+    calls: list[int] = []
+    real = reg._resolve_along
+    monkeypatch.setattr(reg, "_resolve_along", lambda *a, **k: calls.append(1) or real(*a, **k))
+    # a search wide enough (3 σ = 900 m) that the frame's samples are too few alone: the
+    # outlines would be needed to verify any fix
+    wide = dict(sigma_h_m=300.0, sigma_yaw_deg=3.0)
+    out = register_features(frame, region, C, footprint=view, params=BAND, image=image, **wide)  # type: ignore[arg-type]
+    assert isinstance(out, FailedRegistration) and not calls, out
+    flat = RegistrationParams(min_inlier_fraction=0.65)  # no band: the same fit goes to the resolver
+    register_features(frame, region, C, footprint=view, params=flat, image=image, **wide)  # type: ignore[arg-type]
+    assert calls
