@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from functools import cached_property
 
 import cv2
 import numpy as np
@@ -36,6 +37,8 @@ from numpy.typing import NDArray
 from tan_gis.imagery.raster import GeoImage
 from tan_gis.matching.lines import sample_lines
 from tan_gis.matching.result import Rigid2D
+
+_REMAP_MAX = 32_000
 
 __all__ = ["EdgeMap", "edge_map", "outline_contrast", "outline_contrasts", "outline_samples"]
 
@@ -59,6 +62,12 @@ class EdgeMap:
     core: NDArray[np.bool_]
     to_pixel: Affine
 
+    @cached_property
+    def _lookup(self) -> tuple[NDArray[np.float32], NDArray[np.uint8]]:
+        """The magnitude with 0 outside the core, and the core as 0/1: the two images that
+        :func:`outline_contrasts` samples."""
+        return np.where(self.core, self.magnitude, 0).astype(np.float32), self.core.astype(np.uint8)
+
 
 def edge_map(image: GeoImage, *, tolerance_m: float = 0.0, edge_m: float = 2.0) -> EdgeMap | None:
     """The :class:`EdgeMap` of ``image`` (the frame under the prior), or None when fewer than
@@ -66,7 +75,17 @@ def edge_map(image: GeoImage, *, tolerance_m: float = 0.0, edge_m: float = 2.0) 
 
     ``tolerance_m``: radius (metres) of the maximum filter (a square of side ``2 r + 1`` pixels).
     """
-    grey = np.where(image.valid, image.grey, 0.0).astype(np.float32)
+    d = image.data
+    # the luminance of GeoImage.grey, by OpenCV (one pass instead of numpy's five: 5 → 1 ms
+    # on a 1273 × 1261 colour frame), 0 outside the valid area
+    grey = (
+        d[..., 0].astype(np.float32)
+        if d.shape[2] == 1
+        else cv2.transform(
+            np.ascontiguousarray(d[..., :3], dtype=np.float32), np.array([[0.299, 0.587, 0.114]])
+        )
+    )
+    np.copyto(grey, 0.0, where=~image.valid)
     gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3)
     gy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3)
     mag = cv2.magnitude(gx, gy)
@@ -74,7 +93,7 @@ def edge_map(image: GeoImage, *, tolerance_m: float = 0.0, edge_m: float = 2.0) 
     core = cv2.erode(image.valid.astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool)
     if np.count_nonzero(core) < 1000:
         return None
-    mean = float(mag[core].mean())
+    mean = cv2.mean(mag, core.view(np.uint8))[0]
     if not mean > 0:
         return None
     r = max(int(round(tolerance_m / image.gsd_m)), 0)
@@ -117,27 +136,37 @@ def outline_contrasts(
     translations ``tx``, ``ty`` (each ``(M,)``, metres) about ``centre`` (prior placement → DB,
     as :class:`~tan_gis.matching.result.Rigid2D`). Returns the ``(M,)`` contrasts (NaN where no
     sample fell in the core) and sample counts."""
-    # float32 on coordinates relative to the centre (metres: a few hundred), the affine maps
-    # folded into one per motion: M × N pixel lookups at a quarter of the float64 traffic
-    rel = (np.asarray(outlines_xy, dtype=np.float64) - np.asarray(centre, dtype=np.float64)).astype(
-        np.float32
-    )
+    # Each motion maps a sample's DB coordinates (relative to the centre, metres) to a
+    # continuous pixel by one affine map, col = p x + q y + r: the M × N maps are two
+    # float32 matrix products, and OpenCV's remap looks the pixels up (its nearest neighbour
+    # rounds, hence the half pixel: (0, 0) is the corner here), with 0 outside the image.
+    # Against numpy's index arithmetic and gathers: 35 → 6 ms for the resolver's scan of
+    # 605 motions × 2000 samples (one core).
+    rel = np.asarray(outlines_xy, dtype=np.float64) - np.asarray(centre, dtype=np.float64)
     th = np.asarray(theta_rad, dtype=np.float64)
-    cos, sin = np.cos(th).astype(np.float32)[:, None], np.sin(th).astype(np.float32)[:, None]
-    dx = rel[None, :, 0] - np.asarray(tx, dtype=np.float32)[:, None]
-    dy = rel[None, :, 1] - np.asarray(ty, dtype=np.float32)[:, None]
-    x = cos * dx + sin * dy  # prior placement, relative to the centre
-    y = cos * dy - sin * dx
+    tx, ty = np.asarray(tx, dtype=np.float64), np.asarray(ty, dtype=np.float64)
+    cos, sin = np.cos(th), np.sin(th)
     a = edges.to_pixel
-    c0 = np.float32(a.a * centre[0] + a.b * centre[1] + a.c)
-    r0 = np.float32(a.d * centre[0] + a.e * centre[1] + a.f)
-    ci = np.floor(np.float32(a.a) * x + np.float32(a.b) * y + c0).astype(np.intp)
-    ri = np.floor(np.float32(a.d) * x + np.float32(a.e) * y + r0).astype(np.intp)
-    rows, cols = edges.core.shape
-    inside = (ci >= 0) & (ri >= 0) & (ci < cols) & (ri < rows)
-    flat = np.where(inside, ri * cols + ci, 0)
-    keep = inside & edges.core.ravel()[flat]
-    n = keep.sum(axis=1)
-    total = np.where(keep, edges.magnitude.ravel()[flat], np.float32(0.0)).sum(axis=1, dtype=np.float64)
+    c0 = a.a * centre[0] + a.b * centre[1] + a.c
+    r0 = a.d * centre[0] + a.e * centre[1] + a.f
+    m = th.size
+    coef = np.empty((2 * m, 3), np.float32)
+    for rows_, (u, v, w0) in ((slice(0, m), (a.a, a.b, c0)), (slice(m, 2 * m), (a.d, a.e, r0))):
+        p, q = u * cos - v * sin, u * sin + v * cos
+        coef[rows_, 0], coef[rows_, 1], coef[rows_, 2] = p, q, w0 - p * tx - q * ty - 0.5
+    mag, core = edges._lookup
+    total, n = np.zeros(m), np.zeros(m, dtype=np.int64)
+    for i in range(0, rel.shape[0], _REMAP_MAX):  # remap's maps are < 2^15 on each side
+        blk = rel[i : i + _REMAP_MAX]
+        pts = np.empty((3, len(blk)), np.float32)
+        pts[0], pts[1], pts[2] = blk[:, 0], blk[:, 1], 1.0
+        for j in range(0, m, _REMAP_MAX):
+            rows_ = np.r_[j : min(j + _REMAP_MAX, m)]
+            maps = coef[np.r_[rows_, rows_ + m]] @ pts
+            mx, my = maps[: rows_.size], maps[rows_.size :]
+            g = cv2.remap(mag, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+            k = cv2.remap(core, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+            total[rows_] += cv2.reduce(g, 1, cv2.REDUCE_SUM, dtype=cv2.CV_64F)[:, 0]
+            n[rows_] += cv2.reduce(k, 1, cv2.REDUCE_SUM, dtype=cv2.CV_32S)[:, 0].astype(np.int64)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(n > 0, total / n, np.nan), n

@@ -956,6 +956,7 @@ def register_features(
     time_budget_s: float | None = None,
     footprint: shapely.Geometry | None = None,
     image: GeoImage | None = None,
+    cache: dict[str, Any] | None = None,
 ) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
     """Associate frame features (layers in the region's CRS, placed by the prior) with the DB.
 
@@ -991,6 +992,10 @@ def register_features(
         The image the features were extracted on (the frame placed by the prior), for the
         building tie-break (:attr:`RegistrationParams.building_tiebreak`); without it, or
         without a ``buildings`` layer in the region, ambiguities stay refused.
+    cache : dict, optional
+        Kept by the caller across calls on the same ``image`` (another feature set of the same
+        frame, as :func:`register_frame`'s dark-ridge pass): holds the image's edge map, made
+        once. Give a fresh dict for another image.
 
     Returns
     -------
@@ -1013,6 +1018,7 @@ def register_features(
         sigma_h_m=sigma_h_m, sigma_yaw_deg=sigma_yaw_deg, p=p, parallel=parallel,
         time_budget_s=time_budget_s, footprint=footprint, d_int=db.intersections, shared={},
         image=image, db_outlines=db.building_outlines, outlines=db.outlines,
+        edge_cache={} if cache is None else cache,
     )  # fmt: skip
     out = _associate(features, region, centre, frame_lines, db_lines, **kw)
     if not isinstance(out, FailedRegistration):
@@ -1106,6 +1112,7 @@ def _associate(
     footprint: shapely.Geometry | None,
     d_int: IntersectionSet,
     shared: dict[str, Any],
+    edge_cache: dict[str, Any],
     image: GeoImage | None,
     db_outlines: np.ndarray,
     outlines: np.ndarray,
@@ -1122,11 +1129,10 @@ def _associate(
 
     def edges() -> EdgeMap | None:
         if "edges" not in shared:  # made once per frame, and only when a tie-break needs it
-            shared["edges"] = (
-                edge_map(image, tolerance_m=p.building_tolerance_m)
-                if image is not None and len(outlines)
-                else None
-            )
+            key = f"edges {p.building_tolerance_m!r}"
+            if image is not None and len(outlines) and key not in edge_cache:
+                edge_cache[key] = edge_map(image, tolerance_m=p.building_tolerance_m)
+            shared["edges"] = edge_cache[key] if image is not None and len(outlines) else None
         got: EdgeMap | None = shared["edges"]
         return got
 
@@ -1716,8 +1722,15 @@ def register_frame(
     t_features, c_features = time.perf_counter(), time.process_time()
     report(progress, "register", 0.6, "associating with the DB")
 
+    # the edge map of the frame's working image (work_image(rect)), made once for every pass
+    # that runs on it: the colour classes' and the dark ridge's
+    rect_cache: dict[str, Any] = {}
+
     def associate(
-        feats: FeatureSet, db: Region = region, with_params: RegistrationParams | None = params
+        feats: FeatureSet,
+        db: Region = region,
+        with_params: RegistrationParams | None = params,
+        cache: dict[str, Any] | None = None,
     ) -> tuple[Rigid2D, dict[str, Any]] | FailedRegistration:
         return register_features(
             dict(feats.layers),
@@ -1730,9 +1743,10 @@ def register_frame(
             time_budget_s=time_budget_s,
             footprint=view,
             image=feats.image,
+            cache=cache,
         )
 
-    out = associate(fs)
+    out = associate(fs, cache=rect_cache if own else None)
     # where the time goes: rectification + extraction (both extractions when the fallback
     # runs), association + fine stage (both associations)
     feat_s, feat_c = t_features - t0, c_features - c0
@@ -1743,7 +1757,8 @@ def register_frame(
             fs = extract_features(rect, seed=seed, work_gsd_m=work_gsd_m, ridge_road=ridge_road)
         t_b, c_b = time.perf_counter(), time.process_time()
         feat_s, feat_c = feat_s + (t_b - t_a), feat_c + (c_b - c_a)
-        out = associate(fs)
+        own = True
+        out = associate(fs, cache=rect_cache)
         if anchored is not None:
             anchored["fell_back"] = True
     evidence = "classes"
@@ -1752,8 +1767,9 @@ def register_frame(
         # road width), whose lines must then fit the DB more tightly
         t_a, c_a = time.perf_counter(), time.process_time()
         with single_threaded():
-            work = work_image(rect, work_gsd_m)
             colour = fs
+            # the colour pass's own working image when it ran on the frame's own classes
+            work = colour.image if own else work_image(rect, work_gsd_m)
             fs = extract_features(work, classification=shadow_robust_road_classification(work), seed=seed)
             # the tone gives roads and water, no vegetation: the colour pass's vegetation edges
             # go with them, for the vegetation tie-break of an ambiguous dark-ridge fit (imagery
@@ -1774,14 +1790,15 @@ def register_frame(
         # against the DB's roads first; then, for an imagery DB, against its own dark-ridge
         # roads (the same tone-only chain on the DB imagery), which hold the roads its colour
         # classes missed — asphalt darker than any road cluster (SpaceNet Vegas)
-        out_r = associate(fs, region, strict)
+        ridge_cache = rect_cache if own else {}
+        out_r = associate(fs, region, strict, ridge_cache)
         against = "roads"
         reason = f"from the dark-ridge road: {out_r.reason}" if isinstance(out_r, FailedRegistration) else ""
         ridge_details: dict[str, Any] = (
             {"ridge": out_r.details} if isinstance(out_r, FailedRegistration) else {}
         )
         if isinstance(out_r, FailedRegistration) and region.ridge is not None and len(region.ridge):
-            out_r = associate(fs, region.ridge, strict)
+            out_r = associate(fs, region.ridge, strict, ridge_cache)
             against = "ridge roads"
             if isinstance(out_r, FailedRegistration):
                 reason += f"; against the DB's dark-ridge roads: {out_r.reason}"

@@ -100,6 +100,44 @@ def test_the_batched_contrast_is_the_mean_edge_under_each_motion() -> None:
     assert many[0] > 2.0 > many[1]  # the fields' edges only under the true motion
 
 
+def test_a_cache_makes_the_frames_edge_map_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    # register_frame's colour and dark-ridge passes run on the same working image
+    made: list[GeoImage] = []
+
+    def counted(image: GeoImage, **kw: float) -> object:
+        made.append(image)
+        return edge_map(image, **kw)
+
+    monkeypatch.setattr(register, "edge_map", counted)
+    frame, image, region = _frame(220.0), _frame_image(_parcels(1)), _region(_parcels(1))
+    cache: dict[str, object] = {}
+    first = register_features(frame, region, C, image=image, cache=cache, **KW)  # type: ignore[arg-type]
+    again = register_features(frame, region, C, image=image, cache=cache, **KW)  # type: ignore[arg-type]
+    assert len(made) == 1 and len(cache) == 1
+    assert not isinstance(first, FailedRegistration) and not isinstance(again, FailedRegistration)
+    assert first[0] == again[0]
+    register_features(frame, region, C, image=image, **KW)  # type: ignore[arg-type]
+    assert len(made) == 2  # without a cache, each call makes its own
+
+
+def test_the_batched_contrast_is_the_same_in_blocks(monkeypatch: pytest.MonkeyPatch) -> None:
+    # OpenCV's remap takes maps under 2^15 on a side: more samples or motions go in blocks
+    from tan_gis.matching import edges as edges_mod
+
+    fields = _parcels(2)
+    edges = edge_map(_frame_image(fields))
+    assert edges is not None
+    xy = outline_samples(fields)
+    rng = np.random.default_rng(3)
+    th, tx, ty = rng.uniform(-0.05, 0.05, 50), rng.uniform(-30, 30, 50), rng.uniform(-30, 30, 50)
+    whole = outline_contrasts(edges, xy, th, tx, ty, C)
+    monkeypatch.setattr(edges_mod, "_REMAP_MAX", 7)
+    blocks = outline_contrasts(edges, xy, th, tx, ty, C)
+    np.testing.assert_array_equal(blocks[1], whole[1])
+    np.testing.assert_allclose(blocks[0], whole[0], rtol=1e-12)
+    assert len(xy) > 7 * 10 and (whole[1] > 0).all()
+
+
 def test_parcels_place_a_frame_along_its_one_road() -> None:
     frame, image = _frame(220.0), _frame_image(_parcels(1))
     out = register_features(frame, _region(None), C, image=image, **KW)  # type: ignore[arg-type]
