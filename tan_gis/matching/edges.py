@@ -68,6 +68,13 @@ class EdgeMap:
         :func:`outline_contrasts` samples."""
         return np.where(self.core, self.magnitude, 0).astype(np.float32), self.core.astype(np.uint8)
 
+    @cached_property
+    def gap_px(self) -> NDArray[np.float32]:
+        """``(rows, cols)`` distance of each pixel to the core, pixels (0 inside it; OpenCV's
+        3 × 3 L2 approximation)."""
+        gap = cv2.distanceTransform((~self.core).astype(np.uint8), cv2.DIST_L2, 3)
+        return gap.astype(np.float32, copy=False)
+
 
 def edge_map(image: GeoImage, *, tolerance_m: float = 0.0, edge_m: float = 2.0) -> EdgeMap | None:
     """The :class:`EdgeMap` of ``image`` (the frame under the prior), or None when fewer than

@@ -38,7 +38,6 @@ from concurrent.futures import TimeoutError as FutureTimeout
 from dataclasses import dataclass, replace
 from typing import Any
 
-import cv2
 import numpy as np
 import shapely
 
@@ -102,7 +101,11 @@ class RegistrationParams:
     min_line_score : float
         Mean DB-line proximity (0–1) of the frame's line samples at the hypothesis.
     max_refine_shift_m : float
-        The fine stage may move a hypothesis by at most this much.
+        The fine stage may move a hypothesis by at most this much, metres. 10 (8 until the
+        fourteenth round): world seed 19, strong change, #6 is a dark-ridge fit 0.3 m from
+        the truth whose coarse hypothesis lay 8.8 m off (its 4 m cells); over world seeds 5,
+        7, 9, 11, 13, 17, 19 and 23 × 3 epochs × three DBs (1080 frames) 10 m and 12 m change
+        that frame only, on every DB.
     max_sigma_h_m : float
         Refuse fixes whose horizontal 1-σ exceeds this, metres: a degenerate, one-direction
         alignment, or one pinned only weakly (5 → 0.8 m after a fix of world seed 11, same
@@ -313,7 +316,7 @@ class RegistrationParams:
     min_distinct_polygon: int = 2
     min_line_distinctiveness: float = 1.0
     min_line_score: float = 0.25
-    max_refine_shift_m: float = 8.0
+    max_refine_shift_m: float = 10.0
     max_sigma_h_m: float = 0.8
     min_inlier_fraction: float = 0.3
     backed_inlier_fraction: float = 0.0
@@ -763,7 +766,7 @@ def _resolve_along(
     half = float(np.max(np.hypot(*(corners - mid).T)))
     px_m = float(np.hypot(edges.to_pixel.a, edges.to_pixel.d))  # pixels per metre
     margin_m = reach + half * np.radians(p.outline_theta_deg) + 5.0
-    gap = cv2.distanceTransform((~edges.core).astype(np.uint8), cv2.DIST_L2, 3) / px_m  # metres
+    gap = edges.gap_px / px_m  # metres (the edge map keeps it for the frame's next scan)
     cands: list[tuple[LineFit, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]] = []
     every = [fit, *rivals]
     for f in every:
