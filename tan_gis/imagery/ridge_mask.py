@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tan_gis._errors import ValidationError
-from tan_gis.imagery.classify import CLASSES, OTHER, ROAD, WATER, Classification
+from tan_gis.imagery.classify import OTHER, ROAD, WATER, Classification
 from tan_gis.imagery.raster import GeoImage
 from tan_gis.imagery.road_cue import _coarse_tone, _dark_ridge
 
@@ -297,7 +297,9 @@ def _blue_chromaticity(data: NDArray[np.floating], gsd_m: float, smooth_m: float
     ratio of bands, which a multiplicative shadow leaves unchanged (the Gaussian is linear, so
     ``b − r`` and ``r + g + b`` are smoothed as two planes instead of three bands)."""
     d = np.asarray(data[..., :3], dtype=np.float32)
-    planes = np.ascontiguousarray(np.stack([d[..., 2] - d[..., 0], d.sum(axis=2)], axis=2))
+    # the band sum written out, (r + g) + b: the same float32 values as d.sum(axis=2), whose
+    # reduction over a 3-long axis costs 4× (27 → 6 ms with the stacking, 1273 × 1261 px)
+    planes = np.dstack([d[..., 2] - d[..., 0], (d[..., 0] + d[..., 1]) + d[..., 2]])
     s = cv2.GaussianBlur(planes, (0, 0), smooth_m / gsd_m)
     return np.asarray(s[..., 0] / (s[..., 1] + np.float32(3 / 255)), np.float32)
 
@@ -383,9 +385,5 @@ def shadow_robust_road_classification(
     disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
     road &= np.asarray(cv2.erode(neutral, disk), np.uint8).astype(bool)
     water = (blue > np.float32(min_water_blue)) & valid & ~road
-    m = np.zeros((*valid.shape, len(CLASSES)), np.float32)
-    m[..., ROAD] = road
-    m[..., WATER] = water
-    m[..., OTHER] = valid & ~road & ~water
     labels = np.where(valid, np.where(road, ROAD, np.where(water, WATER, OTHER)), -1).astype(np.int8)
-    return Classification(m, labels, np.array([ROAD, WATER, OTHER], dtype=np.int64))
+    return Classification.from_labels(labels, np.array([ROAD, WATER, OTHER], dtype=np.int64))
