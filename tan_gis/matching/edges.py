@@ -38,7 +38,8 @@ from tan_gis.imagery.raster import GeoImage
 from tan_gis.matching.lines import sample_lines
 from tan_gis.matching.result import Rigid2D
 
-_REMAP_MAX = 32_000
+_REMAP_MAX = 32_000  # OpenCV's remap: maps and image under 2^15 (32 767) on a side
+_REMAP_IMAGE_MAX = _REMAP_MAX
 
 __all__ = ["EdgeMap", "edge_map", "outline_contrast", "outline_contrasts", "outline_samples"]
 
@@ -163,7 +164,7 @@ def outline_contrasts(
         coef[rows_, 0], coef[rows_, 1], coef[rows_, 2] = p, q, w0 - p * tx - q * ty - 0.5
     mag, core = edges._lookup
     total, n = np.zeros(m), np.zeros(m, dtype=np.int64)
-    for i in range(0, rel.shape[0], _REMAP_MAX):  # remap's maps are < 2^15 on each side
+    for i in range(0, rel.shape[0], _REMAP_MAX):  # the maps in blocks
         blk = rel[i : i + _REMAP_MAX]
         pts = np.empty((3, len(blk)), np.float32)
         pts[0], pts[1], pts[2] = blk[:, 0], blk[:, 1], 1.0
@@ -171,9 +172,30 @@ def outline_contrasts(
             rows_ = np.r_[j : min(j + _REMAP_MAX, m)]
             maps = coef[np.r_[rows_, rows_ + m]] @ pts
             mx, my = maps[: rows_.size], maps[rows_.size :]
-            g = cv2.remap(mag, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-            k = cv2.remap(core, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+            g, k = (
+                _gather(mag, core, mx, my)
+                if max(mag.shape) >= _REMAP_IMAGE_MAX
+                else (
+                    cv2.remap(mag, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0),
+                    cv2.remap(core, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0),
+                )
+            )
             total[rows_] += cv2.reduce(g, 1, cv2.REDUCE_SUM, dtype=cv2.CV_64F)[:, 0]
             n[rows_] += cv2.reduce(k, 1, cv2.REDUCE_SUM, dtype=cv2.CV_32S)[:, 0].astype(np.int64)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(n > 0, total / n, np.nan), n
+
+
+def _gather(
+    mag: NDArray[np.float32], core: NDArray[np.uint8], mx: NDArray[np.float32], my: NDArray[np.float32]
+) -> tuple[NDArray[np.float32], NDArray[np.uint8]]:
+    """``cv2.remap``'s nearest-neighbour lookups of ``mag`` and ``core`` at the maps ``mx``,
+    ``my`` (pixel centres at whole numbers, 0 outside the image) by numpy, for an image of
+    32 000 pixels or more on a side, which remap refuses."""
+    ci, ri = np.floor(mx + 0.5).astype(np.intp), np.floor(my + 0.5).astype(np.intp)
+    rows, cols = mag.shape
+    inside = (ci >= 0) & (ri >= 0) & (ci < cols) & (ri < rows)
+    flat = np.where(inside, ri * cols + ci, 0)
+    g = np.where(inside, mag.ravel()[flat], np.float32(0.0)).astype(np.float32)
+    k = np.where(inside, core.ravel()[flat], 0).astype(np.uint8)
+    return g, k

@@ -136,6 +136,13 @@ def test_the_batched_contrast_is_the_same_in_blocks(monkeypatch: pytest.MonkeyPa
     np.testing.assert_array_equal(blocks[1], whole[1])
     np.testing.assert_allclose(blocks[0], whole[0], rtol=1e-12)
     assert len(xy) > 7 * 10 and (whole[1] > 0).all()
+    # an edge map too large for remap: numpy's lookups, where a sample on a pixel boundary may
+    # round the other way
+    monkeypatch.setattr(edges_mod, "_REMAP_IMAGE_MAX", 100)
+    assert max(edges.core.shape) >= 100
+    big = outline_contrasts(edges, xy, th, tx, ty, C)
+    assert np.abs(big[1] - whole[1]).max() <= 0.002 * whole[1].min()
+    np.testing.assert_allclose(big[0], whole[0], rtol=1e-3)
 
 
 def test_parcels_place_a_frame_along_its_one_road() -> None:
