@@ -146,10 +146,11 @@ def outline_contrasts(
     sample fell in the core) and sample counts."""
     # Each motion maps a sample's DB coordinates (relative to the centre, metres) to a
     # continuous pixel by one affine map, col = p x + q y + r: the M × N maps are two
-    # float32 matrix products, and OpenCV's remap looks the pixels up (its nearest neighbour
-    # rounds, hence the half pixel: (0, 0) is the corner here), with 0 outside the image.
-    # Against numpy's index arithmetic and gathers: 35 → 6 ms for the resolver's scan of
-    # 605 motions × 2000 samples (one core).
+    # float32 matrix products, floored to the pixel that holds the sample ((0, 0) is the
+    # corner here), and OpenCV's remap looks those pixels up, 0 outside the image (its nearest
+    # neighbour would round a continuous map half to even: a sample on a boundary would go
+    # left at odd columns and right at even ones). Against numpy's index arithmetic and
+    # gathers: 37 → 6 ms for the resolver's scan of 605 motions × 2000 samples (one core).
     rel = np.asarray(outlines_xy, dtype=np.float64) - np.asarray(centre, dtype=np.float64)
     th = np.asarray(theta_rad, dtype=np.float64)
     tx, ty = np.asarray(tx, dtype=np.float64), np.asarray(ty, dtype=np.float64)
@@ -161,7 +162,7 @@ def outline_contrasts(
     coef = np.empty((2 * m, 3), np.float32)
     for rows_, (u, v, w0) in ((slice(0, m), (a.a, a.b, c0)), (slice(m, 2 * m), (a.d, a.e, r0))):
         p, q = u * cos - v * sin, u * sin + v * cos
-        coef[rows_, 0], coef[rows_, 1], coef[rows_, 2] = p, q, w0 - p * tx - q * ty - 0.5
+        coef[rows_, 0], coef[rows_, 1], coef[rows_, 2] = p, q, w0 - p * tx - q * ty
     mag, core = edges._lookup
     total, n = np.zeros(m), np.zeros(m, dtype=np.int64)
     for i in range(0, rel.shape[0], _REMAP_MAX):  # the maps in blocks
@@ -170,7 +171,7 @@ def outline_contrasts(
         pts[0], pts[1], pts[2] = blk[:, 0], blk[:, 1], 1.0
         for j in range(0, m, _REMAP_MAX):
             rows_ = np.r_[j : min(j + _REMAP_MAX, m)]
-            maps = coef[np.r_[rows_, rows_ + m]] @ pts
+            maps = np.floor(coef[np.r_[rows_, rows_ + m]] @ pts)
             mx, my = maps[: rows_.size], maps[rows_.size :]
             g, k = (
                 _gather(mag, core, mx, my)
@@ -189,13 +190,12 @@ def outline_contrasts(
 def _gather(
     mag: NDArray[np.float32], core: NDArray[np.uint8], mx: NDArray[np.float32], my: NDArray[np.float32]
 ) -> tuple[NDArray[np.float32], NDArray[np.uint8]]:
-    """``cv2.remap``'s nearest-neighbour lookups of ``mag`` and ``core`` at the maps ``mx``,
-    ``my`` (pixel centres at whole numbers, 0 outside the image) by numpy, for an image of
-    32 000 pixels or more on a side, which remap refuses."""
-    ci, ri = np.floor(mx + 0.5).astype(np.intp), np.floor(my + 0.5).astype(np.intp)
+    """``cv2.remap``'s lookups of ``mag`` and ``core`` at the whole-pixel maps ``mx``, ``my``
+    (0 outside the image) by numpy, for an image of 32 000 pixels or more on a side, which remap
+    refuses."""
     rows, cols = mag.shape
-    inside = (ci >= 0) & (ri >= 0) & (ci < cols) & (ri < rows)
-    flat = np.where(inside, ri * cols + ci, 0)
+    inside = (mx >= 0) & (my >= 0) & (mx < cols) & (my < rows)  # False at NaN
+    flat = np.where(inside, my * np.float64(cols) + mx, 0).astype(np.intp)
     g = np.where(inside, mag.ravel()[flat], np.float32(0.0)).astype(np.float32)
     k = np.where(inside, core.ravel()[flat], 0).astype(np.uint8)
     return g, k

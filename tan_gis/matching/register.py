@@ -998,7 +998,7 @@ def register_features(
     cache : dict, optional
         Kept by the caller across calls on the same ``image`` (another feature set of the same
         frame, as :func:`register_frame`'s dark-ridge pass): holds the image's edge map, made
-        once. Give a fresh dict for another image.
+        once. Given with another image object, it is emptied first.
 
     Returns
     -------
@@ -1021,7 +1021,7 @@ def register_features(
         sigma_h_m=sigma_h_m, sigma_yaw_deg=sigma_yaw_deg, p=p, parallel=parallel,
         time_budget_s=time_budget_s, footprint=footprint, d_int=db.intersections, shared={},
         image=image, db_outlines=db.building_outlines, outlines=db.outlines,
-        edge_cache={} if cache is None else cache,
+        edge_cache=_cache_for(cache, image),
     )  # fmt: skip
     out = _associate(features, region, centre, frame_lines, db_lines, **kw)
     if not isinstance(out, FailedRegistration):
@@ -1055,6 +1055,17 @@ def register_features(
     details["tiebreak"] = {"lines_refusal": out.reason, "gap_m": gap, "places": len(places)}
     details["modules"] = (*details["modules"], "vegetation")
     return corr, details
+
+
+def _cache_for(cache: dict[str, Any] | None, image: GeoImage | None) -> dict[str, Any]:
+    """:func:`register_features`' ``cache``, emptied when it was kept for another image (a
+    fresh dict when there is none)."""
+    if cache is None:
+        return {}
+    if cache.get("image") is not image:
+        cache.clear()
+        cache["image"] = image
+    return cache
 
 
 def _budget_left(kw: dict[str, Any], t0: float) -> bool:
@@ -1725,8 +1736,9 @@ def register_frame(
     t_features, c_features = time.perf_counter(), time.process_time()
     report(progress, "register", 0.6, "associating with the DB")
 
-    # the edge map of the frame's working image (work_image(rect)), made once for every pass
-    # that runs on it: the colour classes' and the dark ridge's
+    # the edge map of the image the frame's own classes ran on (work_image(rect); rect itself
+    # with a given classification), made once for every pass on it: the colour classes' and
+    # the dark ridge's
     rect_cache: dict[str, Any] = {}
 
     def associate(

@@ -18,7 +18,7 @@ from shapely.geometry import LineString
 from tan_gis._errors import FileFormatError, ValidationError
 from tan_gis.imagery.raster import GeoImage
 from tan_gis.matching import register
-from tan_gis.matching.edges import edge_map, outline_contrast, outline_contrasts, outline_samples
+from tan_gis.matching.edges import EdgeMap, edge_map, outline_contrast, outline_contrasts, outline_samples
 from tan_gis.matching.lines import LineFit, sample_lines
 from tan_gis.matching.register import RegistrationParams, _lines_move_max_m, _slide_turn, register_features
 from tan_gis.matching.result import FailedRegistration, Rigid2D
@@ -100,6 +100,42 @@ def test_the_batched_contrast_is_the_mean_edge_under_each_motion() -> None:
     assert many[0] > 2.0 > many[1]  # the fields' edges only under the true motion
 
 
+def test_the_contrast_of_no_samples_or_no_motions() -> None:
+    edges = edge_map(_frame_image(_parcels(1)))
+    assert edges is not None
+    xy = outline_samples(_parcels(1))
+    g, n = outline_contrasts(edges, xy[:0], np.array([0.0]), np.array([0.0]), np.array([0.0]), C)
+    assert np.isnan(g).all() and n.tolist() == [0]
+    g, n = outline_contrasts(edges, xy, np.zeros(0), np.zeros(0), np.zeros(0), C)
+    assert g.shape == n.shape == (0,)
+
+
+def test_a_sample_on_a_pixel_boundary_is_in_the_pixel_it_starts() -> None:
+    # (0, 0) is the corner of the top-left pixel: a sample at a whole pixel coordinate belongs
+    # to the pixel to its right and below, at even and odd columns alike
+    n = 40
+    mag = np.tile(np.arange(n, dtype=np.float32), (n, 1))  # the magnitude is the column
+    edges = EdgeMap(mag, np.ones((n, n), bool), ~Affine(1.0, 0.0, 0.0, 0.0, -1.0, float(n)))
+    xs = np.arange(2.0, 30.0)  # metres = pixel columns; row 10 of the image is y = n - 10
+    xy = np.column_stack([xs, np.full(xs.size, n - 10.5)])
+    for x, want in zip(xs, xs, strict=True):
+        g, _ = outline_contrasts(edges, xy[xs == x], np.zeros(1), np.zeros(1), np.zeros(1), (0.0, 0.0))
+        assert g[0] == want
+
+
+def test_the_edge_map_of_a_colour_frame_is_that_of_its_luminance() -> None:
+    grey = _frame_image(_parcels(1))
+    rng = np.random.default_rng(4)
+    tint = rng.uniform(0.8, 1.2, 3).astype(np.float32)
+    data = np.clip(grey.data * tint, 0.0, 1.0)  # three bands of another weight each
+    colour = replace(grey, data=np.ascontiguousarray(data, dtype=np.float32))
+    lum = replace(grey, data=colour.grey[..., None])
+    a, b = edge_map(colour), edge_map(lum)
+    assert a is not None and b is not None
+    np.testing.assert_allclose(a.magnitude, b.magnitude, atol=1e-4)
+    np.testing.assert_array_equal(a.core, b.core)
+
+
 def test_a_cache_makes_the_frames_edge_map_once(monkeypatch: pytest.MonkeyPatch) -> None:
     # register_frame's colour and dark-ridge passes run on the same working image
     made: list[GeoImage] = []
@@ -113,11 +149,14 @@ def test_a_cache_makes_the_frames_edge_map_once(monkeypatch: pytest.MonkeyPatch)
     cache: dict[str, object] = {}
     first = register_features(frame, region, C, image=image, cache=cache, **KW)  # type: ignore[arg-type]
     again = register_features(frame, region, C, image=image, cache=cache, **KW)  # type: ignore[arg-type]
-    assert len(made) == 1 and len(cache) == 1
+    assert len(made) == 1
     assert not isinstance(first, FailedRegistration) and not isinstance(again, FailedRegistration)
     assert first[0] == again[0]
     register_features(frame, region, C, image=image, **KW)  # type: ignore[arg-type]
     assert len(made) == 2  # without a cache, each call makes its own
+    other = _frame_image(_parcels(1), seed=5)  # another image: the cache's map is not its own
+    register_features(frame, region, C, image=other, cache=cache, **KW)  # type: ignore[arg-type]
+    assert len(made) == 3 and made[-1] is other
 
 
 def test_the_batched_contrast_is_the_same_in_blocks(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -136,13 +175,12 @@ def test_the_batched_contrast_is_the_same_in_blocks(monkeypatch: pytest.MonkeyPa
     np.testing.assert_array_equal(blocks[1], whole[1])
     np.testing.assert_allclose(blocks[0], whole[0], rtol=1e-12)
     assert len(xy) > 7 * 10 and (whole[1] > 0).all()
-    # an edge map too large for remap: numpy's lookups, where a sample on a pixel boundary may
-    # round the other way
+    # an edge map too large for remap: numpy's lookups of the same pixels
     monkeypatch.setattr(edges_mod, "_REMAP_IMAGE_MAX", 100)
     assert max(edges.core.shape) >= 100
     big = outline_contrasts(edges, xy, th, tx, ty, C)
-    assert np.abs(big[1] - whole[1]).max() <= 0.002 * whole[1].min()
-    np.testing.assert_allclose(big[0], whole[0], rtol=1e-3)
+    np.testing.assert_array_equal(big[1], whole[1])
+    np.testing.assert_allclose(big[0], whole[0], rtol=1e-12)
 
 
 def test_parcels_place_a_frame_along_its_one_road() -> None:
