@@ -284,6 +284,16 @@ class RegistrationParams:
         close rival). A frame of too little line evidence is fixed only so. Fixes have the
         module ``outlines`` and ``details["outline_resolve"]``. World seeds 7, 11, 5 and 9 × 3
         epochs (vector DB with buildings and parcels): see ``docs/registration.md``.
+    vegetation_outlines : bool
+        A DB with neither building footprints nor land parcels (an imagery DB) gives the
+        outline resolver its imagery-drawn vegetation edges (field and forest boundaries) to
+        scan instead, under the same tests. Not the building tie-break: there a wrong place
+        stood out as clearly as the right ones do (world seed 7, strong change, #13: all
+        candidates 145–281 m off, the best at 2.49 and 2.6 × the next). Imagery DBs of world
+        seeds 5, 7, 9, 11, 13, 17, 19 and 23 × 3 epochs (360 frames): strong change 75 → 79
+        fixes, other season 108 → 109, no false fix; of 27 placements 26 were 0.1–0.8 m off
+        and one 422 m (seed 5, strong change, #8: the vegetation tie-break's run, refused as
+        far from every place the lines fitted) (``docs/registration.md``, fourteenth round).
     outline_scan_m : float
         Half-length of the scan along the axis, metres (capped at the search radius).
     outline_peak_m : float
@@ -347,6 +357,7 @@ class RegistrationParams:
     min_building_contrast: float = 2.0
     min_building_ratio: float = 1.3
     outline_resolve: bool = True
+    vegetation_outlines: bool = True
     outline_scan_m: float = 60.0
     outline_peak_m: float = 2.5
     outline_sigma_m: float = 0.5
@@ -432,6 +443,7 @@ class _DBSide:
     intersections: IntersectionSet
     building_outlines: np.ndarray  # (N, 2) metres, every 0.5 m along the footprints' rings
     outlines: np.ndarray  # (N, 2) metres: the buildings' samples, then the land parcels' (resolver)
+    vegetation_outlines: np.ndarray  # (N, 2) metres, every 0.5 m along `vegetation` (resolver)
 
 
 # Per loaded region, kept as long as the Region object lives (keyed by identity: a Region's
@@ -453,12 +465,14 @@ def _db_side(region: Region) -> _DBSide:
         else:
             d_int = IntersectionSet(np.empty((0, 2)), ())
         bld = outline_samples(_layer_geoms(region.layers, BUILDINGS), BUILDING_STEP_M)
+        veg = _imagery_vegetation(region.layers)
         got = _DBSide(
             _line_geoms(region.layers),
-            _imagery_vegetation(region.layers),
+            veg,
             d_int,
             bld,
             np.concatenate([bld, outline_samples(_layer_geoms(region.layers, PARCELS), BUILDING_STEP_M)]),
+            sample_lines(veg, BUILDING_STEP_M) if veg else np.empty((0, 2)),
         )
         _DB_SIDES[region] = got
     return got
@@ -1020,7 +1034,8 @@ def register_features(
     kw: dict[str, Any] = dict(
         sigma_h_m=sigma_h_m, sigma_yaw_deg=sigma_yaw_deg, p=p, parallel=parallel,
         time_budget_s=time_budget_s, footprint=footprint, d_int=db.intersections, shared={},
-        image=image, db_outlines=db.building_outlines, outlines=db.outlines,
+        image=image, db_outlines=db.building_outlines,
+        outlines=db.vegetation_outlines if p.vegetation_outlines and not len(db.outlines) else db.outlines,
         edge_cache=_cache_for(cache, image),
     )  # fmt: skip
     out = _associate(features, region, centre, frame_lines, db_lines, **kw)

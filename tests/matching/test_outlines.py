@@ -183,6 +183,40 @@ def test_the_batched_contrast_is_the_same_in_blocks(monkeypatch: pytest.MonkeyPa
     np.testing.assert_allclose(big[0], whole[0], rtol=1e-12)
 
 
+def _imagery_region(fields: list[shapely.Polygon]) -> Region:
+    """The road and, as an imagery DB draws them, the fields' boundaries as vegetation edges
+    (no buildings, no parcels)."""
+    layers = layers_from_vectors(
+        crs=UTM,
+        source="imagery:ortho.tif",
+        roads=gpd.GeoDataFrame(geometry=[ROAD], crs=UTM),
+        forest=gpd.GeoDataFrame(geometry=fields, crs=UTM),
+    )
+    return Region.from_layers(layers)
+
+
+def test_an_imagery_dbs_vegetation_edges_place_a_frame_along_its_one_road() -> None:
+    fields = _parcels(1)
+    frame, image, region = _frame(220.0), _frame_image(fields), _imagery_region(fields)
+    off = replace(SMALL, vegetation_outlines=False)
+    out = register_features(frame, region, C, image=image, **{**KW, "params": off})  # type: ignore[arg-type]
+    assert isinstance(out, FailedRegistration), out  # the road slides along itself
+    out = register_features(frame, region, C, image=image, **KW)  # type: ignore[arg-type]
+    assert not isinstance(out, FailedRegistration), out
+    corr, details = out
+    assert _error_m(corr) < 1.0
+    assert "outlines" in details["modules"] and details["outline_resolve"]["contrast"] >= 2.0
+    # a map's forest outlines are not the image chain's vegetation edges: not scanned
+    mapped = layers_from_vectors(
+        crs=UTM,
+        source="osm",
+        roads=gpd.GeoDataFrame(geometry=[ROAD], crs=UTM),
+        forest=gpd.GeoDataFrame(geometry=fields, crs=UTM),
+    )
+    out = register_features(frame, Region.from_layers(mapped), C, image=image, **KW)  # type: ignore[arg-type]
+    assert isinstance(out, FailedRegistration), out
+
+
 def test_parcels_place_a_frame_along_its_one_road() -> None:
     frame, image = _frame(220.0), _frame_image(_parcels(1))
     out = register_features(frame, _region(None), C, image=image, **KW)  # type: ignore[arg-type]
