@@ -201,7 +201,11 @@ def test_registration_against_the_imagery_db_is_anchored(demo_dir: Path) -> None
     veg = fixes_["ok"].astype(bool) & fixes_["modules"].astype(str).str.contains("vegetation")
     assert s["frames_fixed_with_vegetation_evidence"] <= int(veg.sum())
     assert s["db_buildings"] == 0 and s["frames_fixed_by_buildings"] == 0  # no footprints in imagery
-    assert s["db_parcels"] == 0 and s["frames_placed_by_outlines"] == 0  # nor parcels
+    # nor parcels: the outline resolver scans the DB's vegetation edges instead
+    # (RegistrationParams.vegetation_outlines); no fix false, below, includes what it placed
+    assert s["db_parcels"] == 0
+    outl = fixes_["ok"].astype(bool) & fixes_["modules"].astype(str).str.contains("outlines")
+    assert s["frames_placed_by_outlines"] == int(outl.sum())
     assert 0 <= s["frames_anchored_then_own_classifier"] <= s["frames"]
     assert s["registered"] >= 2 and s["false_fixes_over_5m"] == 0
     fixes = gpd.read_file(demo_dir / "fixes_imagery_db.gpkg", layer="fixes")
