@@ -21,7 +21,8 @@
 4. **Fine stage**: robust chamfer alignment of all the frame's line samples to the DB lines
    (:func:`~tan_gis.matching.lines.refine_lines`); its Jacobian gives the covariance. An
    alignment constrained in one direction only (one straight road) is refused — unless the
-   DB's outlines (its buildings and land parcels), scanned along that direction against the
+   DB's outlines (its buildings and land parcels; an imagery DB's vegetation edges, where it
+   has neither), scanned along that direction against the
    frame's image edges, stand out at one place (the outline resolver, :func:`_resolve_along`),
    which then sets the position along it; a frame of too little line evidence for the lines
    alone is fixed only so.
