@@ -574,6 +574,19 @@ class Classification:
     def from_labels(labels: NDArray[np.int8], cluster_classes: NDArray[np.int64]) -> Classification:
         """Hard ``labels`` ``(rows, cols)`` (class indices of :data:`CLASSES`, −1 invalid) as a
         classification: membership 1 in each pixel's class, 0 elsewhere and where invalid."""
+        labels = np.asarray(labels)
+        if labels.dtype.kind not in "iu" or (
+            labels.size and not (-1 <= int(labels.min()) and int(labels.max()) < len(CLASSES))
+        ):
+            raise ValidationError(
+                f"classification labels must be whole class indices 0–{len(CLASSES) - 1} or −1 "
+                f"(invalid), got dtype {labels.dtype}"
+                + (
+                    f", values {int(labels.min())}–{int(labels.max())}"
+                    if labels.dtype.kind in "iu" and labels.size
+                    else ""
+                )
+            )
         # one row of a table per pixel (the −1 row is all zeros): the same values as six
         # strided plane writes into the (rows, cols, 6) array, at about 0.6 of their time
         table = np.vstack([np.eye(len(CLASSES), dtype=np.float32), np.zeros((1, len(CLASSES)), np.float32)])

@@ -125,6 +125,11 @@ def _order_statistics(vals: NDArray[np.floating], ranks: NDArray[np.intp]) -> ND
     return out
 
 
+#: Luminance weights of red, green and blue (ITU-R BT.601), for :attr:`GeoImage.grey` and
+#: every other grey tone of a colour image.
+LUMA_WEIGHTS = (0.299, 0.587, 0.114)
+
+
 @dataclass(frozen=True, eq=False)
 class GeoImage:
     """Pixels plus georeference, ready for extraction.
@@ -193,7 +198,8 @@ class GeoImage:
         if self.data.shape[2] == 1:
             return self.data[..., 0]
         r, g, b = self.data[..., 0], self.data[..., 1], self.data[..., 2]
-        return (0.299 * r + 0.587 * g + 0.114 * b).astype(np.float32)
+        wr, wg, wb = LUMA_WEIGHTS
+        return (wr * r + wg * g + wb * b).astype(np.float32)
 
     def bounds_box(self) -> shapely.Polygon:
         """The image's extent as a polygon in its CRS."""

@@ -34,7 +34,7 @@ import shapely
 from affine import Affine
 from numpy.typing import NDArray
 
-from tan_gis.imagery.raster import GeoImage
+from tan_gis.imagery.raster import LUMA_WEIGHTS, GeoImage
 from tan_gis.matching.lines import sample_lines
 from tan_gis.matching.result import Rigid2D
 
@@ -84,14 +84,12 @@ def edge_map(image: GeoImage, *, tolerance_m: float = 0.0, edge_m: float = 2.0) 
     ``tolerance_m``: radius (metres) of the maximum filter (a square of side ``2 r + 1`` pixels).
     """
     d = image.data
-    # the luminance of GeoImage.grey, by OpenCV (one pass instead of numpy's five: 5 → 1 ms
+    # the luminance of GeoImage.grey (LUMA_WEIGHTS), by OpenCV (one pass instead of numpy's five: 5 → 1 ms
     # on a 1273 × 1261 colour frame), 0 outside the valid area
     grey = (
         d[..., 0].astype(np.float32)
         if d.shape[2] == 1
-        else cv2.transform(
-            np.ascontiguousarray(d[..., :3], dtype=np.float32), np.array([[0.299, 0.587, 0.114]])
-        )
+        else cv2.transform(np.ascontiguousarray(d[..., :3], dtype=np.float32), np.array([LUMA_WEIGHTS]))
     )
     np.copyto(grey, 0.0, where=~image.valid)
     gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3)
